@@ -1,0 +1,4 @@
+from .backend import init
+from .params import Params
+from .lattice import PeriodicBox, Stripe
+from .simulation import Simulation, SimulationDiverged

@@ -1,0 +1,91 @@
+"""The Taichi fields of one simulation, and a pool that reuses them.
+
+Taichi compiles a kernel anew for every new field it is given (about 1.5 s for the
+film's kernels), and taichi 1.7.4 crashes after some 500 SNode trees.  A closed
+(or garbage-collected) simulation therefore hands its fields back to a small pool,
+and the next simulation of the same lattice size and precision takes them, with
+its kernels already compiled.  Sweeps and test suites build simulation after
+simulation at the cost of one.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+
+from . import backend
+from .backend import ti
+
+__all__ = ["FieldSet", "acquire", "release", "clear_pool"]
+
+#: Idle field sets kept for reuse (the least recently used beyond are destroyed).
+POOL_SIZE = 4
+
+
+class FieldSet:
+    """All fields of a film of ny x nx nodes in one SNode tree.
+
+    u        (ny, nx) vec3   displacement of each node from its anchor
+    anchor   (ny, nx) vec2   anchor position on the substrate
+    status   (ny, nx) i8     DETACHED / ATTACHED / CLAMPED
+    k_h      (ny, nx)        substrate spring per node (0 when not attached)
+    f_max    (ny, nx)        detachment threshold per node
+    grad     (ny, nx, 6) vec3  dH_c/db_k, the first pass of the force gather
+    ref      (6,) vec3       reference bond vectors l0^s e_k (with a box strain)
+    scratch, vec_scratch     per-node outputs of energy and force kernels
+    detached ()  i32         nodes detached since the counter was reset
+    """
+
+    def __init__(self, ny: int, nx: int, precision: str):
+        real = backend.real_type(precision)
+        self.key = (ny, nx, precision, backend.generation)
+        fb = ti.FieldsBuilder()
+        self.u = ti.Vector.field(3, real)
+        self.grad = ti.Vector.field(3, real)
+        self.ref = ti.Vector.field(3, real)
+        self.status = ti.field(ti.i8)
+        self.k_h = ti.field(real)
+        self.f_max = ti.field(real)
+        self.anchor = ti.Vector.field(2, real)
+        self.scratch = ti.field(real)
+        self.vec_scratch = ti.Vector.field(3, real)
+        self.detached = ti.field(ti.i32)
+        fb.dense(ti.ij, (ny, nx)).place(self.u, self.status, self.k_h, self.f_max,
+                                        self.anchor, self.scratch, self.vec_scratch)
+        fb.dense(ti.ijk, (ny, nx, 6)).place(self.grad)
+        fb.dense(ti.i, 6).place(self.ref)
+        fb.place(self.detached)
+        self._tree = fb.finalize()
+
+    def destroy(self) -> None:
+        if self._tree is not None and self.key[3] == backend.generation:
+            self._tree.destroy()
+        self._tree = None
+
+
+_pool: "OrderedDict[int, FieldSet]" = OrderedDict()
+
+
+def acquire(ny: int, nx: int, precision: str) -> FieldSet:
+    """Fields for a new simulation: an idle set of the same size if there is one."""
+    key = (ny, nx, precision, backend.generation)
+    for ident, fields in _pool.items():
+        if fields.key == key:
+            del _pool[ident]
+            return fields
+    return FieldSet(ny, nx, precision)
+
+
+def release(fields: FieldSet) -> None:
+    """Give the fields of a closed simulation back to the pool."""
+    if fields.key[3] != backend.generation:
+        return  # Taichi was re-initialised: these fields are gone already
+    _pool[id(fields)] = fields
+    while len(_pool) > POOL_SIZE:
+        _, oldest = _pool.popitem(last=False)
+        oldest.destroy()
+
+
+def clear_pool() -> None:
+    """Destroy every idle field set."""
+    while _pool:
+        _, fields = _pool.popitem()
+        fields.destroy()

@@ -1,0 +1,72 @@
+r"""Time stepping of the overdamped dynamics (paper eq. 4) and its stability limit.
+
+Eq. 4 in the paper's time ``tau = lambda k_s t`` reads ``du/dtau = -(1/k_s) dH/du``.
+The step of :class:`~taichi_film.Simulation` is first order (explicit Euler) in the
+film forces, with two ways to treat the substrate spring of attached nodes:
+
+* ``"semi-implicit"`` (default): ``u_xy <- (u_xy + h F_film,xy) / (1 + h k_h)``,
+  ``h = dtau/k_s``, the exact proximal step of the linear spring.  Its stability
+  does not depend on k_h, so the paper's dtau = 0.3 is stable for k_h = k_s.
+* ``"explicit"``: ``u_xy <- u_xy + h (F_film,xy - k_h u_xy)``, the paper's literal
+  scheme, stable only while ``dtau < 2 k_s / (rate + k_h)``.
+
+Stability estimate.  Explicit Euler on a gradient flow is stable (and lowers the
+energy every step) while ``dtau < 2 k_s / lambda_max``, with ``lambda_max`` the
+largest eigenvalue of the Hessian.  For the flat film (the largest rates are those
+of the flat lattice; compression only lowers them) the spectrum measured from the
+Hessian of the energy (tests/test_integrators.py repeats the measurement) is, with
+``k_b' = k_b / l0^2`` and ``k_nu' = k_nu / l0^2``:
+
+* in-plane: ``max(6 k_s + 8 k_b', 2 k_s + 24 k_b') + 9 k_nu'`` (exact for
+  ``k_nu' <= 1/2``; for larger k_nu' the bound ``10.07 k_nu'`` of the Poisson term
+  alone is used instead of ``9 k_nu'``), plus ``k_h`` on attached nodes when
+  the spring is explicit;
+* out of plane: ``32 k_b'``.
+
+For the paper's k_b = 0.05 that is 6.4 in-plane: dtau = 0.3 is stable with the
+semi-implicit spring for any k_h, and explicitly only for k_h < 0.27 k_s.  The
+Poisson term is never implicit: for nu = 0 (k_nu = 2/9) the limit is dtau < 0.238.
+"""
+from __future__ import annotations
+
+from .params import Params
+
+__all__ = ["SCHEMES", "max_rate", "stable_dtau", "check_time_step"]
+
+SCHEMES = ("semi-implicit", "explicit")
+
+
+def _check_scheme(scheme: str) -> None:
+    if scheme not in SCHEMES:
+        raise ValueError(f"scheme={scheme!r} is not known; allowed: {', '.join(SCHEMES)}")
+
+
+def max_rate(params: Params, scheme: str = "semi-implicit") -> float:
+    """The estimated largest relaxation rate (Hessian eigenvalue, energy/length^2)
+    that the explicit part of the step sees."""
+    _check_scheme(scheme)
+    p = params
+    kb = p.k_b / p.l0 ** 2
+    knu = p.k_nu / p.l0 ** 2
+    poisson = 9.0 * knu if knu <= 0.5 else 10.07 * knu
+    in_plane = max(6.0 * p.k_s + 8.0 * kb, 2.0 * p.k_s + 24.0 * kb) + poisson
+    if scheme == "explicit":
+        in_plane += p.k_h
+    return max(in_plane, 32.0 * kb)
+
+
+def stable_dtau(params: Params, scheme: str = "semi-implicit") -> float:
+    """The largest stable step, ``2 k_s / max_rate``: any dtau below it is stable."""
+    return 2.0 * params.k_s / max_rate(params, scheme)
+
+
+def check_time_step(params: Params, scheme: str = "semi-implicit") -> None:
+    """Raise ValueError if ``params.dtau`` is not below the stability estimate."""
+    limit = stable_dtau(params, scheme)
+    if not params.dtau < limit:
+        hint = "" if scheme == "semi-implicit" or params.k_h == 0 else \
+            f" (scheme='semi-implicit' allows up to {stable_dtau(params):.4g})"
+        raise ValueError(
+            f"dtau={params.dtau!r} is out of range: the {scheme} step is stable only for "
+            f"dtau < {limit:.4g} with k_s={params.k_s:g}, k_b={params.k_b:g}, "
+            f"k_nu={params.k_nu:g}, k_h={params.k_h:g}{hint}")

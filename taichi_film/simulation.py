@@ -1,0 +1,398 @@
+"""The Simulation: Taichi fields of one film on its substrate, and its public methods.
+
+What is fixed (geometry, anchors, reference bonds) lives beside what evolves
+(displacements, status, per-node k_h and f_max); the integrator is the overdamped
+step of :mod:`taichi_film.integrators`.  Positions are stored as displacements ``u``
+from the substrate anchors, so that f32 keeps strains of 1e-4 accurate and no
+periodic wrap-around enters the bond vectors.
+"""
+from __future__ import annotations
+
+import math
+import weakref
+from typing import Callable
+
+import numpy as np
+
+from . import backend, fields
+from .backend import ti
+from .film import ALL_TERMS, TERM_NAMES, kernels
+from .integrators import SCHEMES, check_time_step
+from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
+from .params import Params
+
+__all__ = ["Simulation", "SimulationDiverged"]
+
+
+class SimulationDiverged(RuntimeError):
+    """A step produced a non-finite or runaway displacement."""
+
+
+def _terms_mask(terms) -> int:
+    if terms is None:
+        return ALL_TERMS
+    if isinstance(terms, str):
+        terms = (terms,)
+    mask = 0
+    for name in terms:
+        if name not in TERM_NAMES:
+            raise ValueError(f"terms={name!r} is not a term of the energy; allowed: {', '.join(TERM_NAMES)}")
+        mask |= TERM_NAMES[name]
+    return mask
+
+
+class Simulation:
+    """A film on a rigid substrate (paper Sec. I), evolved by overdamped dynamics (eq. 4).
+
+    Parameters
+    ----------
+    params : Params
+        Film, substrate and time step.
+    geometry : PeriodicBox or Stripe
+        The lattice and which nodes start attached, detached or clamped.
+    precision : "f32" or "f64", optional
+        Float type of the fields; defaults to the one given to :func:`taichi_film.init`.
+    scheme : "semi-implicit" (default) or "explicit"
+        How the substrate spring enters the step: implicitly (stable at the paper's
+        dtau = 0.3 for any k_h) or explicitly (the paper's literal first-order step).
+    box_strain : 2x2 array, optional
+        A homogeneous strain E of the periodic box applied to the film: the reference
+        bond vectors become ``(1 + E) l0^s e_k``.  Only for geometries without
+        substrate springs (elastic-constant measurements).
+    check_every : int
+        Steps between checks for non-finite or runaway displacements (default 100).
+
+    Use it as a context manager, or call :meth:`close`, to free its fields at once.
+    """
+
+    #: A displacement larger than this many box sizes counts as a runaway.
+    RUNAWAY = 10.0
+
+    def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
+                 scheme: str = "semi-implicit", box_strain=None, check_every: int = 100):
+        if not isinstance(params, Params):
+            raise TypeError(f"params must be a taichi_film.Params, not {type(params).__name__}")
+        if not isinstance(geometry, (PeriodicBox, Stripe)):
+            raise TypeError(f"geometry must be a PeriodicBox or a Stripe, not {type(geometry).__name__}")
+        if scheme not in SCHEMES:
+            raise ValueError(f"scheme={scheme!r} is not known; allowed: {', '.join(SCHEMES)}")
+        if precision is not None:
+            backend.check_precision(precision)
+        if isinstance(check_every, bool) or not isinstance(check_every, int) or check_every < 1:
+            raise ValueError(f"check_every={check_every!r} is out of range: a positive integer")
+        status = geometry.initial_status()
+        strain = np.zeros((2, 2)) if box_strain is None else np.asarray(box_strain, dtype=float)
+        if strain.shape != (2, 2) or not np.all(np.isfinite(strain)):
+            raise ValueError(f"box_strain={box_strain!r} must be a finite 2x2 matrix")
+        if np.any(strain) and np.any(status == ATTACHED):
+            raise ValueError("box_strain is only allowed for geometries with no attached nodes "
+                             "(the anchors would not follow the strained box)")
+        check_time_step(params, scheme)
+
+        cfg = backend.ensure_initialized()
+        self.params = params
+        self.geometry = geometry
+        self.scheme = scheme
+        self.precision = precision or cfg.precision
+        self.check_every = check_every
+        self.box_strain = strain
+        self._generation = backend.generation
+        self._real = backend.real_type(self.precision)
+        self._np_real = np.float32 if self.precision == "f32" else np.float64
+        self._k = kernels(self._real)
+
+        ny, nx = geometry.ny, geometry.nx
+        self.nx, self.ny = nx, ny
+        spacing = params.substrate_spacing
+        self.box = tuple(np.array(box_size(nx, ny, spacing)) * (1 + np.diag(strain)))
+        self._anchors = reference_positions(nx, ny, spacing)
+        ref = np.zeros((6, 3))
+        ref[:, :2] = spacing * bond_directions() @ (np.eye(2) + strain).T
+
+        self._fields = fields.acquire(ny, nx, self.precision)
+        self._release = weakref.finalize(self, fields.release, self._fields)
+        f = self._fields
+        self._u, self._grad, self._ref, self._status = f.u, f.grad, f.ref, f.status
+        self._k_h, self._f_max, self._anchor, self._detached = f.k_h, f.f_max, f.anchor, f.detached
+        self._scratch, self._vec_scratch = f.scratch, f.vec_scratch
+
+        self._ref.from_numpy(ref.astype(self._np_real))
+        self._anchor.from_numpy(self._anchors.reshape(ny, nx, 2).astype(self._np_real))
+        self._u.fill(0)
+        self._status.from_numpy(status.reshape(ny, nx))
+        k_h = np.where(status == ATTACHED, params.k_h, 0.0)
+        self._k_h.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
+        self.set_f_max(params.f_max)
+        self._detached[None] = 0
+        self._steps = 0
+        self._tau0 = 0.0
+        self._last_good_step = 0
+        self._movable = int(np.count_nonzero(status != CLAMPED))
+
+    # ----------------------------------------------------------------- lifecycle
+    def close(self) -> None:
+        """Free the fields now (they are freed with the process otherwise)."""
+        self._release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _alive(self) -> None:
+        if not self._release.alive:
+            raise RuntimeError("this Simulation was closed")
+        if self._generation != backend.generation:
+            raise RuntimeError("taichi_film.init was called again with other settings; "
+                               "this Simulation's fields are gone, build a new one")
+
+    # ----------------------------------------------------------------- time
+    @property
+    def steps(self) -> int:
+        """Steps taken since construction or the last :meth:`reset_time`."""
+        return self._steps
+
+    @property
+    def tau(self) -> float:
+        """The non-dimensional time tau = lambda k_s t."""
+        return self._tau0 + self._steps * self.params.dtau
+
+    def reset_time(self) -> None:
+        """Set tau (and the step count) to zero, as the protocol does between stages."""
+        self._steps = 0
+        self._tau0 = 0.0
+        self._last_good_step = 0
+
+    def step(self, n: int = 1) -> int:
+        """Advance ``n`` overdamped steps; return how many nodes detached in them.
+
+        Raises :class:`SimulationDiverged` naming the step and tau if a displacement
+        becomes non-finite or runs away (checked every ``check_every`` steps).
+        """
+        self._alive()
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ValueError(f"n={n!r} is out of range: a non-negative integer")
+        k, p = self._k, self.params
+        h = p.dtau / p.k_s
+        implicit = self.scheme == "semi-implicit"
+        self._detached[None] = 0
+        done = 0
+        while done < n:
+            chunk = min(n - done, self.check_every - (self._steps - self._last_good_step))
+            for _ in range(chunk):
+                k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0, ALL_TERMS)
+                k.overdamped_update(self._u, self._grad, self._status, self._k_h, self._f_max,
+                                    self._detached, h, implicit)
+            done += chunk
+            self._steps += chunk
+            if self._steps - self._last_good_step >= self.check_every or done == n:
+                self._check_finite()
+        return int(self._detached[None])
+
+    def _check_finite(self) -> None:
+        u = self._u.to_numpy()
+        limit = self.RUNAWAY * max(self.box)
+        if not np.all(np.isfinite(u)) or np.max(np.abs(u)) > limit:
+            bad = "non-finite" if not np.all(np.isfinite(u)) else f"runaway (|u| > {limit:g})"
+            raise SimulationDiverged(
+                f"the simulation diverged: {bad} displacement at step {self._steps} "
+                f"(tau = {self.tau:g}); the last check that passed was at step {self._last_good_step} "
+                f"(tau = {self._tau0 + self._last_good_step * self.params.dtau:g}). "
+                f"Reduce dtau (now {self.params.dtau:g}) or use scheme='semi-implicit'")
+        self._last_good_step = self._steps
+
+    def run(self, until_tau: float, callback: Callable[["Simulation"], object] | None = None,
+            every: float | None = None) -> int:
+        """Step until tau >= ``until_tau``; return the number of nodes detached.
+
+        ``callback(sim)`` is called after every ``every`` units of tau (default: at each
+        divergence check) and once at the end; if it returns ``False`` the run stops.
+        """
+        self._alive()
+        until_tau = float(until_tau)
+        if not math.isfinite(until_tau):
+            raise ValueError(f"until_tau={until_tau!r} must be finite")
+        dtau = self.params.dtau
+        chunk = self.check_every if every is None else max(1, int(round(float(every) / dtau)))
+        if every is not None and not float(every) > 0:
+            raise ValueError(f"every={every!r} is out of range: every > 0")
+        detached = 0
+        while self.tau < until_tau - 1e-9 * dtau:
+            remaining = int(math.ceil((until_tau - self.tau) / dtau - 1e-9))
+            detached += self.step(min(chunk, remaining))
+            if callback is not None and callback(self) is False:
+                break
+        return detached
+
+    # ----------------------------------------------------------------- state
+    @property
+    def nodes(self) -> int:
+        return self.nx * self.ny
+
+    def anchors(self) -> np.ndarray:
+        """Anchor positions on the substrate, shape (nodes, 2) (z = 0)."""
+        return self._anchors.copy()
+
+    def displacements(self) -> np.ndarray:
+        """Displacements u from the anchors, shape (nodes, 3), float64."""
+        self._alive()
+        return self._u.to_numpy().reshape(-1, 3).astype(np.float64)
+
+    def set_displacements(self, u) -> None:
+        """Set the displacements from the anchors, shape (nodes, 3)."""
+        self._alive()
+        u = np.asarray(u, dtype=np.float64)
+        if u.shape != (self.nodes, 3):
+            raise ValueError(f"displacements of shape {u.shape} do not fit: expected ({self.nodes}, 3)")
+        if not np.all(np.isfinite(u)):
+            raise ValueError("displacements must be finite")
+        self._u.from_numpy(u.reshape(self.ny, self.nx, 3).astype(self._np_real))
+
+    def positions(self) -> np.ndarray:
+        """Absolute positions in the periodic box, shape (nodes, 3), node j*nx + i.
+
+        x and y are wrapped into [0, Lx) and [0, Ly); a box strain is included.
+        """
+        u = self.displacements()
+        pos = np.empty_like(u)
+        pos[:, :2] = self._anchors @ (np.eye(2) + self.box_strain).T + u[:, :2]
+        pos[:, 0] %= self.box[0]
+        pos[:, 1] %= self.box[1]
+        pos[:, 2] = u[:, 2]
+        return pos
+
+    def set_positions(self, positions) -> None:
+        """Set absolute positions (nodes, 3); x and y are taken modulo the box, each
+        node at the periodic image nearest its anchor."""
+        p = np.asarray(positions, dtype=np.float64)
+        if p.shape != (self.nodes, 3):
+            raise ValueError(f"positions of shape {p.shape} do not fit: expected ({self.nodes}, 3)")
+        u = p.copy()
+        u[:, :2] -= self._anchors @ (np.eye(2) + self.box_strain).T
+        for d in range(2):
+            L = self.box[d]
+            u[:, d] = (u[:, d] + 0.5 * L) % L - 0.5 * L
+        self.set_displacements(u)
+
+    def heights(self) -> np.ndarray:
+        """Heights z of all nodes, shape (ny, nx)."""
+        return self.displacements()[:, 2].reshape(self.ny, self.nx)
+
+    def status(self) -> np.ndarray:
+        """Status per node: 0 detached, 1 attached, 2 clamped (see taichi_film.lattice)."""
+        self._alive()
+        return self._status.to_numpy().reshape(-1)
+
+    def attached(self) -> np.ndarray:
+        """True where a node is attached by a k_h spring (clamped nodes excluded)."""
+        return self.status() == ATTACHED
+
+    def detached(self) -> np.ndarray:
+        return self.status() == DETACHED
+
+    def clamped(self) -> np.ndarray:
+        return self.status() == CLAMPED
+
+    def delaminated_fraction(self) -> float:
+        """Detached nodes over all nodes that are not clamped."""
+        return float(np.count_nonzero(self.detached())) / max(self._movable, 1)
+
+    def detach(self, mask) -> int:
+        """Detach the attached nodes where ``mask`` (bool, (nodes,)) is true, for good:
+        their k_h becomes 0 and their height free.  Returns how many detached."""
+        self._alive()
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (self.nodes,):
+            raise ValueError(f"mask of shape {mask.shape} does not fit: expected ({self.nodes},)")
+        status = self.status()
+        if np.any(mask & (status == CLAMPED)):
+            raise ValueError("detach: the mask selects clamped nodes, which never detach")
+        newly = mask & (status == ATTACHED)
+        status[newly] = DETACHED
+        k_h = self._k_h.to_numpy().reshape(-1)
+        k_h[newly] = 0
+        self._status.from_numpy(status.reshape(self.ny, self.nx))
+        self._k_h.from_numpy(k_h.reshape(self.ny, self.nx))
+        return int(np.count_nonzero(newly))
+
+    def clamp(self, mask) -> int:
+        """Hold the nodes where ``mask`` is true rigidly where they are now, for good
+        (a clamped boundary, k_h -> infinity).  Returns how many were clamped."""
+        self._alive()
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (self.nodes,):
+            raise ValueError(f"mask of shape {mask.shape} does not fit: expected ({self.nodes},)")
+        status = self.status()
+        newly = mask & (status != CLAMPED)
+        status[newly] = CLAMPED
+        k_h = np.where(status == ATTACHED, self.k_h(), 0.0)
+        self._status.from_numpy(status.reshape(self.ny, self.nx))
+        self._k_h.from_numpy(k_h.reshape(self.ny, self.nx).astype(self._np_real))
+        self._movable = int(np.count_nonzero(status != CLAMPED))
+        return int(np.count_nonzero(newly))
+
+    def k_h(self) -> np.ndarray:
+        """Per-node substrate spring k_h (0 where detached or clamped), shape (nodes,)."""
+        self._alive()
+        return self._k_h.to_numpy().reshape(-1).astype(np.float64)
+
+    def set_k_h(self, value) -> None:
+        """Set k_h of the attached nodes: a scalar or an array of shape (nodes,), >= 0."""
+        self._alive()
+        values = np.broadcast_to(np.asarray(value, dtype=np.float64), (self.nodes,))
+        if not np.all(np.isfinite(values)) or np.any(values < 0):
+            raise ValueError(f"k_h={value!r} is out of range: finite and >= 0")
+        check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
+        values = np.where(self.attached(), values, 0.0)
+        self._k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
+
+    def f_max(self) -> np.ndarray:
+        """Per-node detachment threshold f_max, shape (nodes,)."""
+        self._alive()
+        return self._f_max.to_numpy().reshape(-1).astype(np.float64)
+
+    def set_f_max(self, value) -> None:
+        """Set the detachment threshold: a scalar or an array (nodes,), >= 0; math.inf
+        never detaches (stage 1 of the protocol)."""
+        self._alive()
+        values = np.broadcast_to(np.asarray(value, dtype=np.float64), (self.nodes,))
+        if np.any(np.isnan(values)) or np.any(values < 0):
+            raise ValueError(f"f_max={value!r} is out of range: f_max >= 0 (inf allowed)")
+        big = float(np.finfo(self._np_real).max)
+        self._f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
+
+    # ----------------------------------------------------------------- energy
+    def _bond_gradients(self, mask: int) -> None:
+        p = self.params
+        self._k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0, mask)
+
+    def forces(self, terms=None) -> np.ndarray:
+        """Minus the gradient of the energy, shape (nodes, 3), before any constraint
+        (the z force on attached nodes is what the substrate must hold).
+
+        ``terms``: a subset of "stretching", "bending", "poisson", "substrate"
+        (default all).
+        """
+        self._alive()
+        mask = _terms_mask(terms)
+        self._bond_gradients(mask)
+        self._k.total_force(self._u, self._grad, self._status, self._k_h, self._vec_scratch, mask)
+        return self._vec_scratch.to_numpy().reshape(-1, 3).astype(np.float64)
+
+    def node_energies(self, terms=None) -> np.ndarray:
+        """H_i per node (eq. 1 plus the substrate spring), shape (nodes,), float64."""
+        self._alive()
+        p = self.params
+        self._k.node_energy(self._u, self._ref, self._status, self._k_h, self._scratch,
+                            p.k_s, p.k_b, p.k_nu, p.l0, _terms_mask(terms))
+        return self._scratch.to_numpy().reshape(-1).astype(np.float64)
+
+    def energy(self, terms=None) -> float:
+        """The total energy H (eq. 1 summed over nodes, plus the substrate springs),
+        summed in a fixed order in float64 (independent of the thread count)."""
+        return math.fsum(self.node_energies(terms))
+
+    def energy_terms(self) -> dict[str, float]:
+        """The energy split by term: stretching, bending, poisson, substrate."""
+        return {name: self.energy(name) for name in TERM_NAMES}
