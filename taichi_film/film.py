@@ -26,7 +26,7 @@ import functools
 from types import SimpleNamespace
 
 from .backend import ti
-from .lattice import ATTACHED, CLAMPED, DETACHED, DI_EVEN, DJ
+from .lattice import ATTACHED, DI_EVEN, DJ
 
 __all__ = ["kernels", "STRETCH", "BEND", "POISSON", "SUBSTRATE", "ALL_TERMS", "TERM_NAMES"]
 
@@ -109,15 +109,20 @@ def kernels(real) -> SimpleNamespace:
                 G[k, d] = g[k][d]
         return G
 
+    @ti.func
+    def store_bond_gradients(u: ti.template(), ref: ti.template(), grad: ti.template(), j, i,
+                             k_s, k_b, k_nu, l0, terms: ti.template()):
+        A = bond_units(u, ref, j, i)
+        G = node_gradient(A, k_s, k_b, k_nu, l0, terms)
+        for k in ti.static(range(6)):
+            grad[j, i, k] = row(G, k)
+
     @ti.kernel
     def bond_gradients(u: ti.template(), ref: ti.template(), grad: ti.template(),
                        k_s: real, k_b: real, k_nu: real, l0: real, terms: ti.template()):
         """First pass: grad[j, i, k] = dH_(j,i) / db_k."""
         for j, i in u:
-            A = bond_units(u, ref, j, i)
-            G = node_gradient(A, k_s, k_b, k_nu, l0, terms)
-            for k in ti.static(range(6)):
-                grad[j, i, k] = row(G, k)
+            store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
 
     @ti.func
     def film_force(grad: ti.template(), j, i):
@@ -167,41 +172,6 @@ def kernels(real) -> SimpleNamespace:
                     e += half * k_h[j, i] * (uc.x * uc.x + uc.y * uc.y)
             out[j, i] = e
 
-    @ti.kernel
-    def overdamped_update(u: ti.template(), grad: ti.template(), status: ti.template(),
-                          k_h: ti.template(), f_max: ti.template(), detached: ti.template(),
-                          h: real, implicit: ti.template()):
-        """Second pass of one step of eq. 4, ``du/dtau = F/k_s`` with ``h = dtau/k_s``.
-
-        Every attached node whose upward film force exceeds its f_max detaches now
-        (synchronously: all decided from this step's forces; counted atomically).
-        Attached nodes keep z = 0 and feel k_h, implicitly if ``implicit``
-        (``u_xy <- (u_xy + h F_xy)/(1 + h k_h)``, exact for the linear spring);
-        detached nodes move freely above the hard wall z >= 0; clamped ones never move.
-        """
-        for j, i in u:
-            s = status[j, i]
-            if s != CLAMPED:
-                f = film_force(grad, j, i)
-                un = u[j, i]
-                if s == ATTACHED and f.z > f_max[j, i]:
-                    s = DETACHED
-                    status[j, i] = ti.cast(DETACHED, ti.i8)
-                    k_h[j, i] = ti.cast(0, real)
-                    ti.atomic_add(detached[None], 1)
-                if s == ATTACHED:
-                    kh = k_h[j, i]
-                    if ti.static(implicit):
-                        un.x = (un.x + h * f.x) / (ti.cast(1, real) + h * kh)
-                        un.y = (un.y + h * f.y) / (ti.cast(1, real) + h * kh)
-                    else:
-                        un.x += h * (f.x - kh * un.x)
-                        un.y += h * (f.y - kh * un.y)
-                    un.z = ti.cast(0, real)
-                else:
-                    un += h * f
-                    un.z = ti.max(un.z, ti.cast(0, real))
-                u[j, i] = un
-
     return SimpleNamespace(bond_gradients=bond_gradients, total_force=total_force,
-                           node_energy=node_energy, overdamped_update=overdamped_update)
+                           node_energy=node_energy, store_bond_gradients=store_bond_gradients,
+                           film_force=film_force)

@@ -27,13 +27,90 @@ For the paper's k_b = 0.05 that is 6.4 in-plane: dtau = 0.3 is stable with the
 semi-implicit spring for any k_h, and explicitly only for k_h < 0.27 k_s.  The
 Poisson term is never implicit: for nu = 0 (k_nu = 2/9) the limit is dtau < 0.238.
 """
-from __future__ import annotations
+import functools
+from types import SimpleNamespace
 
+from . import film
+from .backend import ti
+from .lattice import ATTACHED, CLAMPED, DETACHED
 from .params import Params
 
-__all__ = ["SCHEMES", "max_rate", "stable_dtau", "check_time_step"]
+__all__ = ["SCHEMES", "max_rate", "stable_dtau", "check_time_step", "step_kernels", "SERIAL_NODES"]
+
+#: Lattices up to this many nodes step in one serial kernel launch per batch of steps
+#: (a kernel launch costs ~60-100 us of Python here, more than a small lattice's step).
+SERIAL_NODES = 2048
 
 SCHEMES = ("semi-implicit", "explicit")
+
+
+@functools.cache
+def step_kernels(real) -> SimpleNamespace:
+    """The overdamped step's kernels for the Taichi float type ``real``."""
+    fk = film.kernels(real)
+
+    @ti.func
+    def update_node(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
+                    f_max: ti.template(), detached: ti.template(), j, i, h, implicit: ti.template()):
+        """Second pass of one step of eq. 4 for node (j, i), ``du/dtau = F/k_s``, ``h = dtau/k_s``.
+
+        An attached node whose upward film force exceeds its f_max detaches now
+        (decided from this step's forces for every node: synchronous; counted
+        atomically).  Attached nodes keep z = 0 and feel k_h, implicitly if
+        ``implicit`` (``u_xy <- (u_xy + h F_xy)/(1 + h k_h)``, exact for the linear
+        spring); detached nodes move freely above the hard wall z >= 0; clamped
+        nodes never move.
+        """
+        s = status[j, i]
+        if s != CLAMPED:
+            f = fk.film_force(grad, j, i)
+            un = u[j, i]
+            one = ti.cast(1, real)
+            if s == ATTACHED and f.z > f_max[j, i]:
+                s = ti.cast(DETACHED, ti.i8)
+                status[j, i] = s
+                k_h[j, i] = ti.cast(0, real)
+                ti.atomic_add(detached[None], 1)
+            if s == ATTACHED:
+                kh = k_h[j, i]
+                if ti.static(implicit):
+                    un.x = (un.x + h * f.x) / (one + h * kh)
+                    un.y = (un.y + h * f.y) / (one + h * kh)
+                else:
+                    un.x += h * (f.x - kh * un.x)
+                    un.y += h * (f.y - kh * un.y)
+                un.z = ti.cast(0, real)
+            else:
+                un += h * f
+                un.z = ti.max(un.z, ti.cast(0, real))
+            u[j, i] = un
+
+    @ti.kernel
+    def overdamped_update(u: ti.template(), grad: ti.template(), status: ti.template(),
+                          k_h: ti.template(), f_max: ti.template(), detached: ti.template(),
+                          h: real, implicit: ti.template()):
+        """The second pass of one step, in parallel over nodes (the first is
+        ``film.kernels(real).bond_gradients``)."""
+        for j, i in u:
+            update_node(u, grad, status, k_h, f_max, detached, j, i, h, implicit)
+
+    @ti.kernel
+    def overdamped_steps_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(),
+                                status: ti.template(), k_h: ti.template(), f_max: ti.template(),
+                                detached: ti.template(), k_s: real, k_b: real, k_nu: real, l0: real,
+                                h: real, implicit: ti.template()):
+        """``n`` whole steps in one launch, on one thread: for small lattices, where
+        the launch costs more than the arithmetic.  Same per-node operations."""
+        ny, nx = u.shape[0], u.shape[1]
+        ti.loop_config(serialize=True)
+        for _ in range(n):
+            for j, i in ti.ndrange(ny, nx):
+                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, film.ALL_TERMS)
+            for j, i in ti.ndrange(ny, nx):
+                update_node(u, grad, status, k_h, f_max, detached, j, i, h, implicit)
+
+    return SimpleNamespace(overdamped_update=overdamped_update,
+                           overdamped_steps_serial=overdamped_steps_serial)
 
 
 def _check_scheme(scheme: str) -> None:

@@ -17,7 +17,7 @@ import numpy as np
 from . import backend, fields
 from .backend import ti
 from .film import ALL_TERMS, TERM_NAMES, kernels
-from .integrators import SCHEMES, check_time_step
+from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
 from .params import Params
 
@@ -100,6 +100,7 @@ class Simulation:
         self._real = backend.real_type(self.precision)
         self._np_real = np.float32 if self.precision == "f32" else np.float64
         self._k = kernels(self._real)
+        self._s = step_kernels(self._real)
 
         ny, nx = geometry.ny, geometry.nx
         self.nx, self.ny = nx, ny
@@ -173,17 +174,22 @@ class Simulation:
         self._alive()
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"n={n!r} is out of range: a non-negative integer")
-        k, p = self._k, self.params
+        k, s, p = self._k, self._s, self.params
         h = p.dtau / p.k_s
         implicit = self.scheme == "semi-implicit"
         self._detached[None] = 0
         done = 0
         while done < n:
             chunk = min(n - done, self.check_every - (self._steps - self._last_good_step))
-            for _ in range(chunk):
-                k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0, ALL_TERMS)
-                k.overdamped_update(self._u, self._grad, self._status, self._k_h, self._f_max,
-                                    self._detached, h, implicit)
+            if self.nodes <= SERIAL_NODES:
+                s.overdamped_steps_serial(chunk, self._u, self._ref, self._grad, self._status, self._k_h,
+                                          self._f_max, self._detached, p.k_s, p.k_b, p.k_nu, p.l0,
+                                          h, implicit)
+            else:
+                for _ in range(chunk):
+                    k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0, ALL_TERMS)
+                    s.overdamped_update(self._u, self._grad, self._status, self._k_h, self._f_max,
+                                        self._detached, h, implicit)
             done += chunk
             self._steps += chunk
             if self._steps - self._last_good_step >= self.check_every or done == n:
