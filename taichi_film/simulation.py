@@ -205,28 +205,35 @@ class Simulation:
                 f"the simulation diverged: {bad} displacement at step {self._steps} "
                 f"(tau = {self.tau:g}); the last check that passed was at step {self._last_good_step} "
                 f"(tau = {self._tau0 + self._last_good_step * self.params.dtau:g}). "
-                f"Reduce dtau (now {self.params.dtau:g}) or use scheme='semi-implicit'")
+                f"Reduce dtau (now {self.params.dtau:g})"
+                + (" or use scheme='semi-implicit'" if self.scheme == "explicit" else ""))
         self._last_good_step = self._steps
 
     def run(self, until_tau: float, callback: Callable[["Simulation"], object] | None = None,
             every: float | None = None) -> int:
         """Step until tau >= ``until_tau``; return the number of nodes detached.
 
-        ``callback(sim)`` is called after every ``every`` units of tau (default: at each
-        divergence check) and once at the end; if it returns ``False`` the run stops.
+        ``callback(sim)`` is called at the first step at or past every multiple of
+        ``every`` (in tau, counted from the current tau; default: every
+        ``check_every`` steps) and at the end; if it returns ``False`` the run stops.
         """
         self._alive()
         until_tau = float(until_tau)
         if not math.isfinite(until_tau):
             raise ValueError(f"until_tau={until_tau!r} must be finite")
         dtau = self.params.dtau
-        chunk = self.check_every if every is None else max(1, int(round(float(every) / dtau)))
-        if every is not None and not float(every) > 0:
+        if every is None:
+            every = self.check_every * dtau
+        elif not float(every) > 0:
             raise ValueError(f"every={every!r} is out of range: every > 0")
-        detached = 0
-        while self.tau < until_tau - 1e-9 * dtau:
-            remaining = int(math.ceil((until_tau - self.tau) / dtau - 1e-9))
-            detached += self.step(min(chunk, remaining))
+        start, slack = self.tau, 1e-9 * dtau
+        detached, k = 0, 0
+        while self.tau < until_tau - slack:
+            k += 1
+            target = min(start + k * float(every), until_tau)
+            if target <= self.tau + slack:
+                continue
+            detached += self.step(int(math.ceil((target - self.tau) / dtau - 1e-9)))
             if callback is not None and callback(self) is False:
                 break
         return detached

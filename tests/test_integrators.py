@@ -1,0 +1,61 @@
+"""The stability estimate of the step against the Hessian's spectrum."""
+import numpy as np
+import pytest
+
+import taichi_film as tf
+from taichi_film.integrators import max_rate, stable_dtau
+
+
+def hessian(sim, h=1e-6):
+    """Dense Hessian of the energy at the current state, by central differences of forces."""
+    u0 = sim.displacements().ravel()
+    H = np.zeros((u0.size, u0.size))
+    for a in range(u0.size):
+        for sign in (1, -1):
+            u = u0.copy()
+            u[a] += sign * h
+            sim.set_displacements(u.reshape(-1, 3))
+            H[:, a] -= sign * sim.forces().ravel() / (2 * h)
+    sim.set_displacements(u0.reshape(-1, 3))
+    return 0.5 * (H + H.T)
+
+
+@pytest.mark.parametrize("k_b, k_nu", [(0.05, 0.0), (0.05, 2 / 9), (0.2, 0.1), (1.0, 0.0), (0.05, -0.1), (0.05, 1.0)])
+def test_rate_estimate_bounds_the_flat_film_spectrum_tightly(make_sim, k_b, k_nu):
+    params = tf.Params(k_b=k_b, k_nu=k_nu, k_h=0.0)
+    params = params.replace(dtau=0.5 * stable_dtau(params))
+    sim = make_sim(params, tf.PeriodicBox(8, 8, attached=False))
+    lam = np.linalg.eigvalsh(hessian(sim)).max()
+    estimate = max_rate(params)
+    assert estimate >= lam * (1 - 1e-6)
+    assert estimate <= lam * 1.07
+
+
+def test_explicit_rate_adds_the_substrate_spring(make_sim):
+    """Attached nodes hold z = 0: in-plane, the explicit step sees the film's rate plus k_h."""
+    params = tf.Params(k_h=1.0, dtau=0.1)
+    sim = make_sim(params, tf.PeriodicBox(8, 8))
+    H = hessian(sim).reshape(sim.nodes, 3, sim.nodes, 3)[:, :2, :, :2].reshape(2 * sim.nodes, -1)
+    lam = np.linalg.eigvalsh(H).max()
+    assert max_rate(params, "explicit") == pytest.approx(lam, rel=1e-6)
+    assert max_rate(params, "semi-implicit") == pytest.approx(lam - 1.0, rel=1e-6)
+
+
+def test_the_papers_step_needs_the_implicit_spring_for_k_h_equal_k_s():
+    paper = tf.Params(k_h=1.0, dtau=0.3)
+    assert stable_dtau(paper, "explicit") == pytest.approx(2 / 7.4)  # 0.270 < 0.3
+    assert stable_dtau(paper, "semi-implicit") == pytest.approx(2 / 6.4)
+    assert stable_dtau(paper.replace(k_h=0.01), "explicit") > 0.3
+    with pytest.raises(ValueError, match=r"dtau=0.3 is out of range.*explicit.*semi-implicit"):
+        tf.Simulation(paper, tf.PeriodicBox(8, 8), scheme="explicit")
+
+
+def test_semi_implicit_step_is_stable_at_the_papers_step_for_k_h_equal_k_s(make_sim, rng):
+    """The semi-implicit step at dtau = 0.3 and k_h = k_s relaxes a noisy attached film."""
+    sim = make_sim(tf.Params(k_h=1.0, eps=0.0, dtau=0.3), tf.PeriodicBox(16, 16))
+    u = np.zeros((sim.nodes, 3))
+    u[:, :2] = rng.normal(0, 0.01, (sim.nodes, 2))
+    sim.set_displacements(u)
+    e0 = sim.energy()
+    sim.step(200)
+    assert sim.energy() < 1e-10 * e0

@@ -1,0 +1,139 @@
+"""Every bad input raises ValueError naming the parameter, its value and what is allowed,
+before anything is allocated or compiled."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import taichi_film as tf
+
+
+@pytest.mark.parametrize("field, value, allowed", [
+    ("k_s", 0.0, "k_s > 0"), ("k_s", -1.0, "k_s > 0"),
+    ("l0", 0.0, "l0 > 0"),
+    ("k_b", -0.01, "k_b >= 0"), ("k_h", -1.0, "k_h >= 0"), ("f_max", -0.1, "f_max >= 0"),
+    ("eps", -0.01, "0 <= eps < 1"), ("eps", 1.0, "0 <= eps < 1"),
+    ("dtau", 0.0, "dtau > 0"),
+    ("k_nu", -0.3, "k_nu > -2/9"),
+    ("k_b", math.nan, "real number"), ("eps", "0.05", "real number"), ("k_h", math.inf, "finite"),
+])
+def test_params_out_of_range(field, value, allowed):
+    with pytest.raises(ValueError) as err:
+        tf.Params(**{field: value})
+    message = str(err.value)
+    assert message.startswith(f"{field}={value!r}") and allowed in message
+
+
+def test_infinite_f_max_is_allowed():
+    assert tf.Params(f_max=math.inf).f_max == math.inf
+
+
+def test_params_constructors_and_derived_quantities():
+    p = tf.Params.from_poisson_ratio(0.0, k_b=0.05)
+    assert p.k_nu == pytest.approx(2 / 9)
+    assert p.poisson_ratio == pytest.approx(0.0, abs=1e-12)
+    for nu, k_nu in [(1 / 3, 0.0), (0.255, 0.0416), (0.075, 0.1602)]:
+        assert tf.Params.from_poisson_ratio(nu).k_nu == pytest.approx(k_nu, abs=1e-4)
+    d = tf.Params.from_dimensionless(k_b=0.05, f_max=0.03, k_h=0.01, eps=0.065, k_s=2.0, l0=3.0)
+    assert (d.k_b, d.f_max, d.k_h) == pytest.approx((0.05 * 9 * 2, 0.03 * 2 * 3, 0.02))
+    q = tf.Params(k_b=0.05, f_max=0.03, k_h=0.01, eps=0.09)
+    assert q.euler_strain(24) == pytest.approx(0.003427, rel=1e-3)
+    assert q.relaxation_length == pytest.approx(10.0)
+    assert q.blister_size == pytest.approx(math.sqrt(0.09) * 0.05 / 0.03)
+    assert q.max_torque == pytest.approx(0.03 * math.sqrt(3) / 2)
+    assert q.replace(eps=0.07).eps == 0.07
+    with pytest.raises(ValueError, match="nu=1.5 is out of range"):
+        tf.Params.from_poisson_ratio(1.5)
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: tf.PeriodicBox(10, 7), "ny=7 is out of range: must be even"),
+    (lambda: tf.PeriodicBox(2, 8), "nx=2 is out of range"),
+    (lambda: tf.PeriodicBox(8.0, 8), "nx=8.0 is out of range"),
+    (lambda: tf.Stripe(length=20, rows=30, ny=28), "rows=30 is out of range"),
+    (lambda: tf.Stripe(length=20, rows=27, ny=28), "rows=27 is out of range"),
+    (lambda: tf.Stripe(length=20, rows=24, ny=27), "ny=27 is out of range: must be even"),
+])
+def test_geometry_out_of_range(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_stripe_layout():
+    s = tf.Stripe(length=10, rows=5)
+    assert s.ny % 2 == 0 and s.ny >= 5 + 4
+    status = s.initial_status().reshape(s.ny, s.nx)
+    assert np.all(status[s.first_row:s.first_row + 5] == tf.lattice.DETACHED)
+    assert np.count_nonzero(status == tf.lattice.DETACHED) == 50
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(scheme="rk4"), "scheme='rk4' is not known"),
+    (dict(precision="f16"), "precision='f16' is not supported"),
+    (dict(check_every=0), "check_every=0 is out of range"),
+    (dict(box_strain=np.eye(3)), "box_strain"),
+])
+def test_simulation_options_out_of_range(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        tf.Simulation(tf.Params(), tf.PeriodicBox(8, 8), **kwargs)
+
+
+def test_dtau_beyond_the_stability_estimate():
+    with pytest.raises(ValueError, match=r"dtau=0.3 is out of range: the semi-implicit step is stable only for dtau < 0.23"):
+        tf.Simulation(tf.Params.from_poisson_ratio(0.0), tf.Stripe(length=8, rows=4))
+
+
+def test_box_strain_needs_a_film_without_substrate_springs():
+    with pytest.raises(ValueError, match="box_strain is only allowed"):
+        tf.Simulation(tf.Params(), tf.PeriodicBox(8, 8), box_strain=np.eye(2) * 0.01)
+
+
+def test_bad_state_arrays(make_sim):
+    sim = make_sim(tf.Params(), tf.PeriodicBox(8, 8))
+    with pytest.raises(ValueError, match=r"shape \(3, 3\) do not fit: expected \(64, 3\)"):
+        sim.set_displacements(np.zeros((3, 3)))
+    bad = np.zeros((64, 3))
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match="must be finite"):
+        sim.set_displacements(bad)
+    with pytest.raises(ValueError, match="f_max=-1 is out of range"):
+        sim.set_f_max(-1)
+    with pytest.raises(ValueError, match="k_h=-0.5 is out of range"):
+        sim.set_k_h(-0.5)
+    with pytest.raises(ValueError, match="terms='twist' is not a term"):
+        sim.energy("twist")
+    with pytest.raises(ValueError, match="n=-1 is out of range"):
+        sim.step(-1)
+
+
+def test_closed_simulation_refuses_to_run(make_sim):
+    sim = make_sim(tf.Params(), tf.PeriodicBox(8, 8))
+    sim.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        sim.step(1)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(arch="tpu"), "arch='tpu' is not a known backend"),
+    (dict(precision="f128"), "precision='f128' is not supported"),
+    (dict(threads=0), "threads=0 is not allowed"),
+])
+def test_init_rejects_unknown_settings(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        tf.init(**kwargs)
+
+
+def test_unavailable_backend_is_an_error_not_a_fallback():
+    """On a machine without an NVIDIA driver, arch='cuda' must fail (in a fresh process:
+    a failed ti.init would reset this session's fields)."""
+    code = ("import taichi_film as tf\n"
+            "try:\n    tf.init(arch='cuda')\nexcept RuntimeError as e:\n    print('ERROR', e)\n"
+            "else:\n    import taichi as ti\n    print('OK', ti.lang.impl.current_cfg().arch)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    line = out.stdout.strip().splitlines()[-1]
+    if line.startswith("OK"):
+        assert "cuda" in line  # a GPU machine: it really runs on CUDA
+    else:
+        assert line.startswith("ERROR arch='cuda': this Taichi backend is not available")
