@@ -63,10 +63,10 @@ def kernels(real) -> SimpleNamespace:
 
     @ti.func
     def bond_units(u: ti.template(), ref: ti.template(), j, i):
-        """Bonds of node (j, i) as rows of a 6x4 matrix: unit vector a_k, length L_k."""
+        """Bonds of node (j, i) as rows of a 6x5 matrix: unit vector a_k, length L_k, 1/L_k."""
         ny, nx = u.shape[0], u.shape[1]
         uc = u[j, i]
-        A = ti.Matrix.zero(real, 6, 4)
+        A = ti.Matrix.zero(real, 6, 5)
         for k in ti.static(range(6)):
             jj, ii = neighbour(j, i, k, ny, nx)
             b = ref[k] + u[jj, ii] - uc
@@ -75,6 +75,7 @@ def kernels(real) -> SimpleNamespace:
             for d in ti.static(range(3)):
                 A[k, d] = b[d] * inv
             A[k, 3] = length
+            A[k, 4] = inv
         return A
 
     @ti.func
@@ -87,6 +88,7 @@ def kernels(real) -> SimpleNamespace:
         half = ti.cast(0.5, real)
         a = [row(A, k) for k in ti.static(range(6))]
         L = [A[k, 3] for k in ti.static(range(6))]
+        inv = [A[k, 4] for k in ti.static(range(6))]
         G = ti.Matrix.zero(real, 6, 3)
         g = [vec3(0) for _ in ti.static(range(6))]
         if ti.static(terms & STRETCH):
@@ -95,15 +97,15 @@ def kernels(real) -> SimpleNamespace:
         if ti.static(terms & BEND):
             for k in ti.static(range(3)):
                 c = a[k].dot(a[k + 3])
-                g[k] += k_b * (a[k + 3] - c * a[k]) / L[k]
-                g[k + 3] += k_b * (a[k] - c * a[k + 3]) / L[k + 3]
+                g[k] += k_b * inv[k] * (a[k + 3] - c * a[k])
+                g[k + 3] += k_b * inv[k + 3] * (a[k] - c * a[k + 3])
         if ti.static(terms & POISSON):
             # c[k] = cos(a_k, a_{k+1}); bond k belongs to the pairs (k, k+1) and (k-1, k)
             c = [a[k].dot(a[(k + 1) % 6]) for k in ti.static(range(6))]
             for k in ti.static(range(6)):
                 kp, km = ti.static((k + 1) % 6, (k + 5) % 6)
-                g[k] += k_nu * ((c[k] - half) * (a[kp] - c[k] * a[k])
-                                + (c[km] - half) * (a[km] - c[km] * a[k])) / L[k]
+                g[k] += k_nu * inv[k] * ((c[k] - half) * (a[kp] - c[k] * a[k])
+                                         + (c[km] - half) * (a[km] - c[km] * a[k]))
         for k in ti.static(range(6)):
             for d in ti.static(range(3)):
                 G[k, d] = g[k][d]

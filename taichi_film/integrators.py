@@ -98,14 +98,14 @@ def step_kernels(real) -> SimpleNamespace:
     def overdamped_steps_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(),
                                 status: ti.template(), k_h: ti.template(), f_max: ti.template(),
                                 detached: ti.template(), k_s: real, k_b: real, k_nu: real, l0: real,
-                                h: real, implicit: ti.template()):
+                                h: real, implicit: ti.template(), terms: ti.template()):
         """``n`` whole steps in one launch, on one thread: for small lattices, where
         the launch costs more than the arithmetic.  Same per-node operations."""
         ny, nx = u.shape[0], u.shape[1]
         ti.loop_config(serialize=True)
         for _ in range(n):
             for j, i in ti.ndrange(ny, nx):
-                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, film.ALL_TERMS)
+                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
             for j, i in ti.ndrange(ny, nx):
                 update_node(u, grad, status, k_h, f_max, detached, j, i, h, implicit)
 

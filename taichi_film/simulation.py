@@ -16,7 +16,7 @@ import numpy as np
 
 from . import backend, fields
 from .backend import ti
-from .film import ALL_TERMS, TERM_NAMES, kernels
+from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, kernels
 from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
 from .params import Params
@@ -101,6 +101,8 @@ class Simulation:
         self._np_real = np.float32 if self.precision == "f32" else np.float64
         self._k = kernels(self._real)
         self._s = step_kernels(self._real)
+        # terms whose constant is zero are left out of the step at compile time
+        self._step_terms = ALL_TERMS & ~(POISSON if params.k_nu == 0 else 0) & ~(BEND if params.k_b == 0 else 0)
 
         ny, nx = geometry.ny, geometry.nx
         self.nx, self.ny = nx, ny
@@ -184,10 +186,11 @@ class Simulation:
             if self.nodes <= SERIAL_NODES:
                 s.overdamped_steps_serial(chunk, self._u, self._ref, self._grad, self._status, self._k_h,
                                           self._f_max, self._detached, p.k_s, p.k_b, p.k_nu, p.l0,
-                                          h, implicit)
+                                          h, implicit, self._step_terms)
             else:
                 for _ in range(chunk):
-                    k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0, ALL_TERMS)
+                    k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0,
+                                     self._step_terms)
                     s.overdamped_update(self._u, self._grad, self._status, self._k_h, self._f_max,
                                         self._detached, h, implicit)
             done += chunk
