@@ -1,0 +1,94 @@
+"""Measures of a delamination state: connected regions on the periodic triangular lattice.
+
+Two nodes are connected when they are lattice neighbours (six per node, periodic in
+both directions), so clusters that wrap around the box are counted once.  The
+components are found with ``scipy.sparse.csgraph.connected_components`` on the
+lattice graph restricted to the selected nodes.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .lattice import neighbour_table
+
+__all__ = ["label_regions", "region_sizes", "StateMetrics", "state_metrics"]
+
+
+@functools.lru_cache(maxsize=8)
+def _bonds(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each lattice bond once: the E, NE and NW neighbour of every node."""
+    table = neighbour_table(nx, ny)
+    src = np.repeat(np.arange(nx * ny), 3)
+    dst = table[:, :3].ravel()
+    return src, dst
+
+
+def label_regions(mask: np.ndarray, nx: int, ny: int) -> tuple[int, np.ndarray]:
+    """Connected regions of the nodes where ``mask`` (shape (ny*nx,)) is true.
+
+    Returns (count, labels) with labels[i] in 0..count-1 on the mask and -1 elsewhere.
+    """
+    mask = np.asarray(mask, dtype=bool).ravel()
+    if mask.size != nx * ny:
+        raise ValueError(f"mask of {mask.size} nodes does not fit a {nx} x {ny} lattice")
+    labels = np.full(mask.size, -1, dtype=np.int64)
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return 0, labels
+    src, dst = _bonds(nx, ny)
+    keep = mask[src] & mask[dst]
+    position = np.full(mask.size, -1, dtype=np.int64)
+    position[idx] = np.arange(idx.size)
+    graph = coo_matrix((np.ones(int(keep.sum()), dtype=np.int8), (position[src[keep]], position[dst[keep]])),
+                       shape=(idx.size, idx.size))
+    count, sub = connected_components(graph, directed=False)
+    labels[idx] = sub
+    return int(count), labels
+
+
+def region_sizes(mask: np.ndarray, nx: int, ny: int) -> np.ndarray:
+    """Sizes (in nodes) of the connected regions of ``mask``, largest first."""
+    count, labels = label_regions(mask, nx, ny)
+    if count == 0:
+        return np.zeros(0, dtype=np.int64)
+    return np.sort(np.bincount(labels[labels >= 0], minlength=count))[::-1]
+
+
+@dataclass(frozen=True)
+class StateMetrics:
+    """What ``metrics.csv`` records of a delamination state."""
+
+    tau: float
+    delaminated_fraction: float
+    energy: float
+    detached_clusters: int
+    largest_cluster_fraction: float
+    attached_islands: int
+    max_height: float
+
+    def as_row(self) -> dict:
+        return asdict(self)
+
+
+def state_metrics(tau: float, energy: float, detached: np.ndarray, heights: np.ndarray,
+                  nx: int, ny: int, movable: int | None = None) -> StateMetrics:
+    """Metrics of a state: detached clusters, the largest one (as a fraction of the
+    nodes), and attached islands (connected attached regions, periodic)."""
+    detached = np.asarray(detached, dtype=bool).ravel()
+    movable = movable or detached.size
+    sizes = region_sizes(detached, nx, ny)
+    islands, _ = label_regions(~detached, nx, ny)
+    return StateMetrics(
+        tau=float(tau),
+        delaminated_fraction=float(detached.sum()) / movable,
+        energy=float(energy),
+        detached_clusters=int(sizes.size),
+        largest_cluster_fraction=float(sizes[0]) / movable if sizes.size else 0.0,
+        attached_islands=int(islands),
+        max_height=float(np.max(heights)) if np.size(heights) else 0.0,
+    )

@@ -1,0 +1,152 @@
+"""The delamination protocol of the paper's Sec. III, and an event scheduler for runs.
+
+1. **Seed.** A small rectangle of detached nodes, rotated against the mesh "to
+   minimize spurious effects" (the paper gives neither size nor angle; the defaults,
+   24 x 8 l0 at 0.35 rad in the middle of the box, are those of an independent
+   prototype).  It is lifted out of the plane by a smooth bump,
+   ``z = height * cos^2(pi s/length) cos^2(pi r/width)`` in the rectangle's frame,
+   plus ``noise * U(0, 1) * bump`` from a seeded generator, so that the flat
+   (unstable) equilibrium is left and symmetry is broken reproducibly.
+2. **Stage 1.** f_max = infinity: the seed buckles but nothing detaches.  It ends
+   when the largest height change over ``check_steps`` steps falls below
+   ``tolerance`` (default 1e-5 l0 over 500 steps), or after ``max_steps``.
+3. **Stage 2.** f_max is set to the parameters' value, tau is reset to 0, and the
+   film evolves to the end time.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Iterable
+
+import numpy as np
+
+__all__ = ["Seed", "Stage1", "seed_film", "relax_seed", "start_stage2", "run_schedule"]
+
+
+def _positive(name, value, allow_zero=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or value < 0 or (value == 0 and not allow_zero):
+        raise ValueError(f"{name}={value!r} is out of range: {name} {'>=' if allow_zero else '>'} 0")
+
+
+@dataclass(frozen=True)
+class Seed:
+    """The detached rectangle that starts delamination (lengths in l0, angle in rad)."""
+
+    #: along the rectangle's long axis
+    length: float = 24.0
+    #: across it
+    width: float = 8.0
+    #: rotation against the lattice's x axis (a lattice direction)
+    angle: float = 0.35
+    #: centre as fractions of the box (x, y)
+    centre: tuple = (0.5, 0.5)
+    #: amplitude of the initial bump
+    height: float = 0.5
+    #: amplitude of the random perturbation added to the bump
+    noise: float = 0.05
+
+    def __post_init__(self):
+        _positive("seed length", self.length)
+        _positive("seed width", self.width)
+        _positive("seed height", self.height)
+        _positive("seed noise", self.noise, allow_zero=True)
+        if not isinstance(self.angle, (int, float)) or not math.isfinite(self.angle):
+            raise ValueError(f"seed angle={self.angle!r} must be a finite number (radians)")
+        if len(self.centre) != 2 or not all(0 <= c <= 1 for c in self.centre):
+            raise ValueError(f"seed centre={self.centre!r} is out of range: two fractions of the box in [0, 1]")
+
+    def local_coordinates(self, anchors: np.ndarray, box) -> tuple[np.ndarray, np.ndarray]:
+        """Coordinates (s, r) of the anchors along and across the rectangle, from its
+        centre, with the periodic minimum image."""
+        box = np.asarray(box, dtype=float)
+        d = anchors - np.asarray(self.centre) * box
+        d -= box * np.round(d / box)
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        return d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c
+
+    def mask(self, anchors: np.ndarray, box) -> np.ndarray:
+        along, across = self.local_coordinates(anchors, box)
+        return (np.abs(along) <= self.length / 2) & (np.abs(across) <= self.width / 2)
+
+    def heights(self, anchors: np.ndarray, box, rng: np.random.Generator) -> np.ndarray:
+        along, across = self.local_coordinates(anchors, box)
+        inside = self.mask(anchors, box)
+        bump = np.where(inside, np.cos(np.pi * along / self.length) ** 2 * np.cos(np.pi * across / self.width) ** 2, 0.0)
+        noise = rng.random(anchors.shape[0])
+        return bump * (self.height + self.noise * noise)
+
+
+@dataclass(frozen=True)
+class Stage1:
+    """When stage 1 (f_max = infinity) counts as stationary."""
+
+    check_steps: int = 500
+    tolerance: float = 1e-5
+    max_steps: int = 200_000
+
+    def __post_init__(self):
+        for name in ("check_steps", "max_steps"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}={value!r} is out of range: a positive integer")
+        _positive("tolerance", self.tolerance)
+
+
+def seed_film(sim, seed: Seed, rng: np.random.Generator) -> np.ndarray:
+    """Detach the seed and lift it; returns its mask."""
+    mask = seed.mask(sim.anchors(), sim.box)
+    if not mask.any():
+        raise ValueError(f"the seed {seed} covers no node of the {sim.nx} x {sim.ny} lattice")
+    if mask.all():
+        raise ValueError(f"the seed {seed} covers the whole {sim.nx} x {sim.ny} lattice")
+    sim.detach(mask)
+    u = sim.displacements()
+    u[:, 2] = np.where(mask, seed.heights(sim.anchors(), sim.box, rng), u[:, 2])
+    sim.set_displacements(u)
+    return mask
+
+
+def relax_seed(sim, stage1: Stage1 = Stage1()) -> tuple[int, bool]:
+    """Stage 1: evolve with f_max = infinity until stationary.  Returns (steps, settled)."""
+    sim.set_f_max(math.inf)
+    previous = sim.heights()
+    steps = 0
+    while steps < stage1.max_steps:
+        n = min(stage1.check_steps, stage1.max_steps - steps)
+        sim.step(n)
+        steps += n
+        now = sim.heights()
+        if np.abs(now - previous).max() < stage1.tolerance:
+            return steps, True
+        previous = now
+    return steps, False
+
+
+def start_stage2(sim, f_max: float) -> None:
+    """Set the detachment threshold and reset tau to 0."""
+    sim.set_f_max(f_max)
+    sim.reset_time()
+
+
+def run_schedule(sim, until_tau: float, events: Iterable[tuple[Iterable[float], Callable]],
+                 on_step: Callable | None = None) -> None:
+    """Advance to ``until_tau`` and fire ``handler(sim)`` at the first step at or past
+    each of its times (``events`` pairs an iterable of taus with a handler).
+    ``on_step(sim)`` is called after every batch of steps (e.g. a progress bar)."""
+    dtau = sim.params.dtau
+    due: dict[int, list[Callable]] = {}
+    for times, handler in events:
+        for t in times:
+            if t <= until_tau + 1e-9:
+                step = max(int(math.ceil(t / dtau - 1e-9)), 0)
+                due.setdefault(step, []).append(handler)
+    last = int(math.ceil(until_tau / dtau - 1e-9))
+    for step in sorted(set(due) | {last}):
+        while sim.steps < step:
+            sim.step(min(step - sim.steps, 2000))
+            if on_step is not None:
+                on_step(sim)
+        for handler in due.get(step, ()):
+            handler(sim)

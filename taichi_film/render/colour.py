@@ -1,0 +1,117 @@
+"""Height maps of the film as RGB images of the rectangular periodic box.
+
+Heights live on the nodes of the triangular lattice; every pixel takes the linear
+interpolation over the lattice triangle that contains it, so there are no gaps or
+stripes between the offset rows.  Between rows j and j+1 the coordinate
+``xi = x/a - s_j - t (s_{j+1} - s_j)`` (``s_j = (j % 2)/2`` the row's offset, ``t``
+the fraction of the way up) maps the strip to a row of unit squares with the
+nodes at their corners; even strips split the squares along the anti-diagonal,
+odd strips along the diagonal, which are exactly the lattice's triangles.
+
+Colours: a perceptually uniform colour map of height in l0 over a fixed range;
+attached nodes are drawn white, as in the paper (a pixel is white where the
+interpolated attachment indicator is at least one half); optional hill-shading.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["LatticeRaster", "colourise", "WHITE"]
+
+WHITE = np.array([255, 255, 255], dtype=np.uint8)
+SQRT3_2 = math.sqrt(3.0) / 2.0
+
+
+class LatticeRaster:
+    """Precomputed pixel -> (three nodes, three weights) of an nx x ny periodic lattice.
+
+    The image is ``width = nx * pixels_per_node`` pixels wide and as tall as the box's
+    aspect ratio gives, both rounded to even numbers (H.264 needs even sizes).  Row 0
+    of the image is the top of the box (y = Ly).
+    """
+
+    def __init__(self, nx: int, ny: int, pixels_per_node: float = 2.0):
+        if not pixels_per_node >= 2:
+            raise ValueError(f"pixels_per_node={pixels_per_node!r} is out of range: at least 2")
+        self.nx, self.ny = nx, ny
+        width = int(round(nx * pixels_per_node))
+        height = int(round(ny * SQRT3_2 * pixels_per_node))
+        self.width, self.height = width + width % 2, height + height % 2
+        # pixel centres in lattice units (a = 1): x in [0, nx), v = y / row spacing in [0, ny)
+        x = (np.arange(self.width) + 0.5) * nx / self.width
+        v = (np.arange(self.height)[::-1] + 0.5) * ny / self.height
+        X, V = np.meshgrid(x, v)
+        j = np.floor(V).astype(np.int64)
+        t = V - j
+        s0 = 0.5 * (j % 2)
+        s1 = 0.5 * ((j + 1) % 2)
+        xi = X - s0 - t * (s1 - s0)
+        i = np.floor(xi).astype(np.int64)
+        f = xi - i
+        j0, j1 = j % ny, (j + 1) % ny
+        i0, i1 = i % nx, (i + 1) % nx
+        n00, n10, n01, n11 = j0 * nx + i0, j0 * nx + i1, j1 * nx + i0, j1 * nx + i1
+        even = (j % 2) == 0
+        lower = np.where(even, f + t <= 1.0, f >= t)
+        # even strips: triangles (00, 10, 01) and (10, 11, 01); odd: (00, 10, 11) and (00, 11, 01)
+        nodes = np.empty((3,) + X.shape, dtype=np.int64)
+        weights = np.empty((3,) + X.shape)
+        for mask, (a, b, c), (wa, wb, wc) in [
+            (even & lower, (n00, n10, n01), (1 - f - t, f, t)),
+            (even & ~lower, (n10, n11, n01), (1 - t, f + t - 1, 1 - f)),
+            (~even & lower, (n00, n10, n11), (1 - f, f - t, t)),
+            (~even & ~lower, (n00, n11, n01), (1 - t, f, t - f)),
+        ]:
+            for k, (node, w) in enumerate([(a, wa), (b, wb), (c, wc)]):
+                nodes[k][mask] = node[mask]
+                weights[k][mask] = w[mask]
+        self.nodes = nodes.reshape(3, -1)
+        self.weights = weights.reshape(3, -1)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.height, self.width
+
+    def interpolate(self, values: np.ndarray) -> np.ndarray:
+        """Node values (ny*nx,) to a (height, width) image, linear over the triangles."""
+        values = np.asarray(values, dtype=np.float64).ravel()
+        if values.size != self.nx * self.ny:
+            raise ValueError(f"{values.size} values do not fit a {self.nx} x {self.ny} lattice")
+        image = (self.weights * values[self.nodes]).sum(axis=0)
+        return image.reshape(self.shape)
+
+
+def _lut(cmap) -> np.ndarray:
+    import matplotlib
+
+    cmap = matplotlib.colormaps[cmap] if isinstance(cmap, str) else cmap
+    return cmap(np.linspace(0.0, 1.0, 256), bytes=True)[:, :3]
+
+
+def colourise(raster: LatticeRaster, heights: np.ndarray, attached: np.ndarray | None,
+              z_range: tuple[float, float], cmap="viridis", shade: float = 0.0) -> np.ndarray:
+    """RGB image (height, width, 3) uint8 of node heights, white where attached.
+
+    ``z_range`` fixes the colour scale (heights in l0; outside it the end colours);
+    ``shade`` in [0, 1] mixes in a hill-shading from the north-west.
+    """
+    lo, hi = map(float, z_range)
+    if not hi > lo:
+        raise ValueError(f"z_range={z_range!r} is out of range: needs low < high")
+    if not 0.0 <= shade <= 1.0:
+        raise ValueError(f"shade={shade!r} is out of range: 0 <= shade <= 1")
+    z = raster.interpolate(heights)
+    index = np.clip((z - lo) / (hi - lo) * 255.0, 0, 255).astype(np.uint8)
+    rgb = _lut(cmap)[index]
+    if shade > 0:
+        gy, gx = np.gradient(z * raster.width / raster.nx)  # per lattice unit
+        normal_z = 1.0 / np.sqrt(1.0 + gx ** 2 + gy ** 2)
+        light = (-gx * -1.0 + gy * 1.0 + 1.0) / math.sqrt(3.0) * normal_z  # light from the NW, above
+        factor = (1.0 - shade) + shade * np.clip(light, 0.0, 1.0) * 1.25
+        rgb = np.clip(rgb * factor[..., None], 0, 255).astype(np.uint8)
+    if attached is not None:
+        white = raster.interpolate(np.asarray(attached, dtype=np.float64)) >= 0.5
+        rgb[white] = WHITE
+    return rgb

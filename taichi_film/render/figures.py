@@ -1,0 +1,101 @@
+"""Stills with a colour bar and the tau label, the four-panel figure, the metrics plot.
+
+Everything draws with matplotlib's Agg backend on figures of its own (no pyplot
+state), from NumPy images made by :mod:`taichi_film.render.colour`.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+
+__all__ = ["StillRenderer", "panel_figure", "metrics_figure"]
+
+
+def _even(rgb: np.ndarray) -> np.ndarray:
+    h, w = rgb.shape[:2]
+    return rgb[: h - h % 2, : w - w % 2]
+
+
+class StillRenderer:
+    """A persistent figure: the height map, a colour bar of height (l0) and a tau label.
+
+    ``render(rgb, tau)`` returns the whole still as an RGB array of even size;
+    updating one figure with ``set_data`` is ~4x faster than drawing a new one.
+    """
+
+    def __init__(self, image_shape: tuple[int, int], z_range, cmap="viridis", title: str = "",
+                 dpi: int = 100):
+        h, w = image_shape
+        self.fig = Figure(figsize=((w + 190) / dpi, (h + 70) / dpi), dpi=dpi)
+        FigureCanvasAgg(self.fig)
+        ax = self.fig.add_axes([40 / (w + 190), 30 / (h + 70), w / (w + 190), h / (h + 70)])
+        ax.set_xticks([])
+        ax.set_yticks([])
+        self._image = ax.imshow(np.zeros((h, w, 3), np.uint8), interpolation="nearest")
+        cax = self.fig.add_axes([(w + 60) / (w + 190), 30 / (h + 70), 18 / (w + 190), h / (h + 70)])
+        self.fig.colorbar(ScalarMappable(Normalize(*z_range), cmap), cax=cax, label="height (l$_0$)")
+        self._label = self.fig.text(40 / (w + 190), (h + 40) / (h + 70), "", fontsize=12)
+        self.title = title
+
+    def render(self, rgb: np.ndarray, tau: float) -> np.ndarray:
+        self._image.set_data(rgb)
+        self._label.set_text(f"{self.title}   $\\tau$ = {tau:,.0f}".strip())
+        self.fig.canvas.draw()
+        return _even(np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy())
+
+
+def panel_figure(images: Sequence[np.ndarray], taus: Sequence[float], z_range, cmap, path: Path,
+                 title: str = "") -> None:
+    """The paper's figure layout: four height maps (a)-(d) at the snapshot times, in a
+    2 x 2 grid with one colour bar."""
+    n = len(images)
+    cols = 2 if n > 1 else 1
+    rows = -(-n // cols)
+    h, w = images[0].shape[:2]
+    scale = 4.0 / w
+    fig = Figure(figsize=(cols * w * scale + 1.3, rows * h * scale + 0.6), dpi=110)
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(rows, cols, left=0.02, right=0.86, bottom=0.02, top=0.92 if title else 0.97,
+                            wspace=0.04, hspace=0.12)
+    for k, (rgb, tau) in enumerate(zip(images, taus)):
+        ax = fig.add_subplot(grid[k // cols, k % cols])
+        ax.imshow(rgb, interpolation="nearest")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"({chr(97 + k)})  $\\tau$ = {tau:,.0f}", fontsize=10, loc="left")
+    cax = fig.add_axes([0.89, 0.1, 0.025, 0.75])
+    fig.colorbar(ScalarMappable(Normalize(*z_range), cmap), cax=cax, label="height (l$_0$)")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.savefig(path)
+
+
+def metrics_figure(rows: Sequence[dict], path: Path, title: str = "") -> None:
+    """Delaminated fraction, clusters and islands, and energy against tau."""
+    tau = np.array([r["tau"] for r in rows])
+    fig = Figure(figsize=(7, 6.5), dpi=100)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(3, 1, sharex=True)
+    axes[0].plot(tau, [r["delaminated_fraction"] for r in rows], label="delaminated fraction")
+    axes[0].plot(tau, [r["largest_cluster_fraction"] for r in rows], "--", label="largest detached cluster")
+    axes[0].set_ylabel("fraction of nodes")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(tau, [r["detached_clusters"] for r in rows], label="detached clusters")
+    axes[1].plot(tau, [r["attached_islands"] for r in rows], label="attached islands")
+    axes[1].set_ylabel("count")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(tau, [r["energy"] for r in rows])
+    axes[2].set_ylabel("energy H")
+    axes[2].set_xlabel(r"$\tau$")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)

@@ -1,0 +1,99 @@
+"""The delamination protocol, the event schedule, and the region measures."""
+import math
+
+import numpy as np
+import pytest
+
+import taichi_film as tf
+from taichi_film.analysis import label_regions, region_sizes, state_metrics
+from taichi_film.lattice import reference_positions
+from taichi_film.protocol import Seed, Stage1, relax_seed, run_schedule, seed_film, start_stage2
+
+
+def test_seed_is_a_rotated_rectangle_of_the_requested_area():
+    nx = ny = 60
+    xy = reference_positions(nx, ny, 1.0)
+    box = (nx, ny * math.sqrt(3) / 2)
+    seed = Seed(length=20, width=8, angle=0.35)
+    mask = seed.mask(xy, box)
+    node_area = math.sqrt(3) / 2
+    assert mask.sum() * node_area == pytest.approx(20 * 8, rel=0.08)
+    # rotated: the long principal axis of the nodes points at the seed's angle
+    w, v = np.linalg.eigh(np.cov(xy[mask].T))
+    axis = v[:, np.argmax(w)]
+    assert math.atan2(axis[1], axis[0]) % math.pi == pytest.approx(0.35, abs=0.03)
+
+
+def test_seed_wraps_around_the_periodic_box():
+    nx = ny = 40
+    xy = reference_positions(nx, ny, 1.0)
+    box = (nx, ny * math.sqrt(3) / 2)
+    centred = Seed(length=12, width=4, angle=0.0).mask(xy, box).sum()
+    at_corner = Seed(length=12, width=4, angle=0.0, centre=(0.0, 0.0)).mask(xy, box)
+    assert at_corner.sum() == pytest.approx(centred, abs=4)
+    assert region_sizes(at_corner, nx, ny).size == 1  # one region across the corner
+
+
+def test_seed_perturbation_is_reproducible_and_positive():
+    xy = reference_positions(40, 40, 1.0)
+    box = (40, 40 * math.sqrt(3) / 2)
+    seed = Seed(length=12, width=6)
+    a = seed.heights(xy, box, np.random.default_rng(3))
+    b = seed.heights(xy, box, np.random.default_rng(3))
+    c = seed.heights(xy, box, np.random.default_rng(4))
+    np.testing.assert_array_equal(a, b)
+    assert np.any(a != c) and a.min() >= 0 and a.max() <= seed.height + seed.noise
+    assert np.all(a[~seed.mask(xy, box)] == 0)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(length=0), "seed length=0 is out of range"), (dict(width=-1), "seed width=-1 is out of range"),
+    (dict(centre=(1.5, 0.5)), "seed centre"), (dict(noise=-0.1), "seed noise"),
+])
+def test_bad_seeds(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Seed(**kwargs)
+
+
+def test_stage1_ends_stationary_without_detachment_and_stage2_starts_at_tau_zero(make_sim):
+    params = tf.Params(eps=0.09, k_h=0.01, f_max=0.03)
+    sim = make_sim(params, tf.PeriodicBox(40, 40))
+    mask = seed_film(sim, Seed(length=12, width=5), np.random.default_rng(1))
+    steps, settled = relax_seed(sim, Stage1(check_steps=500, tolerance=1e-5, max_steps=50_000))
+    assert settled and steps < 50_000
+    np.testing.assert_array_equal(sim.detached(), mask)  # f_max = infinity: nothing detached
+    assert sim.heights().max() > 0.5  # the seed buckled
+    h = sim.heights()
+    sim.step(500)
+    assert np.abs(sim.heights() - h).max() < 1e-5  # stationary by the documented criterion
+    assert sim.tau > 0
+    start_stage2(sim, params.f_max)
+    assert sim.tau == 0.0 and sim.steps == 0
+    assert np.all(sim.f_max() == params.f_max)
+
+
+def test_schedule_fires_each_handler_at_its_times(make_sim):
+    sim = make_sim(tf.Params(eps=0.05, k_h=0.01), tf.PeriodicBox(8, 8))
+    seen = {"a": [], "b": []}
+    run_schedule(sim, 9.0, [([0, 3, 6, 9], lambda s: seen["a"].append(s.tau)),
+                            ([1.0, 100.0], lambda s: seen["b"].append(s.tau))])
+    assert seen["a"] == pytest.approx([0, 3, 6, 9])
+    assert seen["b"] == pytest.approx([1.2])  # the first step past tau = 1; 100 is beyond the end
+    assert sim.tau == pytest.approx(9.0)
+
+
+def test_regions_respect_the_periodic_boundaries():
+    nx = ny = 12
+    mask = np.zeros((ny, nx), bool)
+    mask[:, 0] = mask[:, nx - 1] = True      # a band across the x seam: one region
+    mask[5, 4:7] = True                      # a separate blob
+    count, labels = label_regions(mask.ravel(), nx, ny)
+    assert count == 2
+    assert sorted(region_sizes(mask.ravel(), nx, ny)) == [3, 24]
+    # two full stripes across the box cut the attached film into two islands
+    stripes = np.zeros((ny, nx), bool)
+    stripes[2] = stripes[8] = True
+    metrics = state_metrics(0.0, 1.0, stripes.ravel(), np.zeros((ny, nx)), nx, ny)
+    assert metrics.detached_clusters == 2 and metrics.attached_islands == 2
+    assert metrics.delaminated_fraction == pytest.approx(2 / 12)
+    assert metrics.largest_cluster_fraction == pytest.approx(1 / 12)

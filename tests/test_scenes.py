@@ -1,0 +1,70 @@
+"""Every delamination scene runs end to end on a tiny lattice into a temporary folder."""
+import csv
+import dataclasses
+import importlib.util
+import json
+from pathlib import Path
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+
+from taichi_film.protocol import Seed, Stage1
+from taichi_film.scene import OUTPUTS, main
+
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+DELAMINATION = ["brain_like", "halted_blister", "polygonal", "branching", "telephone_cord"]
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, SCENES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.SCENE
+
+
+def tiny(scene):
+    return dataclasses.replace(scene, seed=Seed(length=8, width=4), stage1=Stage1(check_steps=50, max_steps=100))
+
+
+# the session's backend (f64, 2 threads) must be what the scene asks for, or init would reset it
+FLAGS = ["--size", "24", "--tau", "12", "--frame-every", "3", "--metrics-every", "1.5",
+         "--precision", "f64", "--threads", "2", "--no-progress"]
+
+
+@pytest.mark.parametrize("name", DELAMINATION)
+def test_scene_writes_every_output(name, tmp_path):
+    scene = load(name)
+    assert scene.size == 300 and len(scene.snapshots) == 4
+    out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / name)])
+    for item in OUTPUTS:
+        assert (out / item).exists(), item
+    frames = sorted((out / "frames").glob("frame_*.png"))
+    assert len(frames) == 5  # tau = 0, 3, 6, 9, 12
+    reader = imageio.get_reader(out / "movie.mp4")
+    assert sum(1 for _ in reader) == 5
+    reader.close()
+    rows = list(csv.DictReader(open(out / "metrics.csv")))
+    assert len(rows) == 9 and float(rows[-1]["tau"]) == pytest.approx(12.0)
+    state = np.load(out / "final_state.npz")
+    assert state["positions"].shape == (576, 3) and state["attached"].shape == (576,)
+    assert float(state["tau"]) == pytest.approx(12.0)
+    record = json.loads((out / "params.json").read_text())
+    assert record["params"]["eps"] == scene.params.eps and record["size"] == 24
+
+
+def test_scene_refuses_to_overwrite_and_reports_bad_flags(tmp_path, capsys):
+    scene = tiny(load("telephone_cord"))
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, FLAGS + ["--out", str(out)])
+    assert exit_.value.code == 2 and "exists and is not empty" in capsys.readouterr().err
+    assert (out / "notes.txt").read_text() == "mine"
+    for flags, message in [(["--size", "23"], "ny=23 is out of range"), (["--eps", "1.5"], "eps=1.5 is out of range"),
+                           (["--tau", "-1"], "--tau=-1.0 is out of range"), (["--size", "10"], "too small for the seed")]:
+        with pytest.raises(SystemExit) as exit_:
+            main(scene, FLAGS + flags + ["--out", str(tmp_path / "other")])
+        assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "other").exists()  # nothing written before the flags were checked
