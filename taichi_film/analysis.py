@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .lattice import neighbour_table
 
-__all__ = ["label_regions", "region_sizes", "StateMetrics", "state_metrics"]
+__all__ = ["label_regions", "region_sizes", "StateMetrics", "state_metrics", "SkeletonStats", "skeleton_stats"]
 
 
 @functools.lru_cache(maxsize=8)
@@ -92,3 +92,56 @@ def state_metrics(tau: float, energy: float, detached: np.ndarray, heights: np.n
         attached_islands=int(islands),
         max_height=float(np.max(heights)) if np.size(heights) else 0.0,
     )
+
+
+@dataclass(frozen=True)
+class SkeletonStats:
+    """The detached region reduced to its centre lines (a skeleton, in l0)."""
+
+    length: float          # total length of the centre lines
+    tips: int              # ends of branches
+    junctions: int         # branch points (3 or more branches meet)
+    mean_width: float      # detached area / centre-line length
+
+
+def skeleton_stats(detached: np.ndarray, nx: int, ny: int, pixels_per_node: int = 2,
+                   smooth: float = 1.5) -> SkeletonStats:
+    """Tips, junctions, length and mean width of the detached region's skeleton.
+
+    The detached indicator is interpolated onto pixels over the lattice triangles,
+    tiled 3 x 3 so that branches crossing the periodic boundaries stay whole,
+    smoothed over ``smooth`` l0 and thinned with ``skimage.morphology.skeletonize``;
+    only the central tile counts.
+    A tip is a skeleton pixel with one 8-neighbour; neighbouring pixels with three or
+    more neighbours form one junction.
+    """
+    from scipy import ndimage
+    from skimage.morphology import skeletonize
+
+    detached = np.asarray(detached, dtype=bool).ravel()
+    raster = _raster(nx, ny, pixels_per_node)
+    h, w = raster.shape
+    # smoothing over ~1 l0 removes the lattice's jagged edges, which thinning would
+    # turn into spurs (short false branches)
+    field = ndimage.gaussian_filter(np.tile(raster.interpolate(detached.astype(np.float64)), (3, 3)),
+                                    sigma=smooth * w / nx, mode="wrap")
+    skeleton = skeletonize(field >= 0.5)
+    neighbours = ndimage.convolve(skeleton.astype(np.int32), np.ones((3, 3), np.int32), mode="constant") - 1
+    centre = (slice(h, 2 * h), slice(w, 2 * w))
+    sk = skeleton[centre]
+    nb = np.where(sk, neighbours[centre], 0)
+    tips = int(np.count_nonzero(sk & (nb == 1)))
+    junction_pixels = sk & (nb >= 3)
+    junctions = int(ndimage.label(junction_pixels, structure=np.ones((3, 3)))[1])
+    pixel = nx / w  # l0 per pixel
+    length = float(np.count_nonzero(sk)) * pixel
+    area = float(detached.sum()) * np.sqrt(3) / 2
+    return SkeletonStats(length=length, tips=tips, junctions=junctions,
+                         mean_width=area / length if length > 0 else 0.0)
+
+
+@functools.lru_cache(maxsize=4)
+def _raster(nx, ny, pixels_per_node):
+    from .render.colour import LatticeRaster
+
+    return LatticeRaster(nx, ny, pixels_per_node)

@@ -97,3 +97,35 @@ def test_regions_respect_the_periodic_boundaries():
     assert metrics.detached_clusters == 2 and metrics.attached_islands == 2
     assert metrics.delaminated_fraction == pytest.approx(2 / 12)
     assert metrics.largest_cluster_fraction == pytest.approx(1 / 12)
+
+
+def _mask_from(fn, nx, ny):
+    xy = reference_positions(nx, ny, 1.0)
+    return fn(xy[:, 0], xy[:, 1])
+
+
+def test_skeleton_of_a_band_across_the_box_has_no_tips():
+    from taichi_film.analysis import skeleton_stats
+    nx, ny = 40, 40
+    band = _mask_from(lambda x, y: np.abs(y - 17) < 3, nx, ny)
+    stats = skeleton_stats(band, nx, ny)
+    assert stats.tips == 0 and stats.junctions == 0
+    assert stats.length == pytest.approx(nx, rel=0.05)  # one line across the periodic box
+    assert stats.mean_width == pytest.approx(6, rel=0.15)
+
+
+def test_skeleton_of_a_three_armed_star_has_three_tips_and_one_junction():
+    from taichi_film.analysis import skeleton_stats
+    nx, ny = 60, 60
+    cx, cy = 30, 26
+
+    def star(x, y):
+        d = np.zeros_like(x, bool)
+        for angle in (0.3, 0.3 + 2 * np.pi / 3, 0.3 + 4 * np.pi / 3):
+            along = (x - cx) * np.cos(angle) + (y - cy) * np.sin(angle)
+            across = -(x - cx) * np.sin(angle) + (y - cy) * np.cos(angle)
+            d |= (along > -1) & (along < 18) & (np.abs(across) < 2.5)
+        return d
+
+    stats = skeleton_stats(_mask_from(star, nx, ny), nx, ny)
+    assert (stats.tips, stats.junctions) == (3, 1)
