@@ -59,12 +59,14 @@ def numba_kernels():
     from numba import njit, prange
 
     @njit(parallel=True, fastmath=True, cache=True)
-    def bond_gradients(u, nbr, ref, g, k_s, k_b, k_nu, l0):
+    def bond_gradients(u, nbr, ref, g, k_s, k_b, k_nu, l0, units, lengths):
+        # units (n, 6, 3) and lengths (n, 6, 2) are preallocated scratch: an array
+        # allocated per node inside prange costs more than the arithmetic
         n = u.shape[0]
         for c in prange(n):
-            a = np.empty((6, 3), dtype=u.dtype)
-            L = np.empty(6, dtype=u.dtype)
-            inv = np.empty(6, dtype=u.dtype)
+            a = units[c]
+            L = lengths[c, :, 0]
+            inv = lengths[c, :, 1]
             for k in range(6):
                 m = nbr[c, k]
                 s = 0.0
@@ -145,15 +147,17 @@ class NumbaStepper:
         self.k = (dt(k_s), dt(k_b), dt(k_nu), dt(l0))
         self.h = dt(dtau / k_s)
         self.g = np.zeros((u.shape[0], 6, 3), dtype=u.dtype)
+        self.units = np.zeros((u.shape[0], 6, 3), dtype=u.dtype)
+        self.lengths = np.zeros((u.shape[0], 6, 2), dtype=u.dtype)
         self.detached = np.zeros(u.shape[0], dtype=np.int8)
 
     def forces(self):
-        self._grad(self.u, self.nbr, self.ref, self.g, *self.k)
+        self._grad(self.u, self.nbr, self.ref, self.g, *self.k, self.units, self.lengths)
         out = np.zeros_like(self.u)
         self._force(self.g, self.nbr, out)
         return out
 
     def step(self, n=1):
         for _ in range(n):
-            self._grad(self.u, self.nbr, self.ref, self.g, *self.k)
+            self._grad(self.u, self.nbr, self.ref, self.g, *self.k, self.units, self.lengths)
             self._update(self.u, self.g, self.nbr, self.status, self.k_h, self.f_max, self.h, self.detached)
