@@ -16,7 +16,7 @@ SCENE = DelaminationScene(
     description="undulated blisters spread with fewer branches",
     params=Params(eps=0.07, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=0.03, dtau=0.3),
     snapshots=(2.4e3, 5.4e3, 3.5e4, 1e5),
-    z_max=6.0,
+    z_max=8.0,
 )
 
 if __name__ == "__main__":

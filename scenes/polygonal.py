@@ -16,7 +16,7 @@ SCENE = DelaminationScene(
     description="branching undulated blisters spread everywhere, leaving attached polygons",
     params=Params(eps=0.09, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=0.03, dtau=0.3),
     snapshots=(1.2e3, 3e3, 5.4e3, 1.8e4),
-    z_max=6.0,
+    z_max=9.0,
 )
 
 if __name__ == "__main__":

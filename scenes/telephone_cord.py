@@ -16,7 +16,7 @@ SCENE = DelaminationScene(
     description="a single undulating telephone cord grows from the seed",
     params=Params(eps=0.065, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=0.03, dtau=0.3),
     snapshots=(6e2, 3.6e3, 8.4e3, 1.4e4),
-    z_max=6.0,
+    z_max=8.0,
 )
 
 if __name__ == "__main__":
