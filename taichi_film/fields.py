@@ -31,6 +31,8 @@ class FieldSet:
     grad     (ny, nx, 6) vec3  dH_c/db_k, the first pass of the force gather
     ref      (6,) vec3       reference bond vectors l0^s e_k (with a box strain)
     scratch, vec_scratch     per-node outputs of energy and force kernels
+    velocity (ny, nx) vec3   FIRE's velocities
+    fire (4,)                FIRE's time step, mixing, steps with P > 0, largest force
     detached ()  i32         nodes detached since the counter was reset
     """
 
@@ -47,9 +49,12 @@ class FieldSet:
         self.anchor = ti.Vector.field(2, real)
         self.scratch = ti.field(real)
         self.vec_scratch = ti.Vector.field(3, real)
+        self.velocity = ti.Vector.field(3, real)
+        self.fire = ti.field(real)
         self.detached = ti.field(ti.i32)
         fb.dense(ti.ij, (ny, nx)).place(self.u, self.status, self.k_h, self.f_max,
-                                        self.anchor, self.scratch, self.vec_scratch)
+                                        self.anchor, self.scratch, self.vec_scratch, self.velocity)
+        fb.dense(ti.i, 4).place(self.fire)
         fb.dense(ti.ijk, (ny, nx, 6)).place(self.grad)
         fb.dense(ti.i, 6).place(self.ref)
         fb.place(self.detached)

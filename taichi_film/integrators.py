@@ -109,8 +109,89 @@ def step_kernels(real) -> SimpleNamespace:
             for j, i in ti.ndrange(ny, nx):
                 update_node(u, grad, status, k_h, f_max, detached, j, i, h, implicit)
 
+    @ti.func
+    def constrained_force(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(), j, i):
+        """Film force plus substrate spring, with the constrained components removed:
+        none for clamped nodes, no z for attached ones, no downward z at the wall."""
+        f = ti.Vector.zero(real, 3)
+        s = status[j, i]
+        if s != CLAMPED:
+            f = fk.film_force(grad, j, i)
+            if s == ATTACHED:
+                f.x -= k_h[j, i] * u[j, i].x
+                f.y -= k_h[j, i] * u[j, i].y
+                f.z = ti.cast(0, real)
+            elif u[j, i].z <= 0 and f.z < 0:
+                f.z = ti.cast(0, real)
+        return f
+
+    @ti.kernel
+    def fire_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(), status: ti.template(),
+                    k_h: ti.template(), v: ti.template(), force: ti.template(), state: ti.template(),
+                    k_s: real, k_b: real, k_nu: real, l0: real, ftol: real, dt_max: real,
+                    terms: ti.template()) -> ti.i32:
+        """Up to ``n`` FIRE iterations (Bitzek et al., PRL 97, 170201, 2006; unit masses,
+        semi-implicit Euler) in one launch, on one thread, so that the global sums are
+        taken in a fixed order.  ``state`` holds (dt, alpha, steps with P > 0, largest
+        force); returns the iterations done (fewer than n once the largest constrained
+        force is below ftol)."""
+        ny, nx = u.shape[0], u.shape[1]
+        zero = ti.cast(0, real)
+        done = 0
+        ti.loop_config(serialize=True)
+        for _ in range(n):
+            for j, i in ti.ndrange(ny, nx):
+                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
+            P, F2, V2, fmax = zero, zero, zero, zero
+            for j, i in ti.ndrange(ny, nx):
+                f = constrained_force(u, grad, status, k_h, j, i)
+                force[j, i] = f
+                P += f.dot(v[j, i])
+                F2 += f.dot(f)
+                V2 += v[j, i].dot(v[j, i])
+                fmax = ti.max(fmax, f.norm())
+            state[3] = fmax
+            if fmax < ftol:
+                break
+            dt, alpha, npos = state[0], state[1], state[2]
+            mix = zero
+            if P > 0:
+                npos += 1
+                mix = alpha * ti.sqrt(V2 / F2)
+                if npos > 5:
+                    dt = ti.min(dt * ti.cast(1.1, real), dt_max)
+                    alpha *= ti.cast(0.99, real)
+            else:
+                npos = zero
+                dt *= ti.cast(0.5, real)
+                alpha = ti.cast(0.1, real)
+            for j, i in ti.ndrange(ny, nx):
+                f = force[j, i]
+                vel = v[j, i]
+                if P > 0:
+                    vel = (ti.cast(1, real) - alpha) * vel + mix * f
+                else:
+                    vel = ti.Vector.zero(real, 3)
+                vel += dt * f
+                un = u[j, i] + dt * vel
+                s = status[j, i]
+                if s == CLAMPED:
+                    un = u[j, i]
+                    vel = ti.Vector.zero(real, 3)
+                elif s == ATTACHED:
+                    un.z = zero
+                    vel.z = zero
+                elif un.z < 0:
+                    un.z = zero
+                    vel.z = zero
+                u[j, i] = un
+                v[j, i] = vel
+            state[0], state[1], state[2] = dt, alpha, npos
+            done += 1
+        return done
+
     return SimpleNamespace(overdamped_update=overdamped_update,
-                           overdamped_steps_serial=overdamped_steps_serial)
+                           overdamped_steps_serial=overdamped_steps_serial, fire_serial=fire_serial)
 
 
 def _check_scheme(scheme: str) -> None:

@@ -199,6 +199,39 @@ class Simulation:
                 self._check_finite()
         return int(self._detached[None])
 
+    def relax(self, ftol: float = 1e-6, max_steps: int = 500_000, dt: float = 0.1, dt_max: float = 0.5,
+              check_every: int = 1000) -> tuple[int, float]:
+        """Minimise the energy at fixed attachment with FIRE (Bitzek et al. 2006) until
+        the largest force on a free degree of freedom is below ``ftol``.
+
+        Nothing detaches and tau does not advance (FIRE's time is fictitious).
+        Constraints as in the dynamics: clamped nodes fixed, attached nodes at z = 0,
+        the wall z >= 0.  Returns (iterations, largest remaining force); FIRE runs on
+        one thread, with its sums in a fixed order, so it is deterministic.
+        """
+        self._alive()
+        for name, value in (("ftol", ftol), ("dt", dt), ("dt_max", dt_max)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}={value!r} is out of range: a positive number")
+        if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+            raise ValueError(f"max_steps={max_steps!r} is out of range: a positive integer")
+        f, p = self._fields, self.params
+        f.velocity.fill(0)
+        f.fire.from_numpy(np.array([dt, 0.1, 0.0, np.inf], dtype=self._np_real))
+        steps = 0
+        while steps < max_steps:
+            n = min(check_every, max_steps - steps)
+            done = self._s.fire_serial(n, f.u, f.ref, f.grad, f.status, f.k_h, f.velocity, f.vec_scratch, f.fire,
+                                       p.k_s, p.k_b, p.k_nu, p.l0, ftol, dt_max, self._step_terms)
+            steps += int(done)
+            u = f.u.to_numpy()
+            if not np.all(np.isfinite(u)):
+                raise SimulationDiverged(f"FIRE diverged: non-finite displacement after {steps} iterations; "
+                                         f"reduce dt_max (now {dt_max:g})")
+            if done < n:
+                break
+        return steps, float(f.fire[3])
+
     def _check_finite(self) -> None:
         u = self._u.to_numpy()
         limit = self.RUNAWAY * max(self.box)

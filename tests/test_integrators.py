@@ -59,3 +59,43 @@ def test_semi_implicit_step_is_stable_at_the_papers_step_for_k_h_equal_k_s(make_
     e0 = sim.energy()
     sim.step(200)
     assert sim.energy() < 1e-10 * e0
+
+
+def test_fire_and_overdamped_dynamics_reach_the_same_state():
+    """A buckled stripe (Euler column, n = 12 at 1.5 eps1) relaxed both ways."""
+    from taichi_film.stripe import euler_threshold
+
+    params = tf.Params(k_b=0.05)
+    params = params.replace(eps=1.5 * euler_threshold(params, 12))
+    states = []
+    for method in ("overdamped", "fire"):
+        with tf.Simulation(params, tf.Stripe(length=4, rows=12)) as sim:
+            u = np.zeros((sim.nodes, 3))
+            u[sim.detached(), 2] = 0.01
+            sim.set_displacements(u)
+            if method == "fire":
+                steps, fmax = sim.relax(ftol=1e-10)
+                assert fmax < 1e-10 and steps < 5000
+                assert sim.tau == 0 and not sim.attached().any()
+            else:
+                sim.step(80_000)
+                assert np.abs(sim.forces()[sim.detached()]).max() < 1e-8
+            states.append(sim.displacements())
+    assert states[1][:, 2].max() > 0.5
+    np.testing.assert_allclose(states[1], states[0], atol=1e-7)
+
+
+def test_fire_respects_the_wall_and_the_attachment(make_sim, rng):
+    sim = make_sim(tf.Params(eps=0.05, k_h=0.1, dtau=0.3), tf.PeriodicBox(16, 16))
+    mask = np.zeros(sim.nodes, bool)
+    mask[100:140] = True
+    sim.detach(mask)
+    u = np.zeros((sim.nodes, 3))
+    u[mask, 2] = rng.uniform(0, 0.3, mask.sum())
+    sim.set_displacements(u)
+    e0 = sim.energy()
+    steps, fmax = sim.relax(ftol=1e-8)
+    z = sim.heights().ravel()
+    assert fmax < 1e-8 and sim.energy() < e0
+    assert z.min() >= 0 and np.all(z[sim.attached()] == 0)
+    np.testing.assert_array_equal(sim.detached(), mask)  # nothing detaches during a relaxation
