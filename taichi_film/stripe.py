@@ -20,6 +20,7 @@ stripe, and eps1 is the strain at which the lowest eigenvalue of K crosses zero.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,7 +28,8 @@ from .integrators import stable_dtau
 from .lattice import Stripe
 from .params import Params
 
-__all__ = ["euler_threshold", "effective_width", "euler_amplitude"]
+__all__ = ["euler_threshold", "effective_width", "euler_amplitude", "PATTERNS", "PatternMeasures",
+           "PatternThresholds", "pattern_measures", "classify_pattern", "stripe_band", "relax_stripe"]
 
 
 def _row_hessian(sim, rows: range, terms: str, delta: float = 1e-4) -> np.ndarray:
@@ -89,3 +91,117 @@ def euler_amplitude(params: Params, width: float, eps1: float) -> float:
     ``A = (2 w / pi) sqrt((1 + nu)(eps - eps1))`` (0 below threshold)."""
     excess = max(params.eps - eps1, 0.0)
     return 2.0 * width / math.pi * math.sqrt((1.0 + params.poisson_ratio) * excess)
+
+
+# ----------------------------------------------------------------------------- patterns
+#: The classes of Fig. 2, in the order of the paper's description.
+PATTERNS = ("flat", "euler", "undulating", "varicose", "varicose_deep")
+
+
+@dataclass(frozen=True)
+class PatternMeasures:
+    """Measures of a relaxed stripe's height field h(row, column) over its detached rows.
+
+    amplitude     the highest point (l0)
+    asymmetry     rms over the columns of the height centroid's offset from the stripe
+                  axis, in units of the stripe width: 0 for a mirror-symmetric pattern
+                  (Euler column, varicose), large for the undulating wrinkle
+    modulation    (highest - lowest) / highest of the crest height along the stripe
+    valley_ratio  lowest crest / highest crest: near 0 where the crest nearly touches
+                  the substrate (deep valleys)
+    """
+
+    amplitude: float
+    asymmetry: float
+    modulation: float
+    valley_ratio: float
+
+
+@dataclass(frozen=True)
+class PatternThresholds:
+    """Where the classifier draws its lines (documented defaults)."""
+
+    flat: float = 0.05          # amplitude below this (l0): flat
+    asymmetric: float = 0.02    # asymmetry above this: undulating
+    modulated: float = 0.05     # modulation below this: Euler column
+    deep: float = 0.3           # valley_ratio below this: varicose with deep valleys
+
+
+def pattern_measures(heights: np.ndarray) -> PatternMeasures:
+    """Measures of the detached band's heights, shape (rows, length)."""
+    h = np.clip(np.asarray(heights, dtype=np.float64), 0.0, None)
+    rows = h.shape[0]
+    y = (np.arange(rows) - (rows - 1) / 2)[:, None]
+    amplitude = float(h.max()) if h.size else 0.0
+    if amplitude <= 0:
+        return PatternMeasures(0.0, 0.0, 0.0, 1.0)
+    weight = h.sum(axis=0)
+    centroid = (y * h).sum(axis=0) / np.where(weight > 0, weight, 1.0)
+    asymmetry = float(np.sqrt(np.mean(centroid ** 2)) / rows)
+    crest = h.max(axis=0)
+    return PatternMeasures(amplitude=amplitude, asymmetry=asymmetry,
+                           modulation=float((crest.max() - crest.min()) / crest.max()),
+                           valley_ratio=float(crest.min() / crest.max()))
+
+
+def classify_pattern(measures: PatternMeasures, thresholds: PatternThresholds = PatternThresholds()) -> str:
+    """One of PATTERNS for the measures of a relaxed stripe."""
+    t = thresholds
+    if measures.amplitude < t.flat:
+        return "flat"
+    if measures.asymmetry > t.asymmetric:
+        return "undulating"
+    if measures.modulation < t.modulated:
+        return "euler"
+    if measures.valley_ratio < t.deep:
+        return "varicose_deep"
+    return "varicose"
+
+
+def stripe_band(sim) -> np.ndarray:
+    """Heights of a stripe simulation's detached rows, shape (rows, length)."""
+    g = sim.geometry
+    return sim.heights()[g.first_row:g.first_row + g.rows]
+
+
+def _perturbed_column(sim, geometry, bump, noise, rng):
+    """An Euler-like column of height ``bump``, shifted sideways and modulated in
+    height along the stripe by random long waves (eight wavelengths, relative size
+    ``noise``), so that both the symmetric and the antisymmetric secondary modes are
+    seeded."""
+    length, rows = geometry.length, geometry.rows
+    index = np.arange(sim.nodes)
+    x = (index % length) / length
+    r = (index // length - geometry.first_row + 0.5) / rows
+    waves = np.arange(1, 9)
+    shift = noise * (rng.standard_normal(8) @ np.sin(2 * np.pi * np.outer(waves, x) + rng.uniform(0, 2 * np.pi, (8, 1))))
+    swell = noise * (rng.standard_normal(8) @ np.cos(2 * np.pi * np.outer(waves, x) + rng.uniform(0, 2 * np.pi, (8, 1))))
+    profile = np.sin(np.pi * np.clip(r + shift, 0, 1)) ** 2 * (1 + swell)
+    u = np.zeros((sim.nodes, 3))
+    free = sim.detached()
+    u[free, 2] = np.maximum(bump * profile[free], 0)
+    return u
+
+
+def relax_stripe(params: Params, rows: int = 24, length: int = 200, start=None, seed: int = 0,
+                 bump: float = 0.5, noise: float = 0.05, ftol: float = 1e-7, max_steps: int = 400_000,
+                 precision: str = "f64"):
+    """Relax a stripe with FIRE from ``start`` (displacements) or from an Euler-like bump
+    of ``bump`` l0 with a seeded random long-wave perturbation of relative size
+    ``noise`` (see :func:`_perturbed_column`).
+
+    Returns (displacements, heights of the band, measures, class, iterations, largest force).
+    """
+    from .simulation import Simulation
+
+    geometry = Stripe(length=length, rows=rows)
+    with Simulation(params, geometry, precision=precision) as sim:
+        if start is None:
+            u = _perturbed_column(sim, geometry, bump, noise, np.random.default_rng(seed))
+        else:
+            u = np.asarray(start, dtype=float)
+        sim.set_displacements(u)
+        steps, fmax = sim.relax(ftol=ftol, max_steps=max_steps)
+        band = stripe_band(sim)
+        measures = pattern_measures(band)
+        return sim.displacements(), band, measures, classify_pattern(measures), steps, fmax

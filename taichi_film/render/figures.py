@@ -14,7 +14,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-__all__ = ["StillRenderer", "panel_figure", "metrics_figure"]
+__all__ = ["StillRenderer", "panel_figure", "metrics_figure", "stripe_figure"]
 
 
 def _even(rgb: np.ndarray) -> np.ndarray:
@@ -98,4 +98,26 @@ def metrics_figure(rows: Sequence[dict], path: Path, title: str = "") -> None:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
+    fig.savefig(path)
+
+
+def stripe_figure(images: Sequence[np.ndarray], labels: Sequence[str], z_range, cmap, path: Path,
+                  title: str = "") -> None:
+    """Stripe height maps stacked top to bottom, (a) to (e), with one colour bar."""
+    h, w = images[0].shape[:2]
+    width = 9.0
+    panel = width * 0.85 * h / w
+    fig = Figure(figsize=(width, len(images) * (panel + 0.35) + 0.5), dpi=110)
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(len(images), 1, left=0.02, right=0.87, bottom=0.02, top=0.93, hspace=0.45)
+    for k, (rgb, label) in enumerate(zip(images, labels)):
+        ax = fig.add_subplot(grid[k, 0])
+        ax.imshow(rgb, interpolation="nearest")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(label, fontsize=9, loc="left")
+    cax = fig.add_axes([0.9, 0.1, 0.02, 0.75])
+    fig.colorbar(ScalarMappable(Normalize(*z_range), cmap), cax=cax, label="height (l$_0$)")
+    if title:
+        fig.suptitle(title, fontsize=11)
     fig.savefig(path)

@@ -1,0 +1,140 @@
+"""The shared runner of the stripe scenes (Figs. 3-5): a detached stripe relaxed at
+several mismatch strains, classified, and drawn as a five-panel figure.
+
+Writes to ``renders/<scene>/``: ``panels.png`` (one height map per strain, stacked as
+in the paper), ``results.csv`` (strain, class and measures per panel), ``states.npz``
+(the relaxed displacements) and ``params.json``.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import backend
+from .params import Params
+from .scene import _fail, _prepare_output
+
+__all__ = ["StripeScene", "main", "stripe_params", "resolve_eps1"]
+
+
+@dataclass(frozen=True)
+class StripeScene:
+    name: str
+    figure: str
+    nu: float
+    ratios: tuple       # eps / eps1 of the panels
+    z_max: float = 5.0
+
+
+def stripe_params(nu: float, eps: float, k_b: float = 0.05) -> Params:
+    """Parameters of the stripe study: k_nu from nu (eq. 2), a stable step."""
+    from .integrators import stable_dtau
+
+    p = Params.from_poisson_ratio(nu, k_b=k_b, f_max=float("inf"), k_h=0.0, eps=eps, dtau=0.1)
+    return p.replace(dtau=0.9 * stable_dtau(p))
+
+
+def resolve_eps1(choice: str, rows: int, k_b: float = 0.05) -> float:
+    """eps1 of ``rows`` rows: "lattice" (the discrete stripe's threshold, measured),
+    "paper" (4 pi^2 k_b / n^2), or a number."""
+    from .stripe import euler_threshold
+
+    if choice == "lattice":
+        return euler_threshold(Params(k_b=k_b), rows)
+    if choice == "paper":
+        return Params(k_b=k_b).euler_strain(rows)
+    value = float(choice)
+    if not 0 < value < 1:
+        raise ValueError(f"--eps1={choice!r} is out of range: 'lattice', 'paper' or a number in (0, 1)")
+    return value
+
+
+def build_parser(scene: StripeScene) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=f"python scenes/{scene.name}.py",
+        description=f"{scene.figure} of Jagla, PRB 75, 085405 (2007): the relaxed stripe at nu = {scene.nu:g} "
+                    f"for eps/eps1 = {', '.join(f'{r:g}' for r in scene.ratios)} (24 rows, 200 sites, "
+                    "clamped sides, k_b = 0.05), relaxed with FIRE and classified.",
+        epilog="Outputs: panels.png, results.csv, states.npz, params.json.")
+    parser.add_argument("--out", type=Path, default=None, help=f"output folder (default renders/{scene.name})")
+    parser.add_argument("--rows", type=int, default=24, help="detached rows (default 24)")
+    parser.add_argument("--length", type=int, default=200, help="sites along the stripe (default 200)")
+    parser.add_argument("--eps1", default="lattice",
+                        help="eps1 that the ratios refer to: 'lattice' (measured threshold of the discrete "
+                             "stripe, default), 'paper' (4 pi^2 k_b/n^2) or a number")
+    parser.add_argument("--path", choices=("independent", "ramp"), default="independent",
+                        help="each strain from a perturbed column (default), or a quasi-static ramp "
+                             "that starts each strain from the previous one's state")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the perturbation (default 0)")
+    parser.add_argument("--ftol", type=float, default=1e-7, help="FIRE force tolerance (default 1e-7)")
+    parser.add_argument("--precision", default="f64", choices=sorted(backend.PRECISIONS))
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
+    return parser
+
+
+def main(scene: StripeScene, argv=None) -> Path:
+    from .render import LatticeRaster, colourise
+    from .render.figures import stripe_figure
+    from .stripe import relax_stripe
+
+    parser = build_parser(scene)
+    args = parser.parse_args(argv)
+    try:
+        from .lattice import Stripe
+        Stripe(length=args.length, rows=args.rows)
+        if not args.ftol > 0:
+            raise ValueError(f"--ftol={args.ftol!r} is out of range: a positive number")
+        if args.eps1 not in ("lattice", "paper"):
+            resolve_eps1(args.eps1, args.rows)
+    except ValueError as exc:
+        _fail(parser, str(exc))
+    out = args.out if args.out is not None else Path("renders") / scene.name
+    _prepare_output(out, args.overwrite, parser)
+    backend.init(precision=args.precision, threads=args.threads)
+    eps1 = resolve_eps1(args.eps1, args.rows)
+    record = {"scene": scene.name, "figure": scene.figure, "nu": scene.nu, "ratios": list(scene.ratios),
+              "eps1": eps1, "eps1_choice": args.eps1, "rows": args.rows, "length": args.length,
+              "path": args.path, "seed": args.seed, "ftol": args.ftol, "command": " ".join(sys.argv)}
+    (out / "params.json").write_text(json.dumps(record, indent=2))
+
+    rows, images, states, start = [], [], {}, None
+    raster = None
+    for k, ratio in enumerate(scene.ratios):
+        t0 = time.perf_counter()
+        params = stripe_params(scene.nu, ratio * eps1)
+        u, band, measures, pattern, steps, fmax = relax_stripe(
+            params, rows=args.rows, length=args.length, start=start, seed=args.seed + k, ftol=args.ftol,
+            precision=args.precision)
+        if args.path == "ramp":
+            start = u
+        ny = u.shape[0] // args.length
+        raster = raster or LatticeRaster(args.length, ny, pixels_per_node=3)
+        free = np.zeros((ny, args.length), bool)
+        first = (ny - args.rows) // 2
+        free[first:first + args.rows] = True
+        images.append(colourise(raster, u[:, 2], ~free.ravel(), (0.0, scene.z_max), "viridis", shade=0.3))
+        states[f"ratio_{ratio:g}"] = u
+        row = {"ratio": ratio, "eps": params.eps, "pattern": pattern, **dataclasses.asdict(measures),
+               "iterations": steps, "max_force": fmax, "seconds": round(time.perf_counter() - t0, 2)}
+        rows.append(row)
+        print(f"{scene.figure} eps/eps1 = {ratio:g}: {pattern} (amplitude {measures.amplitude:.2f}, "
+              f"asymmetry {measures.asymmetry:.3f}, modulation {measures.modulation:.2f}, "
+              f"{steps} FIRE iterations)", file=sys.stderr)
+    with open(out / "results.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    np.savez_compressed(out / "states.npz", **states)
+    labels = [f"({chr(97 + k)}) $\\varepsilon/\\varepsilon_1$ = {r['ratio']:g}: {r['pattern']}" for k, r in enumerate(rows)]
+    stripe_figure(images, labels, (0.0, scene.z_max), "viridis", out / "panels.png",
+                  f"{scene.figure}: stripe of {args.rows} rows, $\\nu$ = {scene.nu:g}")
+    return out

@@ -1,0 +1,71 @@
+"""The stripe pattern classifier on synthetic height fields and on relaxed stripes;
+the stripe scenes end to end on a tiny stripe."""
+import csv
+import dataclasses
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import taichi_film as tf
+from taichi_film.stripe import classify_pattern, euler_threshold, pattern_measures, relax_stripe
+from taichi_film.stripe_scene import main, stripe_params
+
+ROWS, LENGTH = 24, 200
+y = (np.arange(ROWS) + 0.5) / ROWS
+x = np.arange(LENGTH) / LENGTH
+
+
+def field(shift=0.0, swell=0.0, amplitude=2.0, waves=5):
+    """A column cos^2 across the stripe, shifted sideways and modulated along it."""
+    s = shift * np.sin(2 * np.pi * waves * x)[None, :]
+    m = 1 + swell * np.cos(2 * np.pi * waves * x)[None, :]
+    return amplitude * np.sin(np.pi * np.clip(y[:, None] + s, 0, 1)) ** 2 * m
+
+
+@pytest.mark.parametrize("heights, expected", [
+    (np.zeros((ROWS, LENGTH)), "flat"),
+    (field(amplitude=0.01), "flat"),
+    (field(), "euler"),
+    (field(shift=0.15), "undulating"),
+    (field(swell=0.3), "varicose"),
+    (field(swell=0.9), "varicose_deep"),
+])
+def test_classifier_on_synthetic_fields(heights, expected):
+    assert classify_pattern(pattern_measures(heights)) == expected
+
+
+def test_measures_are_mirror_and_translation_invariant():
+    h = field(swell=0.4)
+    a, b, c = (dataclasses.astuple(pattern_measures(g)) for g in (h, h[::-1], np.roll(h, 37, axis=1)))
+    assert a == pytest.approx(b, abs=1e-12) and a == pytest.approx(c, abs=1e-12)
+
+
+@pytest.fixture(scope="module")
+def eps1():
+    return euler_threshold(tf.Params(k_b=0.05), ROWS)
+
+
+@pytest.mark.parametrize("nu, ratio, expected", [(1 / 3, 0.8, "flat"), (1 / 3, 3.0, "euler"),
+                                                  (1 / 3, 25.0, "undulating"), (0.0, 4.37, "varicose_deep")])
+def test_relaxed_stripes(eps1, nu, ratio, expected):
+    u, band, measures, pattern, steps, fmax = relax_stripe(stripe_params(nu, ratio * eps1), rows=ROWS,
+                                                           length=LENGTH, ftol=1e-7)
+    assert fmax < 1e-7
+    assert pattern == expected, measures
+
+
+def test_stripe_scene_writes_its_outputs(tmp_path):
+    spec = importlib.util.spec_from_file_location("s", Path(__file__).resolve().parents[1] / "scenes" / "stripe_nu_third.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    scene = module.SCENE
+    assert scene.nu == pytest.approx(1 / 3) and scene.ratios == (6.25, 7.5, 9.4, 12.5, 25)
+    out = main(scene, ["--rows", "6", "--length", "16", "--out", str(tmp_path / "s"), "--path", "ramp",
+                       "--ftol", "1e-6", "--threads", "2"])
+    for name in ("panels.png", "results.csv", "states.npz", "params.json"):
+        assert (out / name).exists()
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    assert [float(r["ratio"]) for r in rows] == list(scene.ratios)
+    assert all(float(r["max_force"]) < 1e-6 for r in rows)
