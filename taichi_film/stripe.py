@@ -205,3 +205,20 @@ def relax_stripe(params: Params, rows: int = 24, length: int = 200, start=None, 
         band = stripe_band(sim)
         measures = pattern_measures(band)
         return sim.displacements(), band, measures, classify_pattern(measures), steps, fmax
+
+
+def classify_point(nu: float, ratio: float, eps1: float, rows: int = 24, length: int = 200, seed: int = 0,
+                   ftol: float = 1e-7, precision: str = "f64") -> dict:
+    """One point of the phase diagram: relax the stripe at (nu, eps/eps1) and classify it
+    (the task of the sweep runner; returns a JSON-able dict)."""
+    import time
+    from dataclasses import asdict
+
+    from .stripe_scene import stripe_params
+
+    start = time.perf_counter()
+    params = stripe_params(nu, ratio * eps1)
+    _, _, measures, pattern, steps, fmax = relax_stripe(params, rows=rows, length=length, seed=seed, ftol=ftol,
+                                                        precision=precision)
+    return {"nu": nu, "ratio": ratio, "eps": params.eps, "pattern": pattern, **asdict(measures),
+            "iterations": steps, "max_force": fmax, "seconds": time.perf_counter() - start}

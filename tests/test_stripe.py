@@ -69,3 +69,15 @@ def test_stripe_scene_writes_its_outputs(tmp_path):
     rows = list(csv.DictReader(open(out / "results.csv")))
     assert [float(r["ratio"]) for r in rows] == list(scene.ratios)
     assert all(float(r["max_force"]) < 1e-6 for r in rows)
+
+
+def test_phase_diagram_scene_on_a_tiny_grid(tmp_path):
+    spec = importlib.util.spec_from_file_location("pd", Path(__file__).resolve().parents[1] / "scenes" / "phase_diagram.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert len(module.NU) >= 10 and len(module.RATIOS) >= 15
+    module.main(["--out", str(tmp_path), "--nu", "0", "0.3", "--ratios", "0.5", "4", "--rows", "8",
+                 "--length", "16", "--workers", "2"])
+    rows = list(csv.DictReader(open(tmp_path / "phase_diagram.csv")))
+    assert len(rows) == 4 and (tmp_path / "phase_diagram.png").exists()
+    assert {r["pattern"] for r in rows if float(r["ratio"]) == 0.5} == {"flat"}
