@@ -163,6 +163,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
     import imageio.v3 as iio
 
     from .render import LatticeRaster, MovieWriter, StillRenderer, colourise, metrics_figure, panel_figure
+    from .render.figures import write_png
     from .simulation import Simulation
 
     parser = build_parser(scene)
@@ -212,7 +213,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
 
         def frame(s):
             rgb = still.render(picture(s), s.tau)
-            iio.imwrite(out / "frames" / f"frame_{frame_index[0]:05d}.png", rgb)
+            write_png(out / "frames" / f"frame_{frame_index[0]:05d}.png", rgb)
             movie.append(rgb)
             frame_index[0] += 1
 

@@ -9,11 +9,12 @@ nodes at their corners; even strips split the squares along the anti-diagonal,
 odd strips along the diagonal, which are exactly the lattice's triangles.
 
 Colours: a perceptually uniform colour map of height in l0 over a fixed range;
-attached nodes are drawn white, as in the paper (a pixel is white where the
-interpolated attachment indicator is at least one half); optional hill-shading.
+attached nodes are drawn white, as in the paper (a pixel is white where the nearest
+node of its triangle is attached); optional hill-shading.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -69,6 +70,8 @@ class LatticeRaster:
                 weights[k][mask] = w[mask]
         self.nodes = nodes.reshape(3, -1)
         self.weights = weights.reshape(3, -1)
+        # the vertex of largest weight: where a pixel takes a node's discrete state
+        self.nearest = np.take_along_axis(self.nodes, np.argmax(self.weights, axis=0)[None], axis=0)[0]
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -79,11 +82,14 @@ class LatticeRaster:
         values = np.asarray(values, dtype=np.float64).ravel()
         if values.size != self.nx * self.ny:
             raise ValueError(f"{values.size} values do not fit a {self.nx} x {self.ny} lattice")
-        image = (self.weights * values[self.nodes]).sum(axis=0)
+        w, n = self.weights, self.nodes
+        image = w[0] * values[n[0]] + w[1] * values[n[1]] + w[2] * values[n[2]]
         return image.reshape(self.shape)
 
 
+@functools.lru_cache(maxsize=16)
 def _lut(cmap) -> np.ndarray:
+    """256 RGB entries of a colour map (a name or a matplotlib Colormap)."""
     import matplotlib
 
     cmap = matplotlib.colormaps[cmap] if isinstance(cmap, str) else cmap
@@ -103,15 +109,16 @@ def colourise(raster: LatticeRaster, heights: np.ndarray, attached: np.ndarray |
     if not 0.0 <= shade <= 1.0:
         raise ValueError(f"shade={shade!r} is out of range: 0 <= shade <= 1")
     z = raster.interpolate(heights)
-    index = np.clip((z - lo) / (hi - lo) * 255.0, 0, 255).astype(np.uint8)
-    rgb = _lut(cmap)[index]
+    index = np.clip((z - lo) * (255.0 / (hi - lo)), 0, 255).astype(np.uint8)
+    rgb = _lut(cmap if isinstance(cmap, str) else cmap)[index]
     if shade > 0:
-        gy, gx = np.gradient(z * raster.width / raster.nx)  # per lattice unit
-        normal_z = 1.0 / np.sqrt(1.0 + gx ** 2 + gy ** 2)
-        light = (-gx * -1.0 + gy * 1.0 + 1.0) / math.sqrt(3.0) * normal_z  # light from the NW, above
-        factor = (1.0 - shade) + shade * np.clip(light, 0.0, 1.0) * 1.25
-        rgb = np.clip(rgb * factor[..., None], 0, 255).astype(np.uint8)
+        # Lambertian light from the north-west, 45 degrees up; slopes per lattice unit
+        gy, gx = np.gradient(z.astype(np.float32) * np.float32(raster.width / raster.nx))
+        light = (gx - gy + np.float32(1.0)) / np.sqrt(np.float32(3.0) * (1 + gx * gx + gy * gy))
+        factor = np.float32(1.0 - shade) + np.float32(1.25 * shade) * np.clip(light, 0.0, 1.0)
+        rgb = np.minimum(rgb * factor[..., None], 255).astype(np.uint8)
     if attached is not None:
-        white = raster.interpolate(np.asarray(attached, dtype=np.float64)) >= 0.5
+        # each pixel shows the state of its nearest node
+        white = np.asarray(attached, dtype=bool).ravel()[raster.nearest].reshape(raster.shape)
         rgb[white] = WHITE
     return rgb

@@ -14,7 +14,14 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-__all__ = ["StillRenderer", "panel_figure", "metrics_figure", "stripe_figure"]
+__all__ = ["StillRenderer", "panel_figure", "metrics_figure", "stripe_figure", "write_png"]
+
+
+def write_png(path: Path, rgb: np.ndarray) -> None:
+    """A PNG written fast (zlib level 1: ~3x faster than the default, ~20 % larger)."""
+    from PIL import Image
+
+    Image.fromarray(np.ascontiguousarray(rgb)).save(path, compress_level=1)
 
 
 def _even(rgb: np.ndarray) -> np.ndarray:
@@ -23,31 +30,48 @@ def _even(rgb: np.ndarray) -> np.ndarray:
 
 
 class StillRenderer:
-    """A persistent figure: the height map, a colour bar of height (l0) and a tau label.
+    """A frame: the height map, a colour bar of height (l0) and a tau label.
 
-    ``render(rgb, tau)`` returns the whole still as an RGB array of even size;
-    updating one figure with ``set_data`` is ~4x faster than drawing a new one.
+    The colour bar, frame and title are drawn once with matplotlib; each frame then
+    pastes the map into that background pixel for pixel and writes the label with
+    Pillow (matplotlib's DejaVu Sans), which is ~10x faster than drawing a figure.
+    ``render(rgb, tau)`` returns the frame as an RGB array of even size.
     """
 
     def __init__(self, image_shape: tuple[int, int], z_range, cmap="viridis", title: str = "",
                  dpi: int = 100):
+        from matplotlib import font_manager
+        from PIL import ImageFont
+
         h, w = image_shape
-        self.fig = Figure(figsize=((w + 190) / dpi, (h + 70) / dpi), dpi=dpi)
-        FigureCanvasAgg(self.fig)
-        ax = self.fig.add_axes([40 / (w + 190), 30 / (h + 70), w / (w + 190), h / (h + 70)])
+        W, H = w + 190, h + 70
+        W, H = W + W % 2, H + H % 2
+        fig = Figure(figsize=(W / dpi, H / dpi), dpi=dpi)
+        FigureCanvasAgg(fig)
+        self._x0, self._y0 = 40, H - 30 - h   # top-left pixel of the map
+        ax = fig.add_axes([self._x0 / W, 30 / H, w / W, h / H])
         ax.set_xticks([])
         ax.set_yticks([])
-        self._image = ax.imshow(np.zeros((h, w, 3), np.uint8), interpolation="nearest")
-        cax = self.fig.add_axes([(w + 60) / (w + 190), 30 / (h + 70), 18 / (w + 190), h / (h + 70)])
-        self.fig.colorbar(ScalarMappable(Normalize(*z_range), cmap), cax=cax, label="height (l$_0$)")
-        self._label = self.fig.text(40 / (w + 190), (h + 40) / (h + 70), "", fontsize=12)
+        cax = fig.add_axes([(w + 60) / W, 30 / H, 18 / W, h / H])
+        fig.colorbar(ScalarMappable(Normalize(*z_range), cmap), cax=cax, label="height (l$_0$)")
+        fig.canvas.draw()
+        self._background = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        self._shape = (h, w)
         self.title = title
+        self._font = ImageFont.truetype(font_manager.findfont("DejaVu Sans"), 15)
 
     def render(self, rgb: np.ndarray, tau: float) -> np.ndarray:
-        self._image.set_data(rgb)
-        self._label.set_text(f"{self.title}   $\\tau$ = {tau:,.0f}".strip())
-        self.fig.canvas.draw()
-        return _even(np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy())
+        from PIL import Image, ImageDraw
+
+        if rgb.shape[:2] != self._shape:
+            raise ValueError(f"image of shape {rgb.shape[:2]} does not fit this still's {self._shape}")
+        frame = self._background.copy()
+        h, w = self._shape
+        frame[self._y0:self._y0 + h, self._x0:self._x0 + w] = rgb[..., :3]
+        image = Image.fromarray(frame)
+        label = f"{self.title}   \u03c4 = {tau:,.0f}".strip()
+        ImageDraw.Draw(image).text((self._x0, self._y0 - 24), label, fill=(0, 0, 0), font=self._font)
+        return np.asarray(image)
 
 
 def panel_figure(images: Sequence[np.ndarray], taus: Sequence[float], z_range, cmap, path: Path,
