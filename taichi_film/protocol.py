@@ -131,10 +131,15 @@ def start_stage2(sim, f_max: float) -> None:
 
 
 def run_schedule(sim, until_tau: float, events: Iterable[tuple[Iterable[float], Callable]],
-                 on_step: Callable | None = None) -> None:
+                 on_step: Callable | None = None, after_step: int = -1) -> None:
     """Advance to ``until_tau`` and fire ``handler(sim)`` at the first step at or past
     each of its times (``events`` pairs an iterable of taus with a handler).
-    ``on_step(sim)`` is called after every batch of steps (e.g. a progress bar)."""
+
+    ``on_step(sim)`` is called between events after every batch of steps and after
+    the handlers of each event step, never between reaching an event step and firing
+    its handlers: a checkpoint taken there has every event up to its step done.
+    ``after_step`` skips the events at or before that step (a resumed run).
+    """
     dtau = sim.params.dtau
     due: dict[int, list[Callable]] = {}
     for times, handler in events:
@@ -144,9 +149,13 @@ def run_schedule(sim, until_tau: float, events: Iterable[tuple[Iterable[float], 
                 due.setdefault(step, []).append(handler)
     last = int(math.ceil(until_tau / dtau - 1e-9))
     for step in sorted(set(due) | {last}):
+        if step <= after_step:
+            continue
         while sim.steps < step:
             sim.step(min(step - sim.steps, 2000))
-            if on_step is not None:
+            if on_step is not None and sim.steps < step:
                 on_step(sim)
         for handler in due.get(step, ()):
             handler(sim)
+        if on_step is not None:
+            on_step(sim)

@@ -20,6 +20,7 @@ import csv
 import dataclasses
 import json
 import math
+import os
 import shlex
 import shutil
 import sys
@@ -38,6 +39,8 @@ from .protocol import Seed, Stage1, relax_seed, run_schedule, seed_film, start_s
 __all__ = ["DelaminationScene", "main", "build_parser"]
 
 OUTPUTS = ("params.json", "frames", "movie.mp4", "metrics.csv", "metrics.png", "panels.png", "final_state.npz")
+#: what a run leaves besides its outputs (removed by --overwrite)
+WORKFILES = (".snapshots", "movie.partial.mp4", "DIVERGED.txt")
 
 
 @dataclass(frozen=True)
@@ -93,6 +96,12 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
                         help="tau between metrics rows (default: end time / 300)")
     parser.add_argument("--seed", type=int, default=1, help="random seed of the seed's perturbation (default 1)")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run in the output folder from its last checkpoint")
+    parser.add_argument("--checkpoint-minutes", type=float, default=5.0,
+                        help="wall time between checkpoints (default 5 minutes)")
+    parser.add_argument("--checkpoint-every", type=float, default=None,
+                        help="also checkpoint every this much tau")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -139,7 +148,7 @@ def _prepare_output(out: Path, overwrite: bool, parser) -> None:
         if not overwrite:
             _fail(parser, f"the output folder {str(out)!r} exists and is not empty; "
                           "pass --overwrite to replace it or --out to choose another")
-        for name in OUTPUTS:
+        for name in OUTPUTS + WORKFILES + tuple(p.name for p in out.glob("checkpoint-*.npz")):
             target = out / name
             if target.is_dir():
                 shutil.rmtree(target)
@@ -158,22 +167,58 @@ def _progress(total: float, disable: bool):
                 bar_format="{l_bar}{bar}| tau {n:,.0f}/{total:,.0f} [{elapsed}<{remaining}] {postfix}")
 
 
+class _Stop(Exception):
+    """SIGINT or SIGTERM arrived: checkpoint and leave."""
+
+
+def _check_resumable(out: Path, record: dict, parser) -> None:
+    """A run folder that --resume may continue: same scene, parameters and flags."""
+    try:
+        old = json.loads((out / "params.json").read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        _fail(parser, f"cannot resume: {out}/params.json is missing or unreadable ({exc}); "
+                      "start again with --overwrite")
+    for key in ("scene", "params", "size", "end_tau", "snapshots", "seed", "random_seed", "precision",
+                "frame_every", "metrics_every"):
+        if old.get(key) != json.loads(json.dumps(record[key], default=str)):
+            _fail(parser, f"cannot resume: the run in {out} has {key} = {old.get(key)!r}, these flags give "
+                          f"{record[key]!r}; repeat the original flags or start again with --overwrite")
+
+
+def _resume_command(scene, out: Path, argv) -> str:
+    """The command line that resumes this run: the same flags, with --resume."""
+    kept, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a in ("--out",):
+            skip = True
+        elif a not in ("--overwrite", "--resume") and not a.startswith("--out="):
+            kept.append(a)
+    return " ".join([f"python scenes/{scene.name}.py", "--resume", "--out", shlex.quote(str(out))]
+                    + [shlex.quote(a) for a in kept])
+
+
 def main(scene: DelaminationScene, argv=None) -> Path:
     """Run a delamination scene from the command line; returns the output folder."""
-    import imageio.v3 as iio
+    import signal
+
+    import imageio.v2 as imageio
 
     from .render import LatticeRaster, MovieWriter, StillRenderer, colourise, metrics_figure, panel_figure
     from .render.figures import write_png
-    from .simulation import Simulation
+    from .runs import CheckpointError, latest_checkpoint, save_checkpoint
+    from .simulation import Simulation, SimulationDiverged
 
     parser = build_parser(scene)
     args = parser.parse_args(argv)
+    if args.resume and args.overwrite:
+        _fail(parser, "--resume and --overwrite exclude each other")
+    if not args.checkpoint_minutes > 0:
+        _fail(parser, f"--checkpoint-minutes={args.checkpoint_minutes!r} is out of range: a positive number")
+    if args.checkpoint_every is not None and not args.checkpoint_every > 0:
+        _fail(parser, f"--checkpoint-every={args.checkpoint_every!r} is out of range: a positive number")
     params, geometry, end_tau, snapshots, frame_every, metrics_every, precision, out = _settings(scene, args, parser)
-    _prepare_output(out, args.overwrite, parser)
-    try:
-        backend.init(arch=args.arch, precision=precision, threads=args.threads)
-    except (RuntimeError, ValueError) as exc:
-        _fail(parser, str(exc))
 
     import taichi
 
@@ -188,72 +233,163 @@ def main(scene: DelaminationScene, argv=None) -> Path:
                      "numpy": np.__version__, "python": sys.version.split()[0]},
         "command": " ".join(shlex.quote(a) for a in sys.argv),
     }
-    (out / "params.json").write_text(json.dumps(record, indent=2, default=str))
+    checkpoint = None
+    if args.resume:
+        if not (out / "params.json").exists():
+            _fail(parser, f"cannot resume: {out} holds no run (no params.json); drop --resume")
+        _check_resumable(out, record, parser)
+        try:
+            path, header, arrays, warnings = latest_checkpoint(out)
+        except CheckpointError as exc:
+            _fail(parser, f"cannot resume: {exc}; start again with --overwrite")
+        for w in warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        if header["nx"] != geometry.nx or header["ny"] != geometry.ny or header["precision"] != precision \
+                or header["params"] != dataclasses.asdict(params):
+            _fail(parser, f"cannot resume: {path.name} belongs to another run (lattice {header['nx']} x "
+                          f"{header['ny']}, {header['precision']}); start again with --overwrite")
+        checkpoint = (path, header, arrays)
+    else:
+        _prepare_output(out, args.overwrite, parser)
+    try:
+        backend.init(arch=args.arch, precision=precision, threads=args.threads)
+    except (RuntimeError, ValueError) as exc:
+        _fail(parser, str(exc))
+    if checkpoint is None:
+        (out / "params.json").write_text(json.dumps(record, indent=2, default=str))
+    (out / ".snapshots").mkdir(exist_ok=True)
 
     z_range = (0.0, scene.z_max)
     title = f"{scene.figure}: eps={params.eps:g}, k_h={params.k_h:g}"
+    resume_hint = _resume_command(scene, out, argv if argv is not None else sys.argv[1:])
     wall = time.perf_counter()
-    with Simulation(params, geometry, precision=precision) as sim:
-        rng = np.random.default_rng(args.seed)
-        seed_film(sim, scene.seed, rng)
-        stage1_steps, settled = relax_seed(sim, scene.stage1)
-        if not settled:
-            print(f"warning: stage 1 did not become stationary in {stage1_steps} steps", file=sys.stderr)
-        start_stage2(sim, params.f_max)
+    stop = []
 
-        raster = LatticeRaster(sim.nx, sim.ny, pixels_per_node=2)
-        still = StillRenderer(raster.shape, z_range, scene.cmap, title)
-        panels, rows = [], []
-        frame_index = [0]
-        csv_file = open(out / "metrics.csv", "w", newline="")
-        writer = None
+    def request_stop(signum, frame):
+        stop.append(signum)
 
-        def picture(s):
-            return colourise(raster, s.heights(), s.attached(), z_range, scene.cmap, shade=0.3)
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with Simulation(params, geometry, precision=precision) as sim:
+            counters = {"frames": 0, "rows": 0, "snapshots": 0}
+            if checkpoint is None:
+                rng = np.random.default_rng(args.seed)
+                seed_film(sim, scene.seed, rng)
+                stage1_steps, settled = relax_seed(sim, scene.stage1)
+                if not settled:
+                    print(f"warning: stage 1 did not become stationary in {stage1_steps} steps", file=sys.stderr)
+                start_stage2(sim, params.f_max)
+                after = -1
+            else:
+                path, header, arrays = checkpoint
+                sim.load_state_arrays(arrays)
+                counters.update(header["extra"]["counters"])
+                stage1_steps = header["extra"]["stage1_steps"]
+                after = sim.steps
+                print(f"resuming from {path.name} at tau = {sim.tau:g}", file=sys.stderr)
 
-        def frame(s):
-            rgb = still.render(picture(s), s.tau)
-            write_png(out / "frames" / f"frame_{frame_index[0]:05d}.png", rgb)
-            movie.append(rgb)
-            frame_index[0] += 1
-
-        def metrics(s):
-            nonlocal writer
-            row = state_metrics(s.tau, s.energy(), s.detached(), s.heights(), s.nx, s.ny).as_row()
-            rows.append(row)
-            if writer is None:
-                writer = csv.DictWriter(csv_file, fieldnames=list(row))
+            raster = LatticeRaster(sim.nx, sim.ny, pixels_per_node=2)
+            still = StillRenderer(raster.shape, z_range, scene.cmap, title)
+            frames_dir = out / "frames"
+            # what a resumed run keeps: the frames, rows and snapshots up to its checkpoint
+            for png in sorted(frames_dir.glob("frame_*.png"))[counters["frames"]:]:
+                png.unlink()
+            rows = []
+            if (out / "metrics.csv").exists() and checkpoint is not None:
+                with open(out / "metrics.csv", newline="") as f:
+                    rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)][:counters["rows"]]
+            csv_file = open(out / "metrics.csv", "w", newline="")
+            writer = None
+            if rows:
+                writer = csv.DictWriter(csv_file, fieldnames=list(rows[0]))
                 writer.writeheader()
-            writer.writerow(row)
-            csv_file.flush()
+                for r in rows:
+                    writer.writerow({k: (int(v) if k in ("detached_clusters", "attached_islands") else v)
+                                     for k, v in r.items()})
+                csv_file.flush()
+            partial = out / "movie.partial.mp4"
+            movie = MovieWriter(partial, args.fps)
+            for png in sorted(frames_dir.glob("frame_*.png")):
+                movie.append(imageio.imread(png))
 
-        def snapshot(s):
-            panels.append((picture(s), s.tau))
+            def picture(s):
+                return colourise(raster, s.heights(), s.attached(), z_range, scene.cmap, shade=0.3)
 
-        bar = _progress(end_tau, args.no_progress)
+            def frame(s):
+                rgb = still.render(picture(s), s.tau)
+                write_png(frames_dir / f"frame_{counters['frames']:05d}.png", rgb)
+                movie.append(rgb)
+                counters["frames"] += 1
 
-        def progress(s):
-            bar.set_postfix_str(f"delaminated {s.delaminated_fraction():.3f}", refresh=False)
-            bar.update(min(s.tau, end_tau) - bar.n)
+            def metrics(s):
+                nonlocal writer
+                row = state_metrics(s.tau, s.energy(), s.detached(), s.heights(), s.nx, s.ny).as_row()
+                rows.append(row)
+                if writer is None:
+                    writer = csv.DictWriter(csv_file, fieldnames=list(row))
+                    writer.writeheader()
+                writer.writerow(row)
+                csv_file.flush()
+                counters["rows"] += 1
 
-        n_frames = int(math.floor(end_tau / frame_every + 1e-9))
-        n_rows = int(math.floor(end_tau / metrics_every + 1e-9))
-        with MovieWriter(out / "movie.mp4", args.fps) as movie, csv_file:
-            run_schedule(sim, end_tau, [
-                ([k * frame_every for k in range(n_frames + 1)], frame),
-                ([k * metrics_every for k in range(n_rows + 1)], metrics),
-                (snapshots, snapshot),
-            ], on_step=progress)
-            bar.close()
-        pos = sim.positions()
-        np.savez_compressed(out / "final_state.npz", positions=pos, attached=sim.attached(),
-                            detached=sim.detached(), heights=sim.heights(), tau=sim.tau,
-                            nx=sim.nx, ny=sim.ny, params=json.dumps(dataclasses.asdict(params)))
-        fraction = sim.delaminated_fraction()
+            def snapshot(s):
+                write_png(out / ".snapshots" / f"panel_{counters['snapshots']}_{s.tau:.6f}.png", picture(s))
+                counters["snapshots"] += 1
 
-    panel_figure([p[0] for p in panels], [p[1] for p in panels], z_range, scene.cmap, out / "panels.png", title)
+            bar = _progress(end_tau, args.no_progress)
+            bar.update(min(sim.tau, end_tau))
+            last_checkpoint = [time.perf_counter(), sim.tau]
+
+            def checkpoint_now(s):
+                save_checkpoint(s, out, {"counters": dict(counters), "stage1_steps": stage1_steps})
+                last_checkpoint[:] = [time.perf_counter(), s.tau]
+
+            def progress(s):
+                bar.set_postfix_str(f"delaminated {s.delaminated_fraction():.3f}", refresh=False)
+                bar.update(min(s.tau, end_tau) - bar.n)
+                due_wall = time.perf_counter() - last_checkpoint[0] >= 60 * args.checkpoint_minutes
+                due_tau = args.checkpoint_every is not None and s.tau - last_checkpoint[1] >= args.checkpoint_every
+                if stop or due_wall or due_tau:
+                    checkpoint_now(s)
+                if stop:
+                    raise _Stop()
+
+            if checkpoint is None:
+                checkpoint_now(sim)
+            n_frames = int(math.floor(end_tau / frame_every + 1e-9))
+            n_rows = int(math.floor(end_tau / metrics_every + 1e-9))
+            try:
+                with movie, csv_file:
+                    run_schedule(sim, end_tau, [
+                        ([k * frame_every for k in range(n_frames + 1)], frame),
+                        ([k * metrics_every for k in range(n_rows + 1)], metrics),
+                        (snapshots, snapshot),
+                    ], on_step=progress, after_step=after)
+            finally:
+                bar.close()
+            os.replace(partial, out / "movie.mp4")
+            np.savez_compressed(out / "final_state.npz", positions=sim.positions(), attached=sim.attached(),
+                                detached=sim.detached(), heights=sim.heights(), tau=sim.tau,
+                                nx=sim.nx, ny=sim.ny, params=json.dumps(dataclasses.asdict(params)))
+            fraction = sim.delaminated_fraction()
+    except _Stop:
+        name = "SIGINT" if stop[0] == signal.SIGINT else "SIGTERM"
+        print(f"\n{name}: stopped at tau = {sim.tau:g} with a checkpoint; resume with: {resume_hint}",
+              file=sys.stderr)
+        raise SystemExit(130 if stop[0] == signal.SIGINT else 143)
+    except SimulationDiverged as exc:
+        (out / "DIVERGED.txt").write_text(f"{exc}\nThe last good checkpoint is kept in this folder.\n")
+        print(f"{parser.prog}: {exc}", file=sys.stderr)
+        raise SystemExit(3)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+    panel_files = sorted((out / ".snapshots").glob("panel_*.png"), key=lambda p: int(p.name.split("_")[1]))
+    panel_figure([imageio.imread(p) for p in panel_files], [float(p.stem.split("_")[2]) for p in panel_files],
+                 z_range, scene.cmap, out / "panels.png", title)
     metrics_figure(rows, out / "metrics.png", title)
     elapsed = time.perf_counter() - wall
     print(f"{scene.figure}: delaminated fraction {fraction:.3f} at tau = {end_tau:g} "
-          f"(stage 1: {stage1_steps} steps); {frame_index[0]} frames; {elapsed:.0f} s; wrote {out}/")
+          f"(stage 1: {stage1_steps} steps); {counters['frames']} frames; {elapsed:.0f} s; wrote {out}/")
     return out

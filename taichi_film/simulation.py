@@ -411,6 +411,37 @@ class Simulation:
         big = float(np.finfo(self._np_real).max)
         self._f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
 
+    # ----------------------------------------------------------------- checkpoints
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        """Everything that evolves, in the fields' own precision (for checkpoints):
+        displacements, status, k_h, f_max, and the step counter."""
+        self._alive()
+        f = self._fields
+        return {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
+                "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64)}
+
+    def load_state_arrays(self, arrays: dict) -> None:
+        """Restore :meth:`state_arrays` exactly (bitwise)."""
+        self._alive()
+        f = self._fields
+        expected = {"u": (self.ny, self.nx, 3), "status": (self.ny, self.nx), "k_h": (self.ny, self.nx),
+                    "f_max": (self.ny, self.nx)}
+        for name, shape in expected.items():
+            a = arrays.get(name)
+            if a is None or a.shape != shape:
+                got = None if a is None else a.shape
+                raise ValueError(f"state {name} of shape {got} does not fit a {self.nx} x {self.ny} lattice")
+            if name != "status" and a.dtype != self._np_real:
+                raise ValueError(f"state {name} is {a.dtype}, this simulation is {self.precision}")
+        f.u.from_numpy(arrays["u"])
+        f.status.from_numpy(arrays["status"])
+        f.k_h.from_numpy(arrays["k_h"])
+        f.f_max.from_numpy(arrays["f_max"])
+        steps, tau0 = arrays["clock"]
+        self._steps, self._tau0 = int(steps), float(tau0)
+        self._last_good_step = self._steps
+        self._movable = int(np.count_nonzero(self.status() != CLAMPED))
+
     # ----------------------------------------------------------------- energy
     def _bond_gradients(self, mask: int) -> None:
         p = self.params

@@ -1,0 +1,92 @@
+"""Checkpoints of a simulation: written atomically, the last two kept, checked on load.
+
+A checkpoint is an ``.npz`` file with the state arrays in the simulation's own
+precision (so a resumed run continues bitwise) and a JSON header: the format
+version, the package version, the lattice, the precision, the parameters, the step
+count and whatever the caller adds (``extra``: the scene's frame and row counters).
+It is written to a temporary file, flushed and fsynced, then renamed, so a crash
+leaves either the old or the new checkpoint, never half of one.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["FORMAT", "CheckpointError", "save_checkpoint", "load_checkpoint", "latest_checkpoint",
+           "checkpoint_files"]
+
+FORMAT = 1
+KEEP = 2
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be used: corrupt, truncated, or of another run."""
+
+
+def checkpoint_files(folder: Path) -> list[Path]:
+    """The checkpoints of a run folder, oldest first."""
+    return sorted(Path(folder).glob("checkpoint-*.npz"))
+
+
+def save_checkpoint(sim, folder: Path, extra: dict | None = None) -> Path:
+    """Write ``folder/checkpoint-<step>.npz`` atomically and keep the last two."""
+    from . import __version__
+
+    folder = Path(folder)
+    header = {
+        "format": FORMAT, "taichi_film": __version__, "nx": sim.nx, "ny": sim.ny,
+        "precision": sim.precision, "scheme": sim.scheme, "params": dataclasses.asdict(sim.params),
+        "steps": sim.steps, "tau": sim.tau, "extra": extra or {},
+    }
+    state = sim.state_arrays()
+    path = folder / f"checkpoint-{sim.steps:010d}.npz"
+    tmp = folder / f".{path.name}.tmp"
+    with open(tmp, "wb") as f:
+        np.savez(f, header=np.array(json.dumps(header)), **state)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    try:  # make the rename itself durable
+        fd = os.open(folder, os.O_RDONLY)
+        os.fsync(fd)
+        os.close(fd)
+    except OSError:
+        pass
+    for old in checkpoint_files(folder)[:-KEEP]:
+        old.unlink(missing_ok=True)
+    return path
+
+
+def load_checkpoint(path: Path) -> tuple[dict, dict]:
+    """(header, arrays) of a checkpoint; CheckpointError if it is unreadable."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            header = json.loads(str(data["header"]))
+            arrays = {k: data[k] for k in data.files if k != "header"}
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"checkpoint {path} is corrupt or truncated ({type(exc).__name__}: {exc})") from None
+    if header.get("format") != FORMAT:
+        raise CheckpointError(f"checkpoint {path} has format {header.get('format')!r}, this taichi_film "
+                              f"reads format {FORMAT}: resume it with the version that wrote it "
+                              f"({header.get('taichi_film')}) or start again with --overwrite")
+    return header, arrays
+
+
+def latest_checkpoint(folder: Path) -> tuple[Path, dict, dict, list[str]]:
+    """The newest readable checkpoint of a folder, with warnings about unreadable newer
+    ones; CheckpointError if there is none."""
+    warnings = []
+    for path in reversed(checkpoint_files(folder)):
+        try:
+            header, arrays = load_checkpoint(path)
+        except CheckpointError as exc:
+            warnings.append(f"{exc}; using an older checkpoint")
+            continue
+        return path, header, arrays, warnings
+    raise CheckpointError(f"no readable checkpoint in {folder}" + (f" ({warnings[0]})" if warnings else ""))

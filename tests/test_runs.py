@@ -1,0 +1,134 @@
+"""Long runs that survive: checkpoints, resume after SIGKILL, SIGINT, bad checkpoints."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import taichi_film as tf
+from taichi_film.runs import CheckpointError, checkpoint_files, latest_checkpoint, load_checkpoint, save_checkpoint
+
+SCENE = Path(__file__).resolve().parents[1] / "scenes" / "telephone_cord.py"
+FLAGS = ["--size", "50", "--tau", "900", "--frame-every", "30", "--metrics-every", "15",
+         "--checkpoint-every", "100", "--threads", "1", "--no-progress", "--precision", "f64"]
+
+
+def scene(out, *extra, **kwargs):
+    return subprocess.Popen([sys.executable, str(SCENE), "--out", str(out), *FLAGS, *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def wait_for_checkpoints(out, proc, count, timeout=240):
+    """Wait until the run has written ``count`` checkpoints after the one at the start
+    of stage 2 (tau = 100, 200, ...), and has not finished."""
+    start = time.time()
+    while time.time() - start < timeout:
+        steps = [int(p.stem.split("-")[1]) for p in checkpoint_files(out)]
+        if steps and max(steps) >= count * 100 / 0.3 and not (out / "final_state.npz").exists():
+            return True
+        if proc.poll() is not None:
+            return False
+        time.sleep(0.02)
+    return False
+
+
+@pytest.fixture(scope="module")
+def straight_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("straight") / "run"
+    proc = scene(out)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    return out
+
+
+def test_resume_after_sigkill_is_bitwise_identical(straight_run, tmp_path):
+    out = tmp_path / "run"
+    proc = scene(out)
+    assert wait_for_checkpoints(out, proc, 2), "the run ended before it could be killed"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL and not (out / "movie.mp4").exists()
+    resumed = scene(out, "--resume")
+    _, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    assert "resuming from checkpoint-" in err
+    a, b = np.load(straight_run / "final_state.npz"), np.load(out / "final_state.npz")
+    for key in ("positions", "attached", "heights", "tau"):
+        np.testing.assert_array_equal(a[key], b[key])
+    assert (straight_run / "metrics.csv").read_text() == (out / "metrics.csv").read_text()
+    frames_a = sorted((straight_run / "frames").glob("*.png"))
+    frames_b = sorted((out / "frames").glob("*.png"))
+    assert [p.name for p in frames_a] == [p.name for p in frames_b] and len(frames_a) == 31
+    assert all(x.read_bytes() == y.read_bytes() for x, y in zip(frames_a, frames_b))
+    import imageio.v2 as imageio
+    reader = imageio.get_reader(out / "movie.mp4")
+    assert sum(1 for _ in reader) == 31
+    reader.close()
+    assert len(checkpoint_files(out)) == 2  # the last two are kept
+
+
+def test_sigint_writes_a_checkpoint_and_says_how_to_resume(tmp_path):
+    out = tmp_path / "run"
+    proc = scene(out)
+    assert wait_for_checkpoints(out, proc, 1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    lines = [l for l in err.strip().splitlines() if l.strip()]
+    assert lines[-1].startswith("SIGINT: stopped at tau") and "--resume --out" in lines[-1]
+    assert "Traceback" not in err
+    header, _ = load_checkpoint(checkpoint_files(out)[-1])
+    assert header["tau"] > 0
+
+
+def test_resume_refuses_other_flags_and_bad_checkpoints(straight_run, tmp_path):
+    import shutil
+    out = tmp_path / "run"
+    shutil.copytree(straight_run, out)
+    cases = [
+        (["--resume", "--eps", "0.07"], "cannot resume: the run in"),
+        (["--resume", "--overwrite"], "exclude each other"),
+    ]
+    for extra, message in cases:
+        proc = scene(out, *extra)
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 2 and message in err and "Traceback" not in err
+    # a truncated newest checkpoint: the older one is used, with a warning
+    newest = checkpoint_files(out)[-1]
+    newest.write_bytes(newest.read_bytes()[:100])
+    path, header, arrays, warnings = latest_checkpoint(out)
+    assert path != newest and warnings and "corrupt or truncated" in warnings[0]
+    # every checkpoint corrupt: a clear refusal
+    for p in checkpoint_files(out):
+        p.write_bytes(b"garbage")
+    proc = scene(out, "--resume")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "no readable checkpoint" in err and "Traceback" not in err
+
+
+def test_checkpoint_round_trip_and_mismatch(make_sim, tmp_path):
+    sim = make_sim(tf.Params(eps=0.07, k_h=0.01), tf.PeriodicBox(16, 16))
+    sim.detach(np.arange(sim.nodes) < 20)
+    sim.step(30)
+    path = save_checkpoint(sim, tmp_path, {"note": 1})
+    header, arrays = load_checkpoint(path)
+    assert header["steps"] == 30 and header["extra"] == {"note": 1}
+    other = make_sim(tf.Params(eps=0.07, k_h=0.01), tf.PeriodicBox(16, 16))
+    other.load_state_arrays(arrays)
+    np.testing.assert_array_equal(other.displacements(), sim.displacements())
+    assert other.tau == sim.tau and other.delaminated_fraction() == sim.delaminated_fraction()
+    sim.step(10)
+    other.step(10)
+    np.testing.assert_array_equal(other.displacements(), sim.displacements())
+    with pytest.raises(ValueError, match="does not fit a 8 x 8 lattice"):
+        make_sim(tf.Params(), tf.PeriodicBox(8, 8)).load_state_arrays(arrays)
+    with pytest.raises(ValueError, match="this simulation is f32"):
+        make_sim(tf.Params(eps=0.07), tf.PeriodicBox(16, 16), precision="f32").load_state_arrays(arrays)
+    bad = tmp_path / "checkpoint-0000000001.npz"
+    bad.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
+    with pytest.raises(CheckpointError, match="corrupt or truncated"):
+        load_checkpoint(bad)
