@@ -132,3 +132,47 @@ def test_checkpoint_round_trip_and_mismatch(make_sim, tmp_path):
     bad.write_bytes(path.read_bytes()[: len(path.read_bytes()) // 2])
     with pytest.raises(CheckpointError, match="corrupt or truncated"):
         load_checkpoint(bad)
+
+
+def test_output_folder_that_cannot_be_made_is_a_clear_error(tmp_path, capsys):
+    """(As root a read-only folder is still writable, so the folder's parent is a file.)"""
+    from test_scenes import FLAGS as TINY, load, tiny
+    from taichi_film.scene import main
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    with pytest.raises(SystemExit) as exit_:
+        main(tiny(load("telephone_cord")), TINY + ["--out", str(blocker / "run")])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "cannot create the output folder" in err and "Traceback" not in err
+    assert blocker.read_text() == "not a folder"
+
+
+def test_memory_stays_flat_over_many_frames_and_checkpoints(make_sim, tmp_path):
+    """No growth per frame, checkpoint or metrics row: the resident memory after 300
+    cycles of step + render + checkpoint + metrics is what it was after 50."""
+    import resource
+
+    from taichi_film.analysis import state_metrics
+    from taichi_film.render import LatticeRaster, StillRenderer, colourise
+
+    sim = make_sim(tf.Params(eps=0.07, k_h=0.01), tf.PeriodicBox(40, 40))
+    sim.detach(np.arange(sim.nodes) % 7 == 0)
+    raster = LatticeRaster(40, 40)
+    still = StillRenderer(raster.shape, (0, 3))
+
+    def cycle():
+        sim.step(5)
+        still.render(colourise(raster, sim.heights(), sim.attached(), (0, 3)), sim.tau)
+        save_checkpoint(sim, tmp_path, {"k": 1})
+        state_metrics(sim.tau, sim.energy(), sim.detached(), sim.heights(), 40, 40)
+
+    def rss_kb():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * resource.getpagesize() // 1024
+
+    for _ in range(50):
+        cycle()
+    before = rss_kb()
+    for _ in range(300):
+        cycle()
+    assert rss_kb() - before < 8 * 1024  # less than 8 MB over 300 cycles (~27 kB per cycle would show)
