@@ -50,7 +50,7 @@ class DelaminationScene:
     name: str
     figure: str
     description: str
-    params: Params
+    params: Params              # the values that give the named pattern here
     snapshots: tuple            # the paper's snapshot times (tau)
     z_max: float                # top of the colour scale (l0)
     size: int = 300
@@ -59,20 +59,31 @@ class DelaminationScene:
     seed: Seed = field(default_factory=Seed)
     stage1: Stage1 = field(default_factory=Stage1)
     cmap: str = "viridis"
+    #: the paper's literal values where they differ from ``params`` (``--paper`` runs them)
+    paper_params: Params | None = None
+    #: why the defaults differ from the paper's values
+    note: str = ""
 
     @property
     def end_tau(self) -> float:
         return float(self.snapshots[-1])
 
+    @property
+    def papers(self) -> Params:
+        return self.paper_params or self.params
+
 
 def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
-    p = scene.params
+    p, q = scene.params, scene.papers
+    differs = "" if scene.paper_params is None else (
+        f"\n\nDefaults here: eps = {p.eps:g}, k_h = {p.k_h:g}, f_max = {p.f_max:g}. {scene.note} "
+        "--paper runs the paper's values.")
     parser = argparse.ArgumentParser(
         prog=f"python scenes/{scene.name}.py",
         description=f"{scene.figure} of Jagla, PRB 75, 085405 (2007): {scene.description}\n\n"
-                    f"Paper's parameters: eps = {p.eps:g}, k_h = {p.k_h:g}, k_b = {p.k_b:g}, "
-                    f"f_max = {p.f_max:g}, nu = 1/3, {scene.size} x {scene.size} nodes, periodic; "
-                    f"snapshots at tau = {', '.join(f'{t:g}' for t in scene.snapshots)}.",
+                    f"Paper's parameters: eps = {q.eps:g}, k_h = {q.k_h:g}, k_b = {q.k_b:g}, "
+                    f"f_max = {q.f_max:g}, nu = 1/3, {scene.size} x {scene.size} nodes, periodic; "
+                    f"snapshots at tau = {', '.join(f'{t:g}' for t in scene.snapshots)}." + differs,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Outputs in the output folder: " + ", ".join(OUTPUTS) + ".")
     parser.add_argument("--out", type=Path, default=None, help=f"output folder (default renders/{scene.name})")
@@ -82,6 +93,8 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
     parser.add_argument("--quick", action="store_true",
                         help=f"a preview: {scene.quick_size} x {scene.quick_size} nodes to tau = {scene.quick_tau:g} "
                              "(under a minute on two cores)")
+    parser.add_argument("--paper", action="store_true", help="the paper's literal parameter values"
+                        + ("" if scene.paper_params is None else f" (f_max = {q.f_max:g}, eps = {q.eps:g})"))
     parser.add_argument("--eps", type=float, default=None, help=f"mismatch strain (default {p.eps:g})")
     parser.add_argument("--k-h", type=float, default=None, help=f"substrate spring k_h (default {p.k_h:g})")
     parser.add_argument("--f-max", type=float, default=None, help=f"detachment force (default {p.f_max:g})")
@@ -118,7 +131,7 @@ def _settings(scene: DelaminationScene, args, parser):
         _fail(parser, f"--tau={end_tau!r} is out of range: a positive number")
     changes = {k: v for k, v in (("eps", args.eps), ("k_h", args.k_h), ("f_max", args.f_max)) if v is not None}
     try:
-        params = scene.params.replace(**changes)
+        params = (scene.papers if args.paper else scene.params).replace(**changes)
         geometry = PeriodicBox(size, size)
         from .integrators import check_time_step
         check_time_step(params)
@@ -225,7 +238,8 @@ def main(scene: DelaminationScene, argv=None) -> Path:
     from . import __version__
     record = {
         "scene": scene.name, "figure": scene.figure, "params": dataclasses.asdict(params),
-        "paper_params": dataclasses.asdict(scene.params), "size": geometry.nx, "end_tau": end_tau,
+        "paper_params": dataclasses.asdict(scene.papers), "paper_values": bool(args.paper or scene.paper_params is None),
+        "why_not_the_paper": scene.note, "size": geometry.nx, "end_tau": end_tau,
         "snapshots": list(snapshots), "seed": dataclasses.asdict(scene.seed), "random_seed": args.seed,
         "stage1": dataclasses.asdict(scene.stage1), "arch": args.arch, "precision": precision,
         "frame_every": frame_every, "metrics_every": metrics_every, "fps": args.fps,

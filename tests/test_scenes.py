@@ -68,3 +68,15 @@ def test_scene_refuses_to_overwrite_and_reports_bad_flags(tmp_path, capsys):
             main(scene, FLAGS + flags + ["--out", str(tmp_path / "other")])
         assert exit_.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "other").exists()  # nothing written before the flags were checked
+
+
+def test_paper_flag_runs_the_papers_values(tmp_path):
+    scene = load("telephone_cord")
+    assert scene.paper_params.f_max == 0.03 and scene.params.f_max != scene.paper_params.f_max
+    out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / "paper"), "--paper"])
+    record = json.loads((out / "params.json").read_text())
+    assert record["params"]["f_max"] == 0.03 and record["paper_values"] is True
+    out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / "default")])
+    record = json.loads((out / "params.json").read_text())
+    assert record["params"]["f_max"] == scene.params.f_max and record["paper_params"]["f_max"] == 0.03
+    assert "branching network" in record["why_not_the_paper"]
