@@ -16,7 +16,7 @@ SCENE = DelaminationScene(
     description="brain-like: the film delaminates almost completely",
     params=Params(eps=0.09, k_h=1.0, k_b=0.05, k_nu=0.0, f_max=0.03, dtau=0.3),
     snapshots=(5e3, 2e4, 3.5e4, 2e5),
-    z_max=6.0,
+    z_max=12.0,
 )
 
 if __name__ == "__main__":
