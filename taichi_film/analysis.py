@@ -8,6 +8,7 @@ lattice graph restricted to the selected nodes.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -16,7 +17,8 @@ from scipy.sparse.csgraph import connected_components
 
 from .lattice import neighbour_table
 
-__all__ = ["label_regions", "region_sizes", "StateMetrics", "state_metrics", "SkeletonStats", "skeleton_stats"]
+__all__ = ["label_regions", "region_sizes", "StateMetrics", "state_metrics", "SkeletonStats", "skeleton_stats",
+           "CordStats", "cord_stats"]
 
 
 @functools.lru_cache(maxsize=8)
@@ -145,3 +147,46 @@ def _raster(nx, ny, pixels_per_node):
     from .render.colour import LatticeRaster
 
     return LatticeRaster(nx, ny, pixels_per_node)
+
+
+@dataclass(frozen=True)
+class CordStats:
+    """A single cord's shape: length along its axis, undulation wavelength and lateral
+    amplitude of its height-weighted centre line, highest crest (lengths in l0)."""
+
+    length: float
+    wavelength: float
+    lateral_amplitude: float
+    crest: float
+
+
+def cord_stats(detached: np.ndarray, heights: np.ndarray, nx: int, ny: int) -> CordStats:
+    """Measure one cord (a detached region that does not wrap around the box).
+
+    The cord's axis is the principal axis of its detached nodes (weighted by height);
+    the centre line is the height-weighted lateral offset in 1 l0 bins along it,
+    detrended by a cubic (the cord's overall bend); the wavelength is that of the
+    largest Fourier component with at least three periods in the inner 80 %.
+    """
+    from .lattice import reference_positions
+
+    detached = np.asarray(detached, dtype=bool).ravel()
+    z = np.asarray(heights, dtype=float).ravel()
+    xy = reference_positions(nx, ny, 1.0)[detached]
+    w = np.maximum(z[detached], 1e-12)
+    centre = np.average(xy, axis=0, weights=w)
+    _, vectors = np.linalg.eigh(np.cov((xy - centre).T, aweights=w))
+    along, across = (xy - centre) @ vectors[:, -1], (xy - centre) @ vectors[:, 0]
+    edges = np.arange(along.min(), along.max() + 1.0, 1.0)
+    index = np.digitize(along, edges)
+    offsets = [np.average(across[index == k], weights=w[index == k]) for k in range(1, len(edges))
+               if np.count_nonzero(index == k) > 3]
+    offsets = np.asarray(offsets)
+    n = offsets.size
+    inner = slice(int(0.1 * n), int(0.9 * n))
+    t = np.arange(n)[inner]
+    line = offsets[inner] - np.polyval(np.polyfit(t, offsets[inner], 3), t)
+    spectrum = np.abs(np.fft.rfft(line * np.hanning(line.size)))
+    k = int(np.argmax(spectrum[3:])) + 3 if spectrum.size > 4 else 0
+    return CordStats(length=float(np.ptp(along)), wavelength=float(line.size / k) if k else math.nan,
+                     lateral_amplitude=float(np.sqrt(2) * line.std()), crest=float(z[detached].max()))

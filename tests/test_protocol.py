@@ -129,3 +129,18 @@ def test_skeleton_of_a_three_armed_star_has_three_tips_and_one_junction():
 
     stats = skeleton_stats(_mask_from(star, nx, ny), nx, ny)
     assert (stats.tips, stats.junctions) == (3, 1)
+
+
+def test_cord_stats_of_a_synthetic_undulating_cord():
+    from taichi_film.analysis import cord_stats
+    nx, ny = 200, 60
+    xy = reference_positions(nx, ny, 1.0)
+    x, y = xy[:, 0], xy[:, 1]
+    centre = 26 + 3 * np.sin(2 * np.pi * x / 25)
+    inside = (np.abs(y - centre) < 5) & (x > 20) & (x < 180)
+    heights = np.where(inside, 4 * np.cos(np.pi * (y - centre) / 10) ** 2, 0)
+    c = cord_stats(inside, heights, nx, ny)
+    assert c.length == pytest.approx(160, abs=2)
+    assert c.wavelength == pytest.approx(25, rel=0.1)
+    assert c.lateral_amplitude == pytest.approx(3, rel=0.2)
+    assert c.crest == pytest.approx(4, rel=0.05)
