@@ -80,3 +80,13 @@ def test_paper_flag_runs_the_papers_values(tmp_path):
     record = json.loads((out / "params.json").read_text())
     assert record["params"]["f_max"] == scene.params.f_max and record["paper_params"]["f_max"] == 0.03
     assert "branching network" in record["why_not_the_paper"]
+
+
+def test_measure_reads_a_final_state(tmp_path, capsys):
+    from taichi_film import measure
+    out = main(tiny(load("polygonal")), FLAGS + ["--out", str(tmp_path / "run")])
+    assert measure.main([str(out / "final_state.npz")]) == 0
+    line = capsys.readouterr().out
+    assert "fraction" in line and "tips" in line and "junctions" in line
+    (tmp_path / "bad.npz").write_bytes(b"nope")
+    assert measure.main([str(tmp_path / "bad.npz")]) == 2
