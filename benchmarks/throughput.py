@@ -13,7 +13,6 @@ writes JSON (default benchmarks/results/throughput.json).
 import argparse
 import json
 import math
-import os
 import platform
 import sys
 import time
@@ -102,7 +101,7 @@ def main(argv=None):
     parser.add_argument("--json", type=Path, default=Path(__file__).parent / "results" / "throughput.json")
     args = parser.parse_args(argv)
 
-    cfg = tf.init(arch=args.arch, precision="f64", threads=args.threads)
+    tf.init(arch=args.arch, precision="f64", threads=args.threads)
     rng = np.random.default_rng(7)
     results = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
                            "cores": tf.backend.available_cores(), "threads": args.threads or tf.backend.available_cores(),

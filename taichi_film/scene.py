@@ -390,11 +390,11 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         name = "SIGINT" if stop[0] == signal.SIGINT else "SIGTERM"
         print(f"\n{name}: stopped at tau = {sim.tau:g} with a checkpoint; resume with: {resume_hint}",
               file=sys.stderr)
-        raise SystemExit(130 if stop[0] == signal.SIGINT else 143)
+        raise SystemExit(130 if stop[0] == signal.SIGINT else 143) from None
     except SimulationDiverged as exc:
         (out / "DIVERGED.txt").write_text(f"{exc}\nThe last good checkpoint is kept in this folder.\n")
         print(f"{parser.prog}: {exc}", file=sys.stderr)
-        raise SystemExit(3)
+        raise SystemExit(3) from None
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)

@@ -15,7 +15,6 @@ from typing import Callable
 import numpy as np
 
 from . import backend, fields
-from .backend import ti
 from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, kernels
 from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions

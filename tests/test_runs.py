@@ -1,5 +1,4 @@
 """Long runs that survive: checkpoints, resume after SIGKILL, SIGINT, bad checkpoints."""
-import os
 import signal
 import subprocess
 import sys
