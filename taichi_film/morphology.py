@@ -1,0 +1,63 @@
+"""The morphology of a final delamination state (the classes of the paper's Sec. III).
+
+Classes, decided in this order from documented measures:
+
+``almost_complete``   delaminated fraction >= ``complete`` (brain-like, Fig. 6)
+``no_growth``         final fraction < ``grown`` x the seed's (Fig. 10's "lower values")
+``polygonal_network`` at least ``polygons`` closed attached islands (Fig. 8), growing
+                      or not (a network that has filled the box stops growing)
+``halted_blister``    grew, but by less than ``settled`` (relative) over the last
+                      quarter of the run (Fig. 7)
+``single_cord``       a skeleton with no junction and at most two tips (Fig. 10)
+``branching_network`` anything else: junctions, open branches (Fig. 9)
+
+Islands and skeletons respect the periodic boundaries (:mod:`taichi_film.analysis`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis import label_regions, skeleton_stats
+
+__all__ = ["MORPHOLOGIES", "MorphologyThresholds", "classify_morphology"]
+
+MORPHOLOGIES = ("no_growth", "halted_blister", "single_cord", "branching_network", "polygonal_network",
+                "almost_complete")
+
+
+@dataclass(frozen=True)
+class MorphologyThresholds:
+    complete: float = 0.9
+    grown: float = 1.1
+    settled: float = 0.02
+    polygons: int = 3
+
+
+def classify_morphology(taus, fractions, detached, nx: int, ny: int, seed_fraction: float,
+                        thresholds: MorphologyThresholds = MorphologyThresholds()) -> tuple[str, dict]:
+    """Class and measures of a run from its fraction history and its final detached mask."""
+    t = thresholds
+    taus, fractions = np.asarray(taus, float), np.asarray(fractions, float)
+    if taus.size < 2 or taus.size != fractions.size:
+        raise ValueError("classify_morphology needs a fraction history of at least two points")
+    final = float(fractions[-1])
+    quarter = fractions[taus >= taus[0] + 0.75 * (taus[-1] - taus[0])][0]
+    late_growth = (final - quarter) / max(final, 1e-12)
+    islands, _ = label_regions(~np.asarray(detached, bool).ravel(), nx, ny)
+    skeleton = skeleton_stats(detached, nx, ny)
+    measures = {"fraction": final, "growth_ratio": final / max(seed_fraction, 1e-12),
+                "late_growth": late_growth, "attached_islands": islands, "tips": skeleton.tips,
+                "junctions": skeleton.junctions, "skeleton_length": skeleton.length}
+    if final >= t.complete:
+        return "almost_complete", measures
+    if final < t.grown * seed_fraction:
+        return "no_growth", measures
+    if islands >= t.polygons:
+        return "polygonal_network", measures
+    if late_growth < t.settled:
+        return "halted_blister", measures
+    if skeleton.junctions == 0 and skeleton.tips <= 2:
+        return "single_cord", measures
+    return "branching_network", measures
