@@ -198,6 +198,21 @@ def _check_resumable(out: Path, record: dict, parser) -> None:
                           f"{record[key]!r}; repeat the original flags or start again with --overwrite")
 
 
+#: relative energy rise between metrics rows that counts as a runaway (the overdamped
+#: energy never rises; f32 rounding stays far below this)
+ENERGY_RISE = 1e-4
+
+
+def check_energy(previous: float, now: float, sim) -> None:
+    """Stop a run whose energy rose: the step is unstable or the state is corrupt."""
+    from .simulation import SimulationDiverged
+
+    if not now <= previous + ENERGY_RISE * abs(previous):
+        raise SimulationDiverged(
+            f"the energy rose from {previous:.8g} to {now:.8g} by step {sim.steps} (tau = {sim.tau:g}): "
+            f"the overdamped energy cannot rise; reduce dtau (now {sim.params.dtau:g})")
+
+
 def _resume_command(scene, out: Path, argv) -> str:
     """The command line that resumes this run: the same flags, with --resume."""
     kept, skip = [], False
@@ -338,6 +353,8 @@ def main(scene: DelaminationScene, argv=None) -> Path:
             def metrics(s):
                 nonlocal writer
                 row = state_metrics(s.tau, s.energy(), s.detached(), s.heights(), s.nx, s.ny).as_row()
+                if rows:
+                    check_energy(rows[-1]["energy"], row["energy"], s)
                 rows.append(row)
                 if writer is None:
                     writer = csv.DictWriter(csv_file, fieldnames=list(row))

@@ -175,3 +175,15 @@ def test_memory_stays_flat_over_many_frames_and_checkpoints(make_sim, tmp_path):
     for _ in range(300):
         cycle()
     assert rss_kb() - before < 8 * 1024  # less than 8 MB over 300 cycles (~27 kB per cycle would show)
+
+
+def test_an_energy_rise_stops_the_run_with_step_and_tau(make_sim):
+    from taichi_film.scene import check_energy
+    sim = make_sim(tf.Params(), tf.PeriodicBox(8, 8))
+    sim.step(3)
+    check_energy(10.0, 10.0, sim)
+    check_energy(10.0, 9.0, sim)
+    with pytest.raises(tf.SimulationDiverged, match=r"energy rose from 10 to 10.1 by step 3 \(tau = 0.9\)"):
+        check_energy(10.0, 10.1, sim)
+    with pytest.raises(tf.SimulationDiverged):
+        check_energy(10.0, float("nan"), sim)
