@@ -17,6 +17,7 @@ SCENE = DelaminationScene(
     params=Params(eps=0.09, k_h=1.0, k_b=0.05, k_nu=0.0, f_max=0.03, dtau=0.3),
     snapshots=(5e3, 2e4, 3.5e4, 2e5),
     z_max=12.0,
+    quick_tau=12000.0,
 )
 
 if __name__ == "__main__":
