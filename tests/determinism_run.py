@@ -11,7 +11,7 @@ from helpers import delamination_params, seed_blister
 def main():
     threads, precision = int(sys.argv[1]), sys.argv[2]
     tf.init(precision=precision, threads=threads)
-    with tf.Simulation(delamination_params(), tf.PeriodicBox(48, 48)) as sim:
+    with tf.Simulation(delamination_params(), tf.PeriodicBox(96, 96)) as sim:
         assert sim.nodes > tf.integrators.SERIAL_NODES
         seed_blister(sim, radius=8.0, stage1_steps=100)
         sim.step(400)
