@@ -37,10 +37,10 @@ from .params import Params
 
 __all__ = ["SCHEMES", "max_rate", "stable_dtau", "check_time_step", "step_kernels", "SERIAL_NODES"]
 
-#: Lattices up to this many nodes step in one serial kernel launch per batch of steps
-#: (measured: one thread without launches beats two threads with two launches per
-#: step up to ~1e4 nodes: 24 x 200 stripe 16.6 against 10.8 M node-steps/s in f32)
-#: (a kernel launch costs ~60-100 us of Python here, more than a small lattice's step).
+#: Lattices up to this many nodes step in one serial kernel launch per batch of steps:
+#: a kernel launch costs ~60-100 us of Python here, and one thread without launches
+#: beats two threads with two launches per step up to ~1e4 nodes (measured: the
+#: 24 x 200 stripe at 16.6 against 10.8 M node-steps/s in f32).
 SERIAL_NODES = 8192
 
 SCHEMES = ("semi-implicit", "explicit")
