@@ -46,11 +46,14 @@ def save_checkpoint(sim, folder: Path, extra: dict | None = None) -> Path:
     state = sim.state_arrays()
     path = folder / f"checkpoint-{sim.steps:010d}.npz"
     tmp = folder / f".{path.name}.tmp"
-    with open(tmp, "wb") as f:
-        np.savez(f, header=np.array(json.dumps(header)), **state)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as f:
+            np.savez(f, header=np.array(json.dumps(header)), **state)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:  # a failed write (a full disk) leaves no half file behind
+        tmp.unlink(missing_ok=True)
     try:  # make the rename itself durable
         fd = os.open(folder, os.O_RDONLY)
         os.fsync(fd)

@@ -43,6 +43,11 @@ OUTPUTS = ("params.json", "frames", "movie.mp4", "metrics.csv", "metrics.png", "
 WORKFILES = (".snapshots", "movie.partial.mp4", "DIVERGED.txt")
 
 
+PARAM_KEYS = tuple(f.name for f in dataclasses.fields(Params))
+SEED_KEYS = ("length", "width", "angle", "centre", "height", "noise")
+STAGE1_KEYS = ("check_steps", "tolerance", "max_steps")
+
+
 @dataclass(frozen=True)
 class DelaminationScene:
     """What a delamination scene is: the paper's case and how to draw it."""
@@ -95,6 +100,10 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
                              "(under a minute on two cores)")
     parser.add_argument("--paper", action="store_true", help="the paper's literal parameter values"
                         + ("" if scene.paper_params is None else f" (f_max = {q.f_max:g}, eps = {q.eps:g})"))
+    parser.add_argument("--params", type=Path, default=None, metavar="FILE",
+                        help="a TOML or JSON file of parameters: any of " + ", ".join(PARAM_KEYS)
+                             + " at the top level, and optional tables [seed] (" + ", ".join(SEED_KEYS)
+                             + ") and [stage1] (" + ", ".join(STAGE1_KEYS) + "); flags given as well win")
     parser.add_argument("--eps", type=float, default=None, help=f"mismatch strain (default {p.eps:g})")
     parser.add_argument("--k-h", type=float, default=None, help=f"substrate spring k_h (default {p.k_h:g})")
     parser.add_argument("--f-max", type=float, default=None, help=f"detachment force (default {p.f_max:g})")
@@ -123,13 +132,62 @@ def _fail(parser, message):
     parser.exit(2, f"{parser.prog}: error: {message}\n")
 
 
-def _settings(scene: DelaminationScene, args, parser):
+def read_param_file(path: Path) -> tuple[dict, dict, dict]:
+    """(parameter, seed and stage-1 changes) of a TOML or JSON parameter file.
+
+    Raises ValueError naming the file and the offending key for an unreadable file,
+    an unknown key, a table that is not a table, or a value of the wrong type or out
+    of range (the last two checked by building the objects).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"--params {str(path)!r}: cannot read it ({exc})") from None
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            import tomllib
+            data = tomllib.loads(text)
+    except ValueError as exc:  # JSONDecodeError and TOMLDecodeError
+        kind = "JSON" if path.suffix.lower() == ".json" else "TOML"
+        raise ValueError(f"--params {str(path)!r} is not valid {kind}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"--params {str(path)!r} must hold a table of keys, not {type(data).__name__}")
+    tables = {"seed": SEED_KEYS, "stage1": STAGE1_KEYS}
+    found = {"params": {}, "seed": {}, "stage1": {}}
+    for key, value in data.items():
+        if key in tables:
+            if not isinstance(value, dict):
+                raise ValueError(f"--params {str(path)!r}: {key} must be a table ([{key}]), not {value!r}")
+            for sub, v in value.items():
+                if sub not in tables[key]:
+                    raise ValueError(f"--params {str(path)!r}: unknown key {key}.{sub}; "
+                                     f"allowed in [{key}]: {', '.join(tables[key])}")
+                found[key][sub] = tuple(v) if isinstance(v, list) else v
+        elif key in PARAM_KEYS:
+            found["params"][key] = value
+        else:
+            raise ValueError(f"--params {str(path)!r}: unknown key {key!r}; allowed: {', '.join(PARAM_KEYS)}, "
+                             "[seed], [stage1]")
+    try:
+        Params().replace(**found["params"])
+        Seed(**found["seed"])
+        Stage1(**found["stage1"])
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"--params {str(path)!r}: {exc}") from None
+    return found["params"], found["seed"], found["stage1"]
+
+
+def _settings(scene: DelaminationScene, args, parser, file_changes: dict | None = None):
     """Validate every flag before anything expensive starts."""
     size = args.size if args.size is not None else (scene.quick_size if args.quick else scene.size)
     end_tau = args.tau if args.tau is not None else (scene.quick_tau if args.quick else scene.end_tau)
     if not (isinstance(end_tau, float) and math.isfinite(end_tau) and end_tau > 0):
         _fail(parser, f"--tau={end_tau!r} is out of range: a positive number")
-    changes = {k: v for k, v in (("eps", args.eps), ("k_h", args.k_h), ("f_max", args.f_max)) if v is not None}
+    changes = dict(file_changes or {})
+    changes.update({k: v for k, v in (("eps", args.eps), ("k_h", args.k_h), ("f_max", args.f_max)) if v is not None})
     try:
         params = (scene.papers if args.paper else scene.params).replace(**changes)
         geometry = PeriodicBox(size, size)
@@ -191,7 +249,7 @@ def _check_resumable(out: Path, record: dict, parser) -> None:
     except (OSError, json.JSONDecodeError) as exc:
         _fail(parser, f"cannot resume: {out}/params.json is missing or unreadable ({exc}); "
                       "start again with --overwrite")
-    for key in ("scene", "params", "size", "end_tau", "snapshots", "seed", "random_seed", "precision",
+    for key in ("scene", "params", "size", "end_tau", "snapshots", "seed", "stage1", "random_seed", "precision",
                 "frame_every", "metrics_every"):
         if old.get(key) != json.loads(json.dumps(record[key], default=str)):
             _fail(parser, f"cannot resume: the run in {out} has {key} = {old.get(key)!r}, these flags give "
@@ -233,7 +291,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
 
     import imageio.v2 as imageio
 
-    from .render import LatticeRaster, MovieWriter, StillRenderer, colourise, metrics_figure, panel_figure
+    from .render import LatticeRaster, MovieWriter, StillRenderer, colourise
     from .render.figures import write_png
     from .runs import CheckpointError, latest_checkpoint, save_checkpoint
     from .simulation import Simulation, SimulationDiverged
@@ -246,7 +304,16 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         _fail(parser, f"--checkpoint-minutes={args.checkpoint_minutes!r} is out of range: a positive number")
     if args.checkpoint_every is not None and not args.checkpoint_every > 0:
         _fail(parser, f"--checkpoint-every={args.checkpoint_every!r} is out of range: a positive number")
-    params, geometry, end_tau, snapshots, frame_every, metrics_every, precision, out = _settings(scene, args, parser)
+    file_changes = {}
+    if args.params is not None:
+        try:
+            file_changes, seed_changes, stage1_changes = read_param_file(args.params)
+        except ValueError as exc:
+            _fail(parser, str(exc))
+        scene = dataclasses.replace(scene, seed=dataclasses.replace(scene.seed, **seed_changes),
+                                    stage1=dataclasses.replace(scene.stage1, **stage1_changes))
+    params, geometry, end_tau, snapshots, frame_every, metrics_every, precision, out = _settings(
+        scene, args, parser, file_changes)
 
     import taichi
 
@@ -261,6 +328,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         "versions": {"taichi_film": __version__, "taichi": ".".join(map(str, taichi.__version__)),
                      "numpy": np.__version__, "python": sys.version.split()[0]},
         "command": " ".join(shlex.quote(a) for a in sys.argv),
+        "params_file": None if args.params is None else str(args.params),
     }
     checkpoint = None
     if args.resume:
@@ -314,7 +382,9 @@ def main(scene: DelaminationScene, argv=None) -> Path:
                 sim.load_state_arrays(arrays)
                 counters.update(header["extra"]["counters"])
                 stage1_steps = header["extra"]["stage1_steps"]
-                after = sim.steps
+                # the events of the checkpoint's own step are done, except in the one
+                # written at the start of stage 2, before any event fired
+                after = header["extra"].get("events_done_to", sim.steps)
                 print(f"resuming from {path.name} at tau = {sim.tau:g}", file=sys.stderr)
 
             raster = LatticeRaster(sim.nx, sim.ny, pixels_per_node=2)
@@ -371,8 +441,9 @@ def main(scene: DelaminationScene, argv=None) -> Path:
             bar.update(min(sim.tau, end_tau))
             last_checkpoint = [time.perf_counter(), sim.tau]
 
-            def checkpoint_now(s):
-                save_checkpoint(s, out, {"counters": dict(counters), "stage1_steps": stage1_steps})
+            def checkpoint_now(s, events_done_to=None):
+                save_checkpoint(s, out, {"counters": dict(counters), "stage1_steps": stage1_steps,
+                                         "events_done_to": s.steps if events_done_to is None else events_done_to})
                 last_checkpoint[:] = [time.perf_counter(), s.tau]
 
             def progress(s):
@@ -386,7 +457,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
                     raise _Stop()
 
             if checkpoint is None:
-                checkpoint_now(sim)
+                checkpoint_now(sim, events_done_to=-1)
             n_frames = int(math.floor(end_tau / frame_every + 1e-9))
             n_rows = int(math.floor(end_tau / metrics_every + 1e-9))
             try:
@@ -398,16 +469,19 @@ def main(scene: DelaminationScene, argv=None) -> Path:
                     ], on_step=progress, after_step=after)
             finally:
                 bar.close()
-            os.replace(partial, out / "movie.mp4")
-            np.savez_compressed(out / "final_state.npz", positions=sim.positions(), attached=sim.attached(),
-                                detached=sim.detached(), heights=sim.heights(), tau=sim.tau,
-                                nx=sim.nx, ny=sim.ny, params=json.dumps(dataclasses.asdict(params)))
             fraction = sim.delaminated_fraction()
+            _write_final_state(out / "final_state.npz", sim, params)
+            os.replace(partial, out / "movie.mp4")
     except _Stop:
         name = "SIGINT" if stop[0] == signal.SIGINT else "SIGTERM"
         print(f"\n{name}: stopped at tau = {sim.tau:g} with a checkpoint; resume with: {resume_hint}",
               file=sys.stderr)
         raise SystemExit(130 if stop[0] == signal.SIGINT else 143) from None
+    except OSError as exc:
+        print(f"{parser.prog}: error: cannot write the run's files in {out}: {exc.strerror or exc}"
+              f"{f' ({exc.filename})' if exc.filename else ''}; free space or fix the folder, then resume with: "
+              f"{resume_hint}", file=sys.stderr)
+        raise SystemExit(2) from None
     except SimulationDiverged as exc:
         (out / "DIVERGED.txt").write_text(f"{exc}\nThe last good checkpoint is kept in this folder.\n")
         print(f"{parser.prog}: {exc}", file=sys.stderr)
@@ -416,11 +490,41 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         for s, handler in previous.items():
             signal.signal(s, handler)
 
-    panel_files = sorted((out / ".snapshots").glob("panel_*.png"), key=lambda p: int(p.name.split("_")[1]))
-    panel_figure([imageio.imread(p) for p in panel_files], [float(p.stem.split("_")[2]) for p in panel_files],
-                 z_range, scene.cmap, out / "panels.png", title)
-    metrics_figure(rows, out / "metrics.png", title)
+    try:
+        _figures(out, z_range, scene.cmap, title, rows)
+    except OSError as exc:
+        for name in ("panels.png", "metrics.png"):  # no half-written figure left looking complete
+            (out / name).unlink(missing_ok=True)
+        print(f"{parser.prog}: error: the run finished (final_state.npz, movie.mp4) but its figures could not "
+              f"be written in {out}: {exc.strerror or exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     elapsed = time.perf_counter() - wall
     print(f"{scene.figure}: delaminated fraction {fraction:.3f} at tau = {end_tau:g} "
           f"(stage 1: {stage1_steps} steps); {counters['frames']} frames; {elapsed:.0f} s; wrote {out}/")
     return out
+
+
+def _write_final_state(path: Path, sim, params) -> None:
+    """final_state.npz, written to a temporary file and renamed: never half a file."""
+    tmp = path.with_name(".final_state.tmp.npz")
+    try:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, positions=sim.positions(), attached=sim.attached(), detached=sim.detached(),
+                                heights=sim.heights(), tau=sim.tau, nx=sim.nx, ny=sim.ny,
+                                params=json.dumps(dataclasses.asdict(params)))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _figures(out: Path, z_range, cmap, title, rows) -> None:
+    import imageio.v2 as imageio
+
+    from .render import metrics_figure, panel_figure
+
+    panel_files = sorted((out / ".snapshots").glob("panel_*.png"), key=lambda p: int(p.name.split("_")[1]))
+    panel_figure([imageio.imread(p) for p in panel_files], [float(p.stem.split("_")[2]) for p in panel_files],
+                 z_range, cmap, out / "panels.png", title)
+    metrics_figure(rows, out / "metrics.png", title)

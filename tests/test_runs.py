@@ -187,3 +187,100 @@ def test_an_energy_rise_stops_the_run_with_step_and_tau(make_sim):
         check_energy(10.0, 10.1, sim)
     with pytest.raises(tf.SimulationDiverged):
         check_energy(10.0, float("nan"), sim)
+
+
+def _tiny_scene():
+    from test_scenes import FLAGS as TINY, load, tiny
+    return tiny(load("telephone_cord")), TINY
+
+
+def test_parameter_file_sets_values_and_bad_files_are_refused(tmp_path, capsys):
+    import json
+    from taichi_film.scene import main
+    scene, tiny_flags = _tiny_scene()
+    good = tmp_path / "good.toml"
+    good.write_text("eps = 0.07\nf_max = 0.04\n[seed]\nangle = 0.2\n[stage1]\ntolerance = 1e-4\n")
+    out = main(scene, tiny_flags + ["--out", str(tmp_path / "good"), "--params", str(good), "--f-max", "0.045"])
+    record = json.loads((out / "params.json").read_text())
+    assert record["params"]["eps"] == 0.07 and record["params"]["f_max"] == 0.045  # the flag wins
+    assert record["seed"]["angle"] == 0.2 and record["seed"]["length"] == scene.seed.length
+    assert record["stage1"]["tolerance"] == 1e-4 and record["params_file"] == str(good)
+    cases = {
+        "unknown.toml": ("epsilon = 0.07\n", "unknown key 'epsilon'; allowed: k_s"),
+        "type.toml": ('eps = "0.07"\n', "eps='0.07' must be a real number"),
+        "range.json": ('{"k_h": -1}', "k_h=-1.0 is out of range"),
+        "syntax.toml": ("eps = \n", "is not valid TOML"),
+        "syntax.json": ('{"eps": 0.07,}', "is not valid JSON"),
+        "list.json": ("[0.07]", "must hold a table of keys"),
+        "seed_key.toml": ("[seed]\nsize = 3\n", "unknown key seed.size; allowed in [seed]: length"),
+        "seed_table.toml": ("seed = 3\n", "seed must be a table"),
+        "stage1.toml": ("[stage1]\ncheck_steps = 0.5\n", "check_steps=0.5 is out of range"),
+    }
+    for name, (text, message) in cases.items():
+        path = tmp_path / name
+        path.write_text(text)
+        with pytest.raises(SystemExit) as exit_:
+            main(scene, tiny_flags + ["--out", str(tmp_path / "bad"), "--params", str(path)])
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and message in err and name in err and "Traceback" not in err, (name, err)
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, tiny_flags + ["--out", str(tmp_path / "bad"), "--params", str(tmp_path / "missing.toml")])
+    assert exit_.value.code == 2 and "cannot read it" in capsys.readouterr().err
+    assert not (tmp_path / "bad").exists()  # refused before anything was written
+
+
+def test_a_full_disk_stops_the_run_clearly_and_resume_completes_it(tmp_path, capsys, monkeypatch):
+    import csv
+    import errno
+
+    import imageio.v2 as imageio
+
+    from taichi_film.render import figures
+    from taichi_film.scene import main
+    scene, tiny_flags = _tiny_scene()
+    real, calls = figures.write_png, []
+
+    def full_after_three(path, rgb):
+        calls.append(path)
+        if len(calls) > 3:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real(path, rgb)
+
+    monkeypatch.setattr(figures, "write_png", full_after_three)
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, tiny_flags + ["--out", str(out)])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "No space left on device" in err and "--resume" in err, err
+    assert "Traceback" not in err
+    # nothing that looks finished; the checkpoint of the start of stage 2 is kept
+    for name in ("movie.mp4", "final_state.npz", "panels.png", "metrics.png"):
+        assert not (out / name).exists(), name
+    assert checkpoint_files(out)
+    monkeypatch.setattr(figures, "write_png", real)
+    main(scene, tiny_flags + ["--out", str(out), "--resume"])
+    assert len(list((out / "frames").glob("frame_*.png"))) == 5  # tau = 0, 3, ..., 12: none missing
+    reader = imageio.get_reader(out / "movie.mp4")
+    assert sum(1 for _ in reader) == 5
+    reader.close()
+    taus = [float(r["tau"]) for r in csv.DictReader(open(out / "metrics.csv"))]
+    assert taus == pytest.approx([1.5 * k for k in range(9)])
+
+
+def test_a_checkpoint_of_another_format_version_is_refused(straight_run, tmp_path):
+    import json
+    import shutil
+    out = tmp_path / "run"
+    shutil.copytree(straight_run, out)
+    for path in checkpoint_files(out):
+        with np.load(path) as data:
+            arrays = {k: data[k] for k in data.files}
+        header = json.loads(str(arrays.pop("header")))
+        header["format"] = 99
+        with open(path, "wb") as f:
+            np.savez(f, header=np.array(json.dumps(header)), **arrays)
+    with pytest.raises(CheckpointError, match="has format 99, this taichi_film reads format 1"):
+        load_checkpoint(checkpoint_files(out)[-1])
+    proc = scene(out, "--resume")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "has format 99" in err and "Traceback" not in err, err
