@@ -7,7 +7,9 @@ Each point is a dict of keyword arguments of the task, a function named as
 ``"module:function"`` (so that any worker can import it).  A point's result (a dict)
 is written to ``out/points/<key>.json`` when it finishes (atomically: temporary file,
 then rename); a rerun skips the points already there; a point that raises is
-reported in ``out/failed/<key>.txt`` and does not stop the others.
+reported in ``out/failed/<key>.txt`` and does not stop the others.  A task may return
+NumPy arrays under the key ``"_arrays"`` (a dict of name -> array): they are written
+to ``out/arrays/<key>.npz`` (:func:`load_arrays`), not into the JSON.
 
 The local pool uses the *spawn* start method: with fork, workers hang when the
 parent has initialised Taichi.  Every worker initialises Taichi once (``init``
@@ -26,7 +28,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["run_sweep", "point_key", "load_results"]
+__all__ = ["run_sweep", "point_key", "load_results", "load_arrays"]
 
 
 def point_key(point: dict) -> str:
@@ -59,6 +61,29 @@ def _write(path: Path, text: str) -> None:
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
+
+
+def _write_arrays(path: Path, arrays: dict) -> None:
+    import numpy as np
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    with open(tmp, "wb") as f:
+        np.savez_compressed(f, **arrays)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def load_arrays(out: Path, key: str) -> dict:
+    """The arrays a point's task returned under ``"_arrays"`` (empty if none)."""
+    import numpy as np
+
+    path = Path(out) / "arrays" / f"{key}.npz"
+    if not path.exists():
+        return {}
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}
 
 
 def load_results(out: Path) -> dict[str, dict]:
@@ -95,6 +120,9 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
             _write(out / "failed" / f"{key}.txt", text)
             bar.write(f"point {key} failed: {type(exc).__name__}: {exc}")
         else:
+            arrays = result.pop("_arrays", None) if isinstance(result, dict) else None
+            if arrays:
+                _write_arrays(out / "arrays" / f"{key}.npz", arrays)
             _write(out / "points" / f"{key}.json", json.dumps(result, indent=1, default=float))
             (out / "failed" / f"{key}.txt").unlink(missing_ok=True)
             done[key] = result

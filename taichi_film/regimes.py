@@ -1,0 +1,212 @@
+"""The delamination regime map: one run of the paper's protocol per point, classified.
+
+    from taichi_film.regimes import delamination_point
+    result = delamination_point(eps=0.07, k_h=0.01)          # a JSON-able dict
+    result["morphology"]                                      # e.g. "branching_network"
+
+A point is the protocol of :mod:`taichi_film.protocol` (the same seed, stage 1 and
+stage 2 as the scenes) on a periodic ``size`` x ``size`` lattice, run until its class
+is **settled** or to its end time, whichever comes first.  The rule, checked every
+``check_every`` tau of stage 2:
+
+1. the delaminated fraction reached ``complete`` (0.9): the film is almost completely
+   delaminated and can only become more so (detachment is irreversible);
+2. no node detached over the second half of the run so far, and the run is at least
+   ``min_tau`` long: the delaminated region has stopped (the "fraction flat over the
+   second half" of Fig. 7); since detachment needs a force that keeps rising, a state
+   quiet for as long as it took to grow is taken as final;
+3. otherwise the run goes to the end time: the paper's longest time for the substrate
+   stiffness (:func:`end_tau_for`).
+
+The final detached mask and fraction history go to
+:func:`taichi_film.morphology.classify_morphology`; the heights and attached flags
+are returned as arrays (``"_arrays"``), which the sweep runner stores beside the
+point's JSON (for thumbnails).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+__all__ = ["end_tau_for", "delamination_point", "PAPER_CASES"]
+
+#: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class)
+PAPER_CASES = {
+    "Fig. 6": (0.09, 1.0, "almost_complete"),
+    "Fig. 7": (0.085, 1.0, "halted_blister"),
+    "Fig. 8": (0.09, 0.01, "polygonal_network"),
+    "Fig. 9": (0.07, 0.01, "branching_network"),
+    "Fig. 10": (0.065, 0.01, "single_cord"),
+}
+
+
+def end_tau_for(k_h: float) -> float:
+    """The paper's end time for a substrate stiffness: 2e5 for the stiff substrate of
+    Figs. 6-7 (k_h >= 0.5), else 1e5 (Fig. 9, the longest of the soft-substrate runs)."""
+    return 2e5 if k_h >= 0.5 else 1e5
+
+
+def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 120, k_b: float = 0.05,
+                       seed_length: float = 24.0, seed_width: float = 8.0, seed_angle: float = 0.35,
+                       stage1_tolerance: float = 1e-5, end_tau: float | None = None, random_seed: int = 1,
+                       precision: str = "f32", check_every: float = 100.0, min_tau: float = 2000.0,
+                       complete: float = 0.9) -> dict:
+    """Run the protocol at one point and classify the final state (the sweep's task)."""
+    from .lattice import PeriodicBox
+    from .morphology import MorphologyThresholds, classify_morphology
+    from .params import Params
+    from .protocol import Seed, Stage1, relax_seed, seed_film, start_stage2
+    from .simulation import Simulation
+
+    start = time.perf_counter()
+    params = Params(eps=eps, k_h=k_h, k_b=k_b, k_nu=0.0, f_max=f_max, dtau=0.3)
+    end_tau = float(end_tau if end_tau is not None else end_tau_for(k_h))
+    if not (math.isfinite(end_tau) and end_tau > 0):
+        raise ValueError(f"end_tau={end_tau!r} is out of range: a positive number")
+    if not check_every > 0:
+        raise ValueError(f"check_every={check_every!r} is out of range: a positive number")
+    seed = Seed(length=seed_length, width=seed_width, angle=seed_angle)
+    if max(seed_length, seed_width) > 0.5 * size:
+        raise ValueError(f"size={size} is too small for a {seed_length:g} x {seed_width:g} seed")
+    with Simulation(params, PeriodicBox(size, size), precision=precision) as sim:
+        mask = seed_film(sim, seed, np.random.default_rng(random_seed))
+        seed_fraction = float(mask.mean())
+        stage1_steps, settled1 = relax_seed(sim, Stage1(tolerance=stage1_tolerance))
+        start_stage2(sim, f_max)
+        taus, fractions = [0.0], [sim.delaminated_fraction()]
+        last_change = 0.0
+        reason = "end_time"
+        step = max(1, int(round(check_every / params.dtau)))
+        while sim.tau < end_tau - 1e-9:
+            sim.step(min(step, int(math.ceil((end_tau - sim.tau) / params.dtau - 1e-9))))
+            taus.append(sim.tau)
+            fractions.append(sim.delaminated_fraction())
+            if fractions[-1] != fractions[-2]:
+                last_change = sim.tau
+            if fractions[-1] >= complete:
+                reason = "complete"
+                break
+            if sim.tau >= min_tau and sim.tau - last_change >= 0.5 * sim.tau:
+                reason = "quiet"
+                break
+        detached = sim.detached()
+        morphology, measures = classify_morphology(taus, fractions, detached, sim.nx, sim.ny, seed_fraction,
+                                                   MorphologyThresholds(complete=complete))
+        energy, tau = sim.energy(), sim.tau
+        arrays = {"heights": sim.heights().astype(np.float32), "attached": sim.attached()}
+    return {
+        "eps": eps, "k_h": k_h, "f_max": f_max, "size": size, "seed_length": seed_length,
+        "seed_width": seed_width, "seed_angle": seed_angle, "stage1_tolerance": stage1_tolerance,
+        "random_seed": random_seed, "precision": precision,
+        "morphology": morphology, **measures, "seed_fraction": seed_fraction, "energy": energy,
+        "tau": tau, "end_tau": end_tau, "stopped": reason, "last_growth_tau": last_change,
+        "stage1_steps": stage1_steps, "stage1_settled": settled1,
+        "history_tau": taus, "history_fraction": fractions,
+        "seconds": time.perf_counter() - start, "_arrays": arrays,
+    }
+
+
+# ------------------------------------------------------------------ the map and its figures
+#: a colour per class, in the order of taichi_film.morphology.MORPHOLOGIES
+CLASS_COLOURS = {"no_growth": "#bdbdbd", "halted_blister": "#d9b26f", "single_cord": "#d7301f",
+                 "branching_network": "#fd8d3c", "polygonal_network": "#41ab5d", "almost_complete": "#2b8cbe"}
+SHORT = {"no_growth": "none", "halted_blister": "halt", "single_cord": "cord", "branching_network": "branch",
+         "polygonal_network": "poly", "almost_complete": "full"}
+
+
+def scalar_rows(results) -> list[dict]:
+    """The sweep's results without their histories, sorted by (k_h, eps)."""
+    rows = [{k: v for k, v in r.items() if not isinstance(v, (list, dict))} for r in results]
+    return sorted(rows, key=lambda r: (r["k_h"], r["eps"]))
+
+
+def boundaries(rows) -> list[dict]:
+    """Each change of class along eps at fixed k_h: the eps on either side and the
+    midpoint (the measured boundary, uncertain by half the step)."""
+    found = []
+    for k_h in sorted({r["k_h"] for r in rows}):
+        line = sorted((r for r in rows if r["k_h"] == k_h), key=lambda r: r["eps"])
+        for a, b in zip(line, line[1:]):
+            if a["morphology"] != b["morphology"]:
+                found.append({"k_h": k_h, "below": a["morphology"], "above": b["morphology"], "eps_below": a["eps"],
+                              "eps_above": b["eps"], "eps": 0.5 * (a["eps"] + b["eps"])})
+    return found
+
+
+def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> None:
+    """The regime map: one cell per point, coloured by class, black lines at the
+    boundaries, the paper's cases as stars coloured by the class the paper reports."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    k_hs = sorted({r["k_h"] for r in rows})
+    eps = sorted({r["eps"] for r in rows})
+    step = min(np.diff(eps)) if len(eps) > 1 else 0.005
+    fig, ax = plt.subplots(figsize=(9, 1.2 + 1.1 * len(k_hs)))
+    for r in rows:
+        y = k_hs.index(r["k_h"])
+        ax.add_patch(plt.Rectangle((r["eps"] - step / 2, y - 0.45), step, 0.9, color=CLASS_COLOURS[r["morphology"]],
+                                   lw=0))
+        ax.text(r["eps"], y - 0.3, f"{r['fraction']:.2f}", ha="center", va="center", fontsize=6)
+    for b in boundaries(rows):
+        y = k_hs.index(b["k_h"])
+        ax.plot([b["eps"]] * 2, [y - 0.47, y + 0.47], color="k", lw=2)
+    for name, (e, k, cls) in paper_cases.items():
+        if k in k_hs:
+            y = k_hs.index(k)
+            ax.scatter([e], [y + 0.18], marker="*", s=260, c=CLASS_COLOURS[cls], edgecolors="k", linewidths=1.0,
+                       zorder=4)
+            ax.annotate(name, (e, y + 0.18), xytext=(0, 9), textcoords="offset points", ha="center", fontsize=7)
+    ax.set_xlim(eps[0] - step / 2, eps[-1] + step / 2)
+    ax.set_ylim(-0.5, len(k_hs) - 0.5)
+    ax.set_yticks(range(len(k_hs)), [f"{k:g}" for k in k_hs])
+    ax.set_xlabel(r"mismatch strain $\varepsilon$")
+    ax.set_ylabel(r"substrate spring $k_h$")
+    present = [c for c in CLASS_COLOURS if any(r["morphology"] == c for r in rows)]
+    handles = [Patch(color=CLASS_COLOURS[c], label=c.replace("_", " ")) for c in present]
+    handles.append(plt.Line2D([], [], marker="*", ls="", mfc="w", mec="k", ms=12,
+                              label="paper's case (fill: paper's class)"))
+    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.32 / len(k_hs) * 3),
+              ncol=4, frameon=False)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def thumbnail_figure(rows, images: dict, path, title: str = "") -> None:
+    """Final states at chosen points: a row per k_h, a column per eps; ``images`` maps
+    (eps, k_h) to an RGB image."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    k_hs = sorted({k for _, k in images}, reverse=True)
+    eps = sorted({e for e, _ in images})
+    classes = {(r["eps"], r["k_h"]): r["morphology"] for r in rows}
+    fig, axes = plt.subplots(len(k_hs), len(eps), figsize=(1.25 * len(eps), 1.35 * len(k_hs) + 0.4), squeeze=False)
+    for i, k in enumerate(k_hs):
+        for j, e in enumerate(eps):
+            ax = axes[i, j]
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if (e, k) in images:
+                ax.imshow(images[(e, k)], interpolation="nearest")
+                cls = classes.get((e, k), "")
+                ax.set_xlabel(SHORT.get(cls, cls), fontsize=7, color=CLASS_COLOURS.get(cls, "k"), labelpad=1)
+            else:
+                ax.axis("off")
+            if i == 0:
+                ax.set_title(f"$\\varepsilon$={e:g}", fontsize=7)
+            if j == 0:
+                ax.set_ylabel(f"$k_h$={k:g}", fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
