@@ -122,8 +122,8 @@ def write_csv(path, rows):
 
 
 def run_sensitivity(args, parser):
-    from taichi_film.regimes import scalar_rows
-    from taichi_film.sweep import run_sweep
+    from taichi_film.regimes import reclassify, scalar_rows
+    from taichi_film.sweep import load_arrays, point_key, run_sweep
 
     labelled = []
     for text in args.sensitivity:
@@ -133,11 +133,12 @@ def run_sensitivity(args, parser):
     results = run_sweep("taichi_film.regimes:delamination_point", [p for _, p in labelled], args.out / "sweep",
                         workers=args.workers, scheduler=args.scheduler, init={"precision": "f32", "threads": 1},
                         progress=not args.no_progress)
-    from taichi_film.sweep import point_key
     rows = []
     for label, p in labelled:
         r = results.get(point_key(p))
+        arrays = load_arrays(args.out / "sweep", point_key(p))
         if r is not None:
+            r = reclassify(r, arrays["attached"]) if arrays else r
             rows.append({"variant": label, **scalar_rows([r])[0]})
     write_csv(args.out / "sensitivity.csv", rows)
     for r in rows:
@@ -152,7 +153,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     check(args, parser)
 
-    from taichi_film.regimes import boundaries, map_figure, scalar_rows, thumbnail_figure
+    from taichi_film.regimes import boundaries, map_figure, reclassify, scalar_rows, thumbnail_figure
     from taichi_film.sweep import load_arrays, load_results, point_key, run_sweep
 
     try:
@@ -175,6 +176,9 @@ def main(argv=None):
                             progress=not args.no_progress)
     if not results:
         parser.exit(1, f"{parser.prog}: no point of this map has finished in {args.out}/sweep\n")
+    # classes from the stored histories and masks, by the current classifier
+    results = {key: reclassify(r, arrays["attached"]) if (arrays := load_arrays(args.out / "sweep", key)) else r
+               for key, r in results.items()}
     rows = scalar_rows(results.values())
     write_csv(args.out / "points.csv", rows)
     found = boundaries(rows)

@@ -3,12 +3,17 @@
 Classes, decided in this order from documented measures:
 
 ``almost_complete``   delaminated fraction >= ``complete`` (brain-like, Fig. 6)
-``no_growth``         final fraction < ``grown`` x the seed's (Fig. 10's "lower values")
+``no_growth``         final fraction < ``grown`` (2) x the seed's (Fig. 10's "lower values"):
+                      a seed that does not grow still detaches a rim of nodes where its
+                      buckle pulls up its edge (up to +60 % of its area at eps = 0.03)
 ``polygonal_network`` at least ``polygons`` closed attached islands (Fig. 8), growing
                       or not (a network that has filled the box stops growing)
-``halted_blister``    grew, but by less than ``settled`` (relative) over the last
-                      quarter of the run (Fig. 7)
-``single_cord``       a skeleton with no junction and at most two tips (Fig. 10)
+``single_cord``       a skeleton with no junction, at most two tips and a length of at
+                      least ``cord_aspect`` times its mean width (Fig. 10); growing or
+                      not (a cord that has crossed the periodic box and met itself stops)
+``halted_blister``    no junction, and grew by less than ``settled`` (relative) over the
+                      last quarter of the run (Fig. 7): a compact blister that stopped
+``single_cord``       (again) no junction and at most two tips, still growing: a young cord
 ``branching_network`` anything else: junctions, open branches (Fig. 9)
 
 Islands and skeletons respect the periodic boundaries (:mod:`taichi_film.analysis`).
@@ -30,9 +35,10 @@ MORPHOLOGIES = ("no_growth", "halted_blister", "single_cord", "branching_network
 @dataclass(frozen=True)
 class MorphologyThresholds:
     complete: float = 0.9
-    grown: float = 1.1
+    grown: float = 2.0
     settled: float = 0.02
     polygons: int = 3
+    cord_aspect: float = 4.0
 
 
 def classify_morphology(taus, fractions, detached, nx: int, ny: int, seed_fraction: float,
@@ -49,15 +55,19 @@ def classify_morphology(taus, fractions, detached, nx: int, ny: int, seed_fracti
     skeleton = skeleton_stats(detached, nx, ny)
     measures = {"fraction": final, "growth_ratio": final / max(seed_fraction, 1e-12),
                 "late_growth": late_growth, "attached_islands": islands, "tips": skeleton.tips,
-                "junctions": skeleton.junctions, "skeleton_length": skeleton.length}
+                "junctions": skeleton.junctions, "skeleton_length": skeleton.length,
+                "aspect": skeleton.length / max(skeleton.mean_width, 1e-12)}
     if final >= t.complete:
         return "almost_complete", measures
     if final < t.grown * seed_fraction:
         return "no_growth", measures
     if islands >= t.polygons:
         return "polygonal_network", measures
-    if late_growth < t.settled:
+    line = skeleton.junctions == 0 and skeleton.tips <= 2
+    if line and skeleton.length >= t.cord_aspect * skeleton.mean_width:
+        return "single_cord", measures
+    if skeleton.junctions == 0 and late_growth < t.settled:
         return "halted_blister", measures
-    if skeleton.junctions == 0 and skeleton.tips <= 2:
+    if line:
         return "single_cord", measures
     return "branching_network", measures

@@ -30,7 +30,8 @@ import time
 
 import numpy as np
 
-__all__ = ["end_tau_for", "delamination_point", "PAPER_CASES"]
+__all__ = ["end_tau_for", "delamination_point", "PAPER_CASES", "reclassify", "scalar_rows", "boundaries", "map_figure",
+           "thumbnail_figure"]
 
 #: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class)
 PAPER_CASES = {
@@ -114,6 +115,18 @@ CLASS_COLOURS = {"no_growth": "#bdbdbd", "halted_blister": "#d9b26f", "single_co
                  "branching_network": "#fd8d3c", "polygonal_network": "#41ab5d", "almost_complete": "#2b8cbe"}
 SHORT = {"no_growth": "none", "halted_blister": "halt", "single_cord": "cord", "branching_network": "branch",
          "polygonal_network": "poly", "almost_complete": "full"}
+
+
+def reclassify(result: dict, attached: np.ndarray) -> dict:
+    """The result with its class recomputed from its stored history and final mask by
+    the current classifier (so the map follows a change of thresholds without a rerun)."""
+    from .morphology import MorphologyThresholds, classify_morphology
+
+    size = int(result["size"])
+    morphology, measures = classify_morphology(result["history_tau"], result["history_fraction"],
+                                               ~np.asarray(attached, bool).ravel(), size, size,
+                                               result["seed_fraction"], MorphologyThresholds(complete=0.9))
+    return {**result, **measures, "morphology": morphology}
 
 
 def scalar_rows(results) -> list[dict]:

@@ -55,6 +55,18 @@ def test_classes_of_synthetic_masks(name):
     assert cls == name, measures
 
 
+def test_a_cord_that_crossed_the_box_and_stopped_is_still_a_cord():
+    """A straight cord along a lattice row, wrapping through the periodic boundary: no
+    tips, no junctions, no growth at the end: a cord (a compact blister would be halted)."""
+    mask = np.abs(Y - 34) < 4
+    history = np.r_[np.linspace(SEED, fraction(mask), 6), np.full(5, fraction(mask))]
+    cls, measures = classify_morphology(TAUS, history, mask, NX, NY, SEED)
+    assert cls == "single_cord" and measures["tips"] == 0 and measures["late_growth"] == 0, measures
+    blister = band(0.35, 40, 34, 16, 8)
+    cls, measures = classify_morphology(TAUS, history, blister, NX, NY, SEED)
+    assert cls == "halted_blister" and measures["aspect"] < 4, measures
+
+
 def test_needs_a_history():
     with pytest.raises(ValueError, match="history"):
         classify_morphology([0.0], [0.1], np.zeros(NX * NY, bool), NX, NY, 0.01)
