@@ -6,7 +6,9 @@ Classes, decided in this order from documented measures:
 ``no_growth``         final fraction < ``grown`` (2) x the seed's (Fig. 10's "lower values"):
                       a seed that does not grow still detaches a rim of nodes where its
                       buckle pulls up its edge (up to +60 % of its area at eps = 0.03)
-``polygonal_network`` at least ``polygons`` closed attached islands (Fig. 8), growing
+``polygonal_network`` at least ``polygons`` closed attached islands and at least
+                      ``network`` (1/2) of the film delaminated (Fig. 8: the network has
+                      spread everywhere and left the attached film as polygons); growing
                       or not (a network that has filled the box stops growing)
 ``single_cord``       a skeleton with no junction, at most two tips and a length of at
                       least ``cord_aspect`` times its mean width (Fig. 10); growing or
@@ -39,6 +41,7 @@ class MorphologyThresholds:
     settled: float = 0.02
     polygons: int = 3
     cord_aspect: float = 4.0
+    network: float = 0.5
 
 
 def classify_morphology(taus, fractions, detached, nx: int, ny: int, seed_fraction: float,
@@ -61,7 +64,7 @@ def classify_morphology(taus, fractions, detached, nx: int, ny: int, seed_fracti
         return "almost_complete", measures
     if final < t.grown * seed_fraction:
         return "no_growth", measures
-    if islands >= t.polygons:
+    if islands >= t.polygons and final >= t.network:
         return "polygonal_network", measures
     line = skeleton.junctions == 0 and skeleton.tips <= 2
     if line and skeleton.length >= t.cord_aspect * skeleton.mean_width:

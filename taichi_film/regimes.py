@@ -43,6 +43,11 @@ PAPER_CASES = {
 }
 
 
+#: the boundaries the paper states (eps, k_h): no growth below 0.065 at k_h = 0.01
+#: (Fig. 10's text), the sharp change from Fig. 7 to Fig. 6 between 0.085 and 0.09
+PAPER_BOUNDARIES = ((0.0625, 0.01), (0.0875, 1.0))
+
+
 def end_tau_for(k_h: float) -> float:
     """The paper's end time for a substrate stiffness: 2e5 for the stiff substrate of
     Figs. 6-7 (k_h >= 0.5), else 1e5 (Fig. 9, the longest of the soft-substrate runs)."""
@@ -160,7 +165,7 @@ def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> 
     k_hs = sorted({r["k_h"] for r in rows})
     eps = sorted({r["eps"] for r in rows})
     step = min(np.diff(eps)) if len(eps) > 1 else 0.005
-    fig, ax = plt.subplots(figsize=(9, 1.2 + 1.1 * len(k_hs)))
+    fig, ax = plt.subplots(figsize=(11, 1.3 + 1.1 * len(k_hs)))
     for r in rows:
         y = k_hs.index(r["k_h"])
         ax.add_patch(plt.Rectangle((r["eps"] - step / 2, y - 0.45), step, 0.9, color=CLASS_COLOURS[r["morphology"]],
@@ -184,8 +189,13 @@ def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> 
     handles = [Patch(color=CLASS_COLOURS[c], label=c.replace("_", " ")) for c in present]
     handles.append(plt.Line2D([], [], marker="*", ls="", mfc="w", mec="k", ms=12,
                               label="paper's case (fill: paper's class)"))
-    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.32 / len(k_hs) * 3),
-              ncol=4, frameon=False)
+    handles.append(plt.Line2D([], [], color="k", lw=2, label="measured boundary"))
+    handles.append(plt.Line2D([], [], color="k", lw=1.2, ls="--", label="paper's boundary"))
+    for e, k in PAPER_BOUNDARIES:
+        if k in k_hs and eps[0] <= e <= eps[-1]:
+            y = k_hs.index(k)
+            ax.plot([e] * 2, [y - 0.47, y + 0.47], color="k", lw=1.2, ls="--")
+    ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -44,7 +44,7 @@ def test_classes_of_synthetic_masks(name):
         seed = SEED
         history = np.linspace(SEED, fraction(mask), 11)
     elif name == "polygonal_network":
-        mask = (np.abs(X % 20 - 10) < 2.5) | (np.abs(Y % 17.32 - 8.66) < 2.5)
+        mask = (np.abs(X % 20 - 10) < 4.5) | (np.abs(Y % 17.32 - 8.66) < 4.5)
         seed = SEED
         history = np.linspace(SEED, fraction(mask), 11)
     else:
