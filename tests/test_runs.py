@@ -284,3 +284,17 @@ def test_a_checkpoint_of_another_format_version_is_refused(straight_run, tmp_pat
     proc = scene(out, "--resume")
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 2 and "has format 99" in err and "Traceback" not in err, err
+
+
+def test_a_checkpoint_of_another_run_is_refused(straight_run, tmp_path, make_sim):
+    """params.json matches, but the checkpoint was copied in from a 16 x 16 run."""
+    import shutil
+    out = tmp_path / "run"
+    shutil.copytree(straight_run, out)
+    for path in checkpoint_files(out):
+        path.unlink()
+    other = make_sim(tf.Params(eps=0.065, k_h=0.01), tf.PeriodicBox(16, 16))
+    save_checkpoint(other, out, {"counters": {"frames": 0, "rows": 0, "snapshots": 0}, "stage1_steps": 0})
+    proc = scene(out, "--resume")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "belongs to another run (lattice 16 x 16" in err and "Traceback" not in err, err
