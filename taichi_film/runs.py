@@ -84,12 +84,12 @@ def load_checkpoint(path: Path) -> tuple[dict, dict]:
 def latest_checkpoint(folder: Path) -> tuple[Path, dict, dict, list[str]]:
     """The newest readable checkpoint of a folder, with warnings about unreadable newer
     ones; CheckpointError if there is none."""
-    warnings = []
+    errors = []
     for path in reversed(checkpoint_files(folder)):
         try:
             header, arrays = load_checkpoint(path)
         except CheckpointError as exc:
-            warnings.append(f"{exc}; using an older checkpoint")
+            errors.append(str(exc))
             continue
-        return path, header, arrays, warnings
-    raise CheckpointError(f"no readable checkpoint in {folder}" + (f" ({warnings[0]})" if warnings else ""))
+        return path, header, arrays, [f"{e}; using an older checkpoint" for e in errors]
+    raise CheckpointError(f"no readable checkpoint in {folder}" + (f" ({errors[0]})" if errors else ""))

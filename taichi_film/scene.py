@@ -251,9 +251,15 @@ def _check_resumable(out: Path, record: dict, parser) -> None:
                       "start again with --overwrite")
     for key in ("scene", "params", "size", "end_tau", "snapshots", "seed", "stage1", "random_seed", "precision",
                 "frame_every", "metrics_every"):
-        if old.get(key) != json.loads(json.dumps(record[key], default=str)):
-            _fail(parser, f"cannot resume: the run in {out} has {key} = {old.get(key)!r}, these flags give "
-                          f"{record[key]!r}; repeat the original flags or start again with --overwrite")
+        new = json.loads(json.dumps(record[key], default=str))
+        if old.get(key) != new:
+            if isinstance(new, dict) and isinstance(old.get(key), dict):  # name the fields that differ
+                diff = ", ".join(f"{key}.{k} = {old[key].get(k)!r} there, {new.get(k)!r} here"
+                                 for k in sorted(set(new) | set(old[key])) if old[key].get(k) != new.get(k))
+            else:
+                diff = f"{key} = {old.get(key)!r} there, {new!r} here"
+            _fail(parser, f"cannot resume: the run in {out} differs from these flags ({diff}); "
+                          "repeat the original flags or start again with --overwrite")
 
 
 #: relative energy rise between metrics rows that counts as a runaway (the overdamped
@@ -330,10 +336,15 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         "command": " ".join(shlex.quote(a) for a in sys.argv),
         "params_file": None if args.params is None else str(args.params),
     }
+    # the backend first: a missing one must not cost the user an existing folder (--overwrite)
+    try:
+        backend.init(arch=args.arch, precision=precision, threads=args.threads)
+    except (RuntimeError, ValueError) as exc:
+        _fail(parser, str(exc))
     checkpoint = None
     if args.resume:
         if not (out / "params.json").exists():
-            _fail(parser, f"cannot resume: {out} holds no run (no params.json); drop --resume")
+            _fail(parser, f"cannot resume: there is no run in {str(out)!r} (no params.json); drop --resume")
         _check_resumable(out, record, parser)
         try:
             path, header, arrays, warnings = latest_checkpoint(out)
@@ -348,10 +359,6 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         checkpoint = (path, header, arrays)
     else:
         _prepare_output(out, args.overwrite, parser)
-    try:
-        backend.init(arch=args.arch, precision=precision, threads=args.threads)
-    except (RuntimeError, ValueError) as exc:
-        _fail(parser, str(exc))
     if checkpoint is None:
         (out / "params.json").write_text(json.dumps(record, indent=2, default=str))
     (out / ".snapshots").mkdir(exist_ok=True)

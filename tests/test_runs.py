@@ -298,3 +298,22 @@ def test_a_checkpoint_of_another_run_is_refused(straight_run, tmp_path, make_sim
     proc = scene(out, "--resume")
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 2 and "belongs to another run (lattice 16 x 16" in err and "Traceback" not in err, err
+
+
+def test_a_missing_backend_leaves_no_folder_and_spares_an_old_run(straight_run, tmp_path):
+    """CI and this machine have no GPU: --arch cuda fails before any file is touched,
+    even with --overwrite on an existing run."""
+    import shutil
+    if shutil.which("nvidia-smi"):
+        pytest.skip("this machine may have CUDA")
+    out = tmp_path / "new"
+    proc = scene(out, "--arch", "cuda")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "arch='cuda'" in err and "Traceback" not in err, err
+    assert not out.exists()
+    old = tmp_path / "old"
+    shutil.copytree(straight_run, old)
+    before = sorted(p.name for p in old.iterdir())
+    proc = scene(old, "--arch", "cuda", "--overwrite")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and sorted(p.name for p in old.iterdir()) == before
