@@ -3,10 +3,12 @@
 Prints, for each ``final_state.npz`` a scene wrote: the metrics of ``metrics.csv``
 (fraction, clusters, islands), the skeleton of the detached region (tips, junctions,
 length, mean width) and, when it is a single cord (two tips, no junction), its
-undulation (wavelength, lateral amplitude).
+undulation (wavelength, lateral amplitude); with the run's ``metrics.csv`` and
+``params.json`` beside it, its morphology class (:mod:`taichi_film.morphology`).
 """
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -34,6 +36,13 @@ def main(argv=None):
             c = cord_stats(detached, heights, nx, ny)
             line += (f"; cord {c.length:.0f} l0 long, wavelength {c.wavelength:.1f} l0, "
                      f"lateral amplitude {c.lateral_amplitude:.2f} l0")
+        folder = Path(path).parent
+        if (folder / "metrics.csv").exists() and (folder / "params.json").exists():
+            from .regimes import classify_run
+            try:
+                line += f"; class {classify_run(folder)[0]}"
+            except (OSError, KeyError, ValueError) as exc:
+                line += f"; no class ({type(exc).__name__}: {exc})"
         print(line)
     return 0
 

@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 __all__ = ["end_tau_for", "delamination_point", "PAPER_CASES", "reclassify", "scalar_rows", "boundaries", "map_figure",
-           "thumbnail_figure"]
+           "thumbnail_figure", "classify_run"]
 
 #: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class)
 PAPER_CASES = {
@@ -233,3 +233,28 @@ def thumbnail_figure(rows, images: dict, path, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def classify_run(folder) -> tuple[str, dict]:
+    """The class of a finished scene run, from its ``params.json`` (seed, lattice),
+    ``metrics.csv`` (fraction history) and ``final_state.npz`` (detached mask)."""
+    import csv
+    import json
+    from pathlib import Path
+
+    from .lattice import box_size, reference_positions
+    from .morphology import classify_morphology
+    from .protocol import Seed
+
+    folder = Path(folder)
+    record = json.loads((folder / "params.json").read_text())
+    n, eps = int(record["size"]), float(record["params"]["eps"])
+    with open(folder / "metrics.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    with np.load(folder / "final_state.npz") as state:
+        detached = state["detached"]
+    seed = Seed(**{k: tuple(v) if isinstance(v, list) else v for k, v in record["seed"].items()})
+    spacing = float(record["params"]["l0"]) * (1.0 - eps)
+    seed_fraction = float(seed.mask(reference_positions(n, n, spacing), box_size(n, n, spacing)).mean())
+    return classify_morphology([float(r["tau"]) for r in rows], [float(r["delaminated_fraction"]) for r in rows],
+                               detached, n, n, seed_fraction)

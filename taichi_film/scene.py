@@ -505,8 +505,10 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         print(f"{parser.prog}: error: the run finished (final_state.npz, movie.mp4) but its figures could not "
               f"be written in {out}: {exc.strerror or exc}", file=sys.stderr)
         raise SystemExit(2) from None
+    from .regimes import classify_run
+    morphology, _ = classify_run(out)
     elapsed = time.perf_counter() - wall
-    print(f"{scene.figure}: delaminated fraction {fraction:.3f} at tau = {end_tau:g} "
+    print(f"{scene.figure}: delaminated fraction {fraction:.3f} at tau = {end_tau:g}, class {morphology} "
           f"(stage 1: {stage1_steps} steps); {counters['frames']} frames; {elapsed:.0f} s; wrote {out}/")
     return out
 
