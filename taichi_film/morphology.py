@@ -13,8 +13,9 @@ Classes, decided in this order from documented measures:
 ``single_cord``       a skeleton with no junction, at most two tips and a length of at
                       least ``cord_aspect`` times its mean width (Fig. 10); growing or
                       not (a cord that has crossed the periodic box and met itself stops)
-``halted_blister``    no junction, and grew by less than ``settled`` (relative) over the
-                      last quarter of the run (Fig. 7): a compact blister that stopped
+``halted_blister``    compact (skeleton shorter than ``cord_aspect`` times its mean
+                      width) and grew by less than ``settled`` (relative) over the last
+                      quarter of the run (Fig. 7): a blister that grew, then stopped
 ``single_cord``       (again) no junction and at most two tips, still growing: a young cord
 ``branching_network`` anything else: junctions, open branches (Fig. 9)
 
@@ -40,7 +41,7 @@ class MorphologyThresholds:
     grown: float = 2.0
     settled: float = 0.02
     polygons: int = 3
-    cord_aspect: float = 4.0
+    cord_aspect: float = 2.5
     network: float = 0.5
 
 
@@ -69,7 +70,7 @@ def classify_morphology(taus, fractions, detached, nx: int, ny: int, seed_fracti
     line = skeleton.junctions == 0 and skeleton.tips <= 2
     if line and skeleton.length >= t.cord_aspect * skeleton.mean_width:
         return "single_cord", measures
-    if skeleton.junctions == 0 and late_growth < t.settled:
+    if late_growth < t.settled and measures["aspect"] < t.cord_aspect:
         return "halted_blister", measures
     if line:
         return "single_cord", measures

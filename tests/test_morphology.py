@@ -64,7 +64,7 @@ def test_a_cord_that_crossed_the_box_and_stopped_is_still_a_cord():
     assert cls == "single_cord" and measures["tips"] == 0 and measures["late_growth"] == 0, measures
     blister = band(0.35, 40, 34, 16, 8)
     cls, measures = classify_morphology(TAUS, history, blister, NX, NY, SEED)
-    assert cls == "halted_blister" and measures["aspect"] < 4, measures
+    assert cls == "halted_blister" and measures["aspect"] < 2.5, measures
 
 
 def test_needs_a_history():
