@@ -15,6 +15,10 @@ same command again.
     python scenes/delamination_map.py --plot-only        # redraw from the finished points
     python scenes/delamination_map.py --sensitivity 0.065:0.01 0.085:1   # vary seed, f_max, stage 1, size
 
+Besides a row per k_h at its end time, the map has a row for k_h = 0.01 at
+tau = 1.8e4 (--also), the end time of Figs. 8 and 10: the soft-substrate networks
+keep coarsening, and their class depends on when one looks.
+
 Writes renders/delamination_map/: map.png, thumbnails.png, points.csv,
 boundaries.csv, sweep/ (one JSON and one .npz per point), and with --sensitivity
 sensitivity.csv.
@@ -53,12 +57,14 @@ def sensitivity_variants(eps, k_h, size, f_max):
     ]
 
 
-def parse_point(text, parser):
+def parse_point(text, parser, flag="--sensitivity", form="EPS:K_H, e.g. 0.065:0.01"):
     try:
-        e, k = (float(v) for v in text.split(":"))
+        a, b = (float(v) for v in text.split(":"))
+        if not (a > 0 and b > 0 and math.isfinite(a) and math.isfinite(b)):
+            raise ValueError
     except ValueError:
-        parser.exit(2, f"{parser.prog}: error: --sensitivity {text!r} must be EPS:K_H, e.g. 0.065:0.01\n")
-    return e, k
+        parser.exit(2, f"{parser.prog}: error: {flag} {text!r} must be {form} (two positive numbers)\n")
+    return a, b
 
 
 def build_parser():
@@ -73,6 +79,9 @@ def build_parser():
     parser.add_argument("--f-max", type=float, default=0.03, help="detachment force (default 0.03, the paper's)")
     parser.add_argument("--end-tau", type=float, default=None,
                         help="end time of every point (default: 2e5 for k_h >= 0.5, else 1e5)")
+    parser.add_argument("--also", nargs="+", default=None, metavar="K_H:END_TAU",
+                        help="extra rows of the map: the same eps grid at this k_h to this end time (default "
+                             "0.01:18000, the end time of Figs. 8 and 10, beside the 1e5 of Fig. 9); 'none' for none")
     parser.add_argument("--quick", action="store_true",
                         help="a preview: 60 x 60, eps by 0.01, k_h 1 and 0.01, to tau = 4000")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
@@ -167,6 +176,12 @@ def main(argv=None):
     extra = {"end_tau": args.end_tau} if args.end_tau else {}
     points = [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra}
               for k in args.k_h for e in eps_grid(*args.eps)]
+    also = ["0.01:18000"] if args.also is None and not (args.quick or args.end_tau) else (args.also or [])
+    for text in also:
+        if text != "none":
+            k, t = parse_point(text, parser, "--also", "K_H:END_TAU, e.g. 0.01:18000")
+            points += [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, "end_tau": t}
+                       for e in eps_grid(*args.eps)]
     if args.plot_only:
         done = load_results(args.out / "sweep")
         results = {point_key(p): done[point_key(p)] for p in points if point_key(p) in done}
@@ -194,16 +209,17 @@ def main(argv=None):
     images = {}
     for p in points:
         k = round((p["eps"] - lo) / args.thumbnail_step, 6)
-        arrays = load_arrays(args.out / "sweep", point_key(p)) if abs(k - round(k)) < 1e-6 else {}
+        key = point_key(p)
+        arrays = load_arrays(args.out / "sweep", key) if abs(k - round(k)) < 1e-6 and key in results else {}
         if arrays:
-            images[(p["eps"], p["k_h"])] = colourise(raster, arrays["heights"], arrays["attached"], (0.0, 8.0),
-                                                     "viridis", shade=0.3)
+            images[(p["eps"], p["k_h"], results[key]["end_tau"])] = colourise(
+                raster, arrays["heights"], arrays["attached"], (0.0, 8.0), "viridis", shade=0.3)
     if images:
         thumbnail_figure(rows, images, args.out / "thumbnails.png",
                          f"Final states ({args.size} x {args.size}; white: attached; height 0-8 l0)")
     for b in found:
-        print(f"k_h = {b['k_h']:g}: {b['below']} -> {b['above']} between eps = {b['eps_below']:g} and "
-              f"{b['eps_above']:g}")
+        print(f"k_h = {b['k_h']:g} (to tau {b['end_tau']:g}): {b['below']} -> {b['above']} between "
+              f"eps = {b['eps_below']:g} and {b['eps_above']:g}")
     seconds = sum(r["seconds"] for r in rows)
     print(f"{len(rows)} of {len(points)} points ({seconds:.0f} s of worker time, {time.perf_counter() - start:.0f} s "
           f"here); wrote {args.out}/", file=sys.stderr)

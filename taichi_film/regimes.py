@@ -33,13 +33,13 @@ import numpy as np
 __all__ = ["end_tau_for", "delamination_point", "PAPER_CASES", "reclassify", "scalar_rows", "boundaries", "map_figure",
            "thumbnail_figure", "classify_run"]
 
-#: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class)
+#: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class, its end time)
 PAPER_CASES = {
-    "Fig. 6": (0.09, 1.0, "almost_complete"),
-    "Fig. 7": (0.085, 1.0, "halted_blister"),
-    "Fig. 8": (0.09, 0.01, "polygonal_network"),
-    "Fig. 9": (0.07, 0.01, "branching_network"),
-    "Fig. 10": (0.065, 0.01, "single_cord"),
+    "Fig. 6": (0.09, 1.0, "almost_complete", 2e5),
+    "Fig. 7": (0.085, 1.0, "halted_blister", 2e5),
+    "Fig. 8": (0.09, 0.01, "polygonal_network", 1.8e4),
+    "Fig. 9": (0.07, 0.01, "branching_network", 1e5),
+    "Fig. 10": (0.065, 0.01, "single_cord", 1.4e4),
 }
 
 
@@ -140,61 +140,68 @@ def scalar_rows(results) -> list[dict]:
     return sorted(rows, key=lambda r: (r["k_h"], r["eps"]))
 
 
+def map_lines(rows) -> list[tuple[float, float]]:
+    """The rows of the map: (k_h, end_tau) pairs, stiffest substrate last."""
+    return sorted({(r["k_h"], r["end_tau"]) for r in rows}, key=lambda kt: (kt[0], -kt[1]))
+
+
 def boundaries(rows) -> list[dict]:
-    """Each change of class along eps at fixed k_h: the eps on either side and the
-    midpoint (the measured boundary, uncertain by half the step)."""
+    """Each change of class along eps at fixed k_h and end time: the eps on either side
+    and the midpoint (the measured boundary, uncertain by half the step)."""
     found = []
-    for k_h in sorted({r["k_h"] for r in rows}):
-        line = sorted((r for r in rows if r["k_h"] == k_h), key=lambda r: r["eps"])
+    for k_h, end_tau in map_lines(rows):
+        line = sorted((r for r in rows if (r["k_h"], r["end_tau"]) == (k_h, end_tau)), key=lambda r: r["eps"])
         for a, b in zip(line, line[1:]):
             if a["morphology"] != b["morphology"]:
-                found.append({"k_h": k_h, "below": a["morphology"], "above": b["morphology"], "eps_below": a["eps"],
-                              "eps_above": b["eps"], "eps": 0.5 * (a["eps"] + b["eps"])})
+                found.append({"k_h": k_h, "end_tau": end_tau, "below": a["morphology"], "above": b["morphology"],
+                              "eps_below": a["eps"], "eps_above": b["eps"], "eps": 0.5 * (a["eps"] + b["eps"])})
     return found
 
 
 def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> None:
-    """The regime map: one cell per point, coloured by class, black lines at the
-    boundaries, the paper's cases as stars coloured by the class the paper reports."""
+    """The regime map: a row per (k_h, end time), a cell per point coloured by class,
+    black lines at the boundaries, the paper's cases as stars coloured by the class the
+    paper reports (on the row of their k_h whose end time is nearest the figure's)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    k_hs = sorted({r["k_h"] for r in rows})
+    lines = map_lines(rows)
     eps = sorted({r["eps"] for r in rows})
     step = min(np.diff(eps)) if len(eps) > 1 else 0.005
-    fig, ax = plt.subplots(figsize=(11, 1.3 + 1.1 * len(k_hs)))
+    fig, ax = plt.subplots(figsize=(11, 1.3 + 1.1 * len(lines)))
     for r in rows:
-        y = k_hs.index(r["k_h"])
+        y = lines.index((r["k_h"], r["end_tau"]))
         ax.add_patch(plt.Rectangle((r["eps"] - step / 2, y - 0.45), step, 0.9, color=CLASS_COLOURS[r["morphology"]],
                                    lw=0))
         ax.text(r["eps"], y - 0.3, f"{r['fraction']:.2f}", ha="center", va="center", fontsize=6)
     for b in boundaries(rows):
-        y = k_hs.index(b["k_h"])
+        y = lines.index((b["k_h"], b["end_tau"]))
         ax.plot([b["eps"]] * 2, [y - 0.47, y + 0.47], color="k", lw=2)
-    for name, (e, k, cls) in paper_cases.items():
-        if k in k_hs:
-            y = k_hs.index(k)
+    for name, (e, k, cls, t) in paper_cases.items():
+        candidates = [(abs(math.log(lt / t)), lines.index((lk, lt))) for lk, lt in lines if lk == k]
+        if candidates:
+            y = min(candidates)[1]
             ax.scatter([e], [y + 0.18], marker="*", s=260, c=CLASS_COLOURS[cls], edgecolors="k", linewidths=1.0,
                        zorder=4)
             ax.annotate(name, (e, y + 0.18), xytext=(0, 9), textcoords="offset points", ha="center", fontsize=7)
+    for e, k in PAPER_BOUNDARIES:
+        for y, (lk, _) in enumerate(lines):
+            if lk == k and eps[0] <= e <= eps[-1]:
+                ax.plot([e] * 2, [y - 0.47, y + 0.47], color="k", lw=1.2, ls="--")
     ax.set_xlim(eps[0] - step / 2, eps[-1] + step / 2)
-    ax.set_ylim(-0.5, len(k_hs) - 0.5)
-    ax.set_yticks(range(len(k_hs)), [f"{k:g}" for k in k_hs])
+    ax.set_ylim(-0.5, len(lines) - 0.5)
+    ax.set_yticks(range(len(lines)), [f"{k:g}\n(to {t:.2g})" for k, t in lines])
     ax.set_xlabel(r"mismatch strain $\varepsilon$")
-    ax.set_ylabel(r"substrate spring $k_h$")
+    ax.set_ylabel(r"substrate spring $k_h$ (end time $\tau$)")
     present = [c for c in CLASS_COLOURS if any(r["morphology"] == c for r in rows)]
     handles = [Patch(color=CLASS_COLOURS[c], label=c.replace("_", " ")) for c in present]
     handles.append(plt.Line2D([], [], marker="*", ls="", mfc="w", mec="k", ms=12,
                               label="paper's case (fill: paper's class)"))
     handles.append(plt.Line2D([], [], color="k", lw=2, label="measured boundary"))
     handles.append(plt.Line2D([], [], color="k", lw=1.2, ls="--", label="paper's boundary"))
-    for e, k in PAPER_BOUNDARIES:
-        if k in k_hs and eps[0] <= e <= eps[-1]:
-            y = k_hs.index(k)
-            ax.plot([e] * 2, [y - 0.47, y + 0.47], color="k", lw=1.2, ls="--")
     ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
@@ -203,32 +210,33 @@ def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> 
 
 
 def thumbnail_figure(rows, images: dict, path, title: str = "") -> None:
-    """Final states at chosen points: a row per k_h, a column per eps; ``images`` maps
-    (eps, k_h) to an RGB image."""
+    """Final states at chosen points: a row per (k_h, end time), a column per eps;
+    ``images`` maps (eps, k_h, end_tau) to an RGB image."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    k_hs = sorted({k for _, k in images}, reverse=True)
-    eps = sorted({e for e, _ in images})
-    classes = {(r["eps"], r["k_h"]): r["morphology"] for r in rows}
-    fig, axes = plt.subplots(len(k_hs), len(eps), figsize=(1.25 * len(eps), 1.35 * len(k_hs) + 0.4), squeeze=False)
-    for i, k in enumerate(k_hs):
+    lines = [kt for kt in reversed(map_lines(rows)) if any(key[1:] == kt for key in images)]
+    eps = sorted({key[0] for key in images})
+    classes = {(r["eps"], r["k_h"], r["end_tau"]): r["morphology"] for r in rows}
+    fig, axes = plt.subplots(len(lines), len(eps), figsize=(1.25 * len(eps), 1.35 * len(lines) + 0.4),
+                             squeeze=False)
+    for i, (k, t) in enumerate(lines):
         for j, e in enumerate(eps):
             ax = axes[i, j]
             ax.set_xticks([])
             ax.set_yticks([])
-            if (e, k) in images:
-                ax.imshow(images[(e, k)], interpolation="nearest")
-                cls = classes.get((e, k), "")
+            if (e, k, t) in images:
+                ax.imshow(images[(e, k, t)], interpolation="nearest")
+                cls = classes.get((e, k, t), "")
                 ax.set_xlabel(SHORT.get(cls, cls), fontsize=7, color=CLASS_COLOURS.get(cls, "k"), labelpad=1)
             else:
                 ax.axis("off")
             if i == 0:
                 ax.set_title(f"$\\varepsilon$={e:g}", fontsize=7)
             if j == 0:
-                ax.set_ylabel(f"$k_h$={k:g}", fontsize=7)
+                ax.set_ylabel(f"$k_h$={k:g}\n$\\tau$ {t:.2g}", fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
