@@ -7,9 +7,11 @@
 
 With the paper's values (eps = 0.065, k_h = 0.01, f_max = 0.03) this implementation
 grows a branching network with closed attached polygons, not a single cord (as an
-independent prototype did); at eps = 0.065 a single undulating cord needs
-f_max = 0.05 (f_max = 0.04 branches once at each end, 0.06 barely grows).
-The scene therefore runs f_max = 0.05 and records the paper's values beside it.
+independent prototype did).  The regime map (scenes/delamination_map.py) puts the
+single cord at eps = 0.04-0.045 for the paper's k_h and f_max; the scene runs
+eps = 0.045 and records the paper's values beside it.  At 300 x 300 it grows one
+undulating cord: 2 tips, no junction, 139 l0 long at tau = 1.4e4, 26 l0 wide,
+wavelength 28 l0.
 
 Writes renders/telephone_cord/: movie.mp4, panels.png, frames/, metrics.csv,
 metrics.png, final_state.npz, params.json.
@@ -23,9 +25,10 @@ SCENE = DelaminationScene(
     name="telephone_cord",
     figure="Fig. 10",
     description="a single undulating telephone cord grows from the seed",
-    params=PAPER.replace(f_max=0.05),
+    params=PAPER.replace(eps=0.045),
     paper_params=PAPER,
-    note="With f_max = 0.03 the seed grows into a branching network here; a single cord needs f_max = 0.05.",
+    note="At eps = 0.065 the seed grows into a branching network here; the regime map puts the single cord at "
+         "eps = 0.04-0.045 (k_h = 0.01, f_max = 0.03).",
     snapshots=(6e2, 3.6e3, 8.4e3, 1.4e4),
     z_max=8.0,
     quick_tau=6000.0,

@@ -13,13 +13,16 @@ SCENE = Path(__file__).resolve().parents[1] / "scenes" / "delamination_map.py"
 
 
 def test_boundaries_are_the_midpoints_between_changes_of_class():
-    rows = [{"k_h": 1.0, "eps": e, "morphology": m} for e, m in
+    rows = [{"k_h": 1.0, "end_tau": 2e5, "eps": e, "morphology": m} for e, m in
             [(0.03, "no_growth"), (0.04, "no_growth"), (0.05, "halted_blister"), (0.06, "almost_complete")]]
-    rows += [{"k_h": 0.01, "eps": e, "morphology": "no_growth"} for e in (0.03, 0.04)]
+    rows += [{"k_h": 0.01, "end_tau": 1e5, "eps": e, "morphology": "no_growth"} for e in (0.03, 0.04)]
+    rows += [{"k_h": 0.01, "end_tau": 1.8e4, "eps": e, "morphology": m} for e, m in
+             [(0.03, "no_growth"), (0.04, "single_cord")]]
     found = boundaries(rows)
-    assert [(b["k_h"], b["below"], b["above"]) for b in found] == [
-        (1.0, "no_growth", "halted_blister"), (1.0, "halted_blister", "almost_complete")]
-    assert [b["eps"] for b in found] == pytest.approx([0.045, 0.055])
+    assert [(b["k_h"], b["end_tau"], b["below"], b["above"]) for b in found] == [
+        (0.01, 1.8e4, "no_growth", "single_cord"),
+        (1.0, 2e5, "no_growth", "halted_blister"), (1.0, 2e5, "halted_blister", "almost_complete")]
+    assert [b["eps"] for b in found] == pytest.approx([0.035, 0.045, 0.055])
 
 
 def test_end_time_is_the_papers_for_the_substrate():

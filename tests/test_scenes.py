@@ -72,13 +72,13 @@ def test_scene_refuses_to_overwrite_and_reports_bad_flags(tmp_path, capsys):
 
 def test_paper_flag_runs_the_papers_values(tmp_path):
     scene = load("telephone_cord")
-    assert scene.paper_params.f_max == 0.03 and scene.params.f_max != scene.paper_params.f_max
+    assert scene.paper_params.eps == 0.065 and scene.params.eps != scene.paper_params.eps
     out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / "paper"), "--paper"])
     record = json.loads((out / "params.json").read_text())
-    assert record["params"]["f_max"] == 0.03 and record["paper_values"] is True
+    assert record["params"]["eps"] == 0.065 and record["paper_values"] is True
     out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / "default")])
     record = json.loads((out / "params.json").read_text())
-    assert record["params"]["f_max"] == scene.params.f_max and record["paper_params"]["f_max"] == 0.03
+    assert record["params"]["eps"] == scene.params.eps and record["paper_params"]["eps"] == 0.065
     assert "branching network" in record["why_not_the_paper"]
 
 
