@@ -6,11 +6,12 @@
     python scenes/halted_blister.py --help     # every flag
 
 With the paper's values (eps = 0.085, k_h = 1, f_max = 0.03) this implementation
-delaminates almost completely (0.997 of a 150 x 150 film by tau = 3.5e4), like Fig. 6.
-At eps = 0.085 and k_h = 1 (120 x 120, tau = 2e4): f_max = 0.05 still grows steadily
-(0.28 and rising), f_max = 0.07 grows a small blister next to the seed (0.018 -> 0.021
-by tau = 2,500) and then stops.  The scene therefore runs f_max = 0.07 and records the
-paper's values beside it.
+delaminates almost completely (0.992 of a 300 x 300 film by tau = 3.5e4), like Fig. 6.
+The regime map (scenes/delamination_map.py) puts the halted blister at eps = 0.05 for
+the paper's k_h and f_max (no growth below, almost complete from 0.06).  The scene
+runs eps = 0.05 and records the paper's values beside it.  At 300 x 300 the blister
+grows from 0.0027 to 0.0068 of the film (2.5 times the seed) by tau = 6,000 and then
+does not change up to tau = 2e4.
 
 Writes renders/halted_blister/: movie.mp4, panels.png, frames/, metrics.csv,
 metrics.png, final_state.npz, params.json.
@@ -24,12 +25,13 @@ SCENE = DelaminationScene(
     name="halted_blister",
     figure="Fig. 7",
     description="a small blister grows near the seed, then delamination halts",
-    params=PAPER.replace(f_max=0.07),
+    params=PAPER.replace(eps=0.05),
     paper_params=PAPER,
-    note="With f_max = 0.03 the film delaminates almost completely here; the blister halts at f_max = 0.07.",
+    note="At eps = 0.085 the film delaminates almost completely here; the regime map puts the halted blister at "
+         "eps = 0.05 (k_h = 1, f_max = 0.03).",
     snapshots=(5e3, 2e4, 3.5e4, 2e5),
     z_max=12.0,
-    quick_tau=6000.0,
+    quick_tau=12000.0,
 )
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ def main(argv=None):
         line = (f"{path}: tau {tau:g}, fraction {m.delaminated_fraction:.3f}, clusters {m.detached_clusters}, "
                 f"attached islands {m.attached_islands}, tips {s.tips}, junctions {s.junctions}, "
                 f"skeleton {s.length:.0f} l0, mean width {s.mean_width:.1f} l0, highest {m.max_height:.2f} l0")
-        if s.tips == 2 and s.junctions == 0 and m.detached_clusters == 1:
+        if s.tips == 2 and s.junctions == 0 and m.detached_clusters == 1 and s.length >= 2.5 * s.mean_width:
             c = cord_stats(detached, heights, nx, ny)
             line += (f"; cord {c.length:.0f} l0 long, wavelength {c.wavelength:.1f} l0, "
                      f"lateral amplitude {c.lateral_amplitude:.2f} l0")
