@@ -70,7 +70,9 @@ def parse_point(text, parser, flag="--sensitivity", form="EPS:K_H, e.g. 0.065:0.
 def build_parser():
     parser = argparse.ArgumentParser(prog="python scenes/delamination_map.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("renders/delamination_map"), help="output folder")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default renders/delamination_map; with --quick "
+                             "renders/delamination_map_quick)")
     parser.add_argument("--size", type=int, default=120, help="nodes per side of every point (default 120)")
     parser.add_argument("--eps", type=float, nargs=3, default=(0.03, 0.10, 0.005), metavar=("MIN", "MAX", "STEP"),
                         help="the eps grid (default 0.03 0.10 0.005)")
@@ -102,6 +104,8 @@ def check(args, parser):
     if args.quick:
         args.size, args.eps, args.k_h = 60, (0.03, 0.10, 0.01), [1.0, 0.01]
         args.end_tau = args.end_tau or 4000.0
+    if args.out is None:
+        args.out = Path("renders/delamination_map_quick" if args.quick else "renders/delamination_map")
     lo, hi, step = args.eps
     if not (0 < lo <= hi < 1):
         fail(f"--eps MIN MAX = {lo:g} {hi:g} is out of range: 0 < MIN <= MAX < 1")
