@@ -105,7 +105,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     return {
         "eps": eps, "k_h": k_h, "f_max": f_max, "size": size, "seed_length": seed_length,
         "seed_width": seed_width, "seed_angle": seed_angle, "stage1_tolerance": stage1_tolerance,
-        "random_seed": random_seed, "precision": precision,
+        "random_seed": random_seed, "precision": precision, "complete": complete,
         "morphology": morphology, **measures, "seed_fraction": seed_fraction, "energy": energy,
         "tau": tau, "end_tau": end_tau, "stopped": reason, "last_growth_tau": last_change,
         "stage1_steps": stage1_steps, "stage1_settled": settled1,
@@ -130,7 +130,8 @@ def reclassify(result: dict, attached: np.ndarray) -> dict:
     size = int(result["size"])
     morphology, measures = classify_morphology(result["history_tau"], result["history_fraction"],
                                                ~np.asarray(attached, bool).ravel(), size, size,
-                                               result["seed_fraction"], MorphologyThresholds(complete=0.9))
+                                               result["seed_fraction"],
+                                               MorphologyThresholds(complete=result.get("complete", 0.9)))
     return {**result, **measures, "morphology": morphology}
 
 
