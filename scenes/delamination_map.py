@@ -11,7 +11,7 @@ and a rerun skips finished points, so an interrupted map resumes by running the
 same command again.
 
     python scenes/delamination_map.py                    # eps 0.03..0.10 by 0.005, k_h 1, 0.1, 0.01
-    python scenes/delamination_map.py --quick            # a coarse preview in a few minutes
+    python scenes/delamination_map.py --quick            # a coarse preview in under a minute
     python scenes/delamination_map.py --plot-only        # redraw from the finished points
     python scenes/delamination_map.py --sensitivity 0.065:0.01 0.085:1   # vary seed, f_max, stage 1, size
 
