@@ -11,7 +11,7 @@ The regime map (scenes/delamination_map.py) puts the halted blister at eps = 0.0
 the paper's k_h and f_max (no growth below, almost complete from 0.06).  The scene
 runs eps = 0.05 and records the paper's values beside it.  At 300 x 300 the blister
 grows from 0.0027 to 0.0068 of the film (2.5 times the seed) by tau = 6,000 and then
-does not change up to tau = 2e4.
+does not change up to tau = 2e5.
 
 Writes renders/halted_blister/: movie.mp4, panels.png, frames/, metrics.csv,
 metrics.png, final_state.npz, params.json.
