@@ -349,7 +349,8 @@ def main(scene: DelaminationScene, argv=None) -> Path:
         try:
             path, header, arrays, warnings = latest_checkpoint(out)
         except CheckpointError as exc:
-            _fail(parser, f"cannot resume: {exc}; start again with --overwrite")
+            hint = "" if "--overwrite" in str(exc) else "; start again with --overwrite"
+            _fail(parser, f"cannot resume: {exc}{hint}")
         for w in warnings:
             print(f"warning: {w}", file=sys.stderr)
         if header["nx"] != geometry.nx or header["ny"] != geometry.ny or header["precision"] != precision \
