@@ -1,6 +1,6 @@
 """f32 against f64 on a delamination run: the delaminated-fraction curves must agree.
 
-    python benchmarks/precision_check.py [--size 150] [--steps 5000]
+    python benchmarks/precision_check.py [--size 150] [--steps 5000] [--arch cuda]
 
 A seed in a 150 x 150 film (k_h = 0.01, eps = 0.07), stage 1, then a few thousand
 steps of stage 2 in each precision; prints both curves and their largest relative
@@ -33,8 +33,9 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--every", type=int, default=500)
     parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--arch", default="cpu", help="Taichi backend (cpu, cuda, vulkan, gpu, ...)")
     args = parser.parse_args(argv)
-    tf.init(precision="f64", threads=args.threads)
+    tf.init(arch=args.arch, precision="f64", threads=args.threads)
     a = curve("f32", args.size, args.steps, args.every)
     b = curve("f64", args.size, args.steps, args.every)
     print(f"{'tau':>8} {'f32':>8} {'f64':>8}")

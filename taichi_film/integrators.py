@@ -37,7 +37,8 @@ from .params import Params
 
 __all__ = ["SCHEMES", "max_rate", "stable_dtau", "check_time_step", "step_kernels", "SERIAL_NODES"]
 
-#: Lattices up to this many nodes step in one serial kernel launch per batch of steps:
+#: On the CPU, lattices up to this many nodes step in one serial kernel launch per batch of steps
+#: (on a GPU a serial loop would run on one GPU thread, so there the two parallel passes are used):
 #: a kernel launch costs ~60-100 us of Python here, and one thread without launches
 #: beats two threads with two launches per step up to ~1e4 nodes (measured: the
 #: 24 x 200 stripe at 16.6 against 10.8 M node-steps/s in f32).

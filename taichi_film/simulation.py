@@ -100,6 +100,8 @@ class Simulation:
         self._np_real = np.float32 if self.precision == "f32" else np.float64
         self._k = kernels(self._real)
         self._s = step_kernels(self._real)
+        # one serial launch per batch only pays where a launch costs more than the work: the CPU
+        self._on_cpu = cfg.arch == "cpu"
         # terms whose constant is zero are left out of the step at compile time
         self._step_terms = ALL_TERMS & ~(POISSON if params.k_nu == 0 else 0) & ~(BEND if params.k_b == 0 else 0)
 
@@ -182,7 +184,7 @@ class Simulation:
         done = 0
         while done < n:
             chunk = min(n - done, self.check_every - (self._steps - self._last_good_step))
-            if self.nodes <= SERIAL_NODES:
+            if self.nodes <= SERIAL_NODES and self._on_cpu:
                 s.overdamped_steps_serial(chunk, self._u, self._ref, self._grad, self._status, self._k_h,
                                           self._f_max, self._detached, p.k_s, p.k_b, p.k_nu, p.l0,
                                           h, implicit, self._step_terms)

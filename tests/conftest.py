@@ -1,5 +1,10 @@
 """Test fixtures: one Taichi initialisation per session (f64, two CPU threads), and a
-factory of simulations that frees every simulation's fields when its test ends."""
+factory of simulations that frees every simulation's fields when its test ends.
+
+``TAICHI_FILM_TEST_ARCH=cuda python -m pytest tests/test_forces.py ...`` runs the
+physics tests on another backend (benchmarks/gpu_check.sh does; CI is CPU only)."""
+import os
+
 import numpy as np
 import pytest
 
@@ -8,7 +13,7 @@ import taichi_film as tf
 
 @pytest.fixture(scope="session", autouse=True)
 def backend():
-    return tf.init(arch="cpu", precision="f64", threads=2)
+    return tf.init(arch=os.environ.get("TAICHI_FILM_TEST_ARCH", "cpu"), precision="f64", threads=2)
 
 
 @pytest.fixture

@@ -2,6 +2,7 @@
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -41,6 +42,28 @@ def test_detachment_happens_above_f_max_and_not_below(make_sim, rng):
     sim.step(1)
     newly = attached & sim.detached()
     np.testing.assert_array_equal(newly, below)
+
+
+def test_serial_batches_and_the_two_parallel_passes_agree(make_sim):
+    """Small lattices step in one serial launch per batch on the CPU; on a GPU (and
+    above SERIAL_NODES) the two parallel passes are used.  Both give the same run,
+    detachment included."""
+    runs = []
+    for serial in (True, False):
+        sim = make_sim(delamination_params(), tf.PeriodicBox(40, 40))
+        assert sim.nodes <= tf.integrators.SERIAL_NODES
+        sim._on_cpu = serial  # what a GPU backend sets (False)
+        if not serial:  # and the serial kernel must then not be used at all
+            def refuse(*args):
+                raise AssertionError("the serial kernel ran off the CPU")
+            sim._s = SimpleNamespace(**{**vars(sim._s), "overdamped_steps_serial": refuse})
+        seed_blister(sim, radius=8.0, stage1_steps=200)
+        before = sim.delaminated_fraction()
+        sim.step(400)
+        assert sim.delaminated_fraction() > before
+        runs.append((sim.displacements(), sim.status()))
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    np.testing.assert_allclose(runs[0][0], runs[1][0], rtol=0, atol=1e-12)
 
 
 def test_detachment_is_irreversible_zeroes_k_h_and_keeps_z_non_negative(make_sim):
