@@ -1,0 +1,68 @@
+"""Where the time of one overdamped step goes: each pass, and each term of pass 1.
+
+    python benchmarks/profile_step.py [--size 300] [--precision f32] [--threads 1]
+
+Times, on a delamination state (a buckled seed in an attached film), the first pass
+(bond gradients, ``film.kernels(real).bond_gradients``) with no term (only the writes
+of the 6 gradients per node), stretching alone, bending alone, Poisson alone, the
+step's own selection of terms (the paper's nu = 1/3 has k_nu = 0, so no Poisson), and
+the second pass (gather, detachment, update), each as ms per call.
+"""
+import argparse
+import time
+
+import numpy as np
+
+import taichi_film as tf
+from taichi_film.film import BEND, POISSON, STRETCH
+from taichi_film.protocol import Seed, seed_film
+
+
+def timed(fn, reps):
+    fn()
+    tf.backend.ti.sync()
+    start = time.perf_counter()
+    for _ in range(reps):
+        fn()
+    tf.backend.ti.sync()
+    return (time.perf_counter() - start) / reps * 1e3
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--size", type=int, default=300)
+    parser.add_argument("--precision", default="f32", choices=["f32", "f64"])
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--arch", default="cpu")
+    parser.add_argument("--reps", type=int, default=200)
+    args = parser.parse_args(argv)
+    tf.init(arch=args.arch, precision=args.precision, threads=args.threads)
+    params = tf.Params(k_h=1.0, eps=0.09, f_max=0.03, k_nu=0.1, dtau=0.2)  # k_nu > 0: Poisson timed too
+    with tf.Simulation(params, tf.PeriodicBox(args.size, args.size)) as sim:
+        seed_film(sim, Seed(length=24, width=8), np.random.default_rng(1))
+        sim.step(5)
+        k, s, p = sim._k, sim._s, sim.params
+        h = p.dtau / p.k_s
+
+        def pass1(terms):
+            return lambda: k.bond_gradients(sim._u, sim._ref, sim._grad, p.k_s, p.k_b, p.k_nu, p.l0, terms)
+
+        def pass2():
+            s.overdamped_update(sim._u, sim._grad, sim._status, sim._k_h, sim._f_max, sim._detached, h, True)
+
+        rows = [("pass 1, no term (writes only)", pass1(0)),
+                ("pass 1, stretching", pass1(STRETCH)),
+                ("pass 1, bending", pass1(BEND)),
+                ("pass 1, Poisson", pass1(POISSON)),
+                ("pass 1, stretching + bending (nu = 1/3)", pass1(STRETCH | BEND)),
+                ("pass 1, all three", pass1(STRETCH | BEND | POISSON)),
+                ("pass 2, gather + detachment + update", pass2)]
+        n = sim.nodes
+        print(f"{args.size}^2, {args.precision}, {args.arch}, threads {tf.backend.config().threads or 'all'}")
+        for label, fn in rows:
+            ms = timed(fn, args.reps)
+            print(f"  {label:42s} {ms:7.3f} ms  {ms * 1e6 / n:6.1f} ns/node")
+
+
+if __name__ == "__main__":
+    main()
