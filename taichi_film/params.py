@@ -27,9 +27,26 @@ import math
 from dataclasses import dataclass, fields, replace
 from numbers import Real
 
-__all__ = ["Params", "k_nu_from_poisson_ratio", "poisson_ratio_from_k_nu"]
+__all__ = ["Params", "k_nu_from_poisson_ratio", "poisson_ratio_from_k_nu", "PAPER_F_MAX",
+           "DETACHMENT_CALIBRATION", "CALIBRATED_F_MAX", "CALIBRATION_REASON"]
 
 SQRT3 = math.sqrt(3.0)
+
+#: f_max as printed in the paper for every run of Sec. III (Figs. 6-10)
+PAPER_F_MAX = 0.03
+#: c, the detachment factor: f_max = c x 0.03 reproduces the paper's six statements of
+#: Sec. III at its own eps and k_h (README, "Reproducing Sec. III"); the scenes' default
+DETACHMENT_CALIBRATION = SQRT3
+#: the detachment force the delamination scenes run by default, c x PAPER_F_MAX = 0.05196
+CALIBRATED_F_MAX = DETACHMENT_CALIBRATION * PAPER_F_MAX
+#: why the scenes do not run f_max = 0.03 as printed (recorded in params.json, --help)
+CALIBRATION_REASON = (
+    "f_max = sqrt(3) x 0.03 = 0.05196, not the printed 0.03: with the printed value every regime boundary of "
+    "this model (eq. 1 read literally) sits at 0.55-0.7 times the paper's eps, and with this one factor all six "
+    "of the paper's Sec. III statements hold at its own eps and k_h (the window of the factor that does so is "
+    "measured in the README). The paper states no such factor; its T_max = f_max sqrt(3)/2 and its dtau = 0.3 "
+    "(unstable for the literal stiffness at k_h = k_s) say its code's conventions differ from a literal reading "
+    "of eq. 1. --literal runs f_max = 0.03.")
 
 
 def k_nu_from_poisson_ratio(nu: float, k_s: float = 1.0, l0: float = 1.0) -> float:

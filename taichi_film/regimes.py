@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 __all__ = ["end_tau_for", "delamination_point", "PAPER_CASES", "reclassify", "scalar_rows", "boundaries", "map_figure",
-           "thumbnail_figure", "classify_run"]
+           "thumbnail_figure", "classify_run", "SEC3_STATEMENTS", "statement_holds", "window_of", "window_figure"]
 
 #: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class, its end time)
 PAPER_CASES = {
@@ -46,6 +47,45 @@ PAPER_CASES = {
 #: the boundaries the paper states (eps, k_h): no growth below 0.065 at k_h = 0.01
 #: (Fig. 10's text), the sharp change from Fig. 7 to Fig. 6 between 0.085 and 0.09
 PAPER_BOUNDARIES = ((0.0625, 0.01), (0.0875, 1.0))
+
+
+@dataclass(frozen=True)
+class Statement:
+    """One of the paper's statements of Sec. III, as a run and the class it must give."""
+
+    eps: float
+    k_h: float
+    #: the end time of the window scan's run (tau)
+    end_tau: float
+    #: the class the paper's words mean (``"spreading"``: not halted, still growing)
+    wanted: str
+    #: the paper's words
+    words: str
+
+
+#: the six statements of Sec. III that one detachment factor must reproduce.  End times:
+#: the paper's for Figs. 8 and 10 and below Fig. 10; Fig. 9's third snapshot (its
+#: branches close into polygons later on a small box); 2e4 for the stiff substrate,
+#: where a halt happens by tau ~ 5,000 and the spreading of Fig. 6 is well under way
+SEC3_STATEMENTS = {
+    "Fig. 6": Statement(0.09, 1.0, 2e4, "spreading", "the film delaminates almost completely"),
+    "Fig. 7": Statement(0.085, 1.0, 2e4, "halted_blister", "a small blister grows, then stops completely"),
+    "Fig. 8": Statement(0.09, 0.01, 1.8e4, "polygonal_network", "attached polygons bounded by undulated wrinkles"),
+    "Fig. 9": Statement(0.07, 0.01, 3.5e4, "branching_network", "branching is reduced"),
+    "Fig. 10": Statement(0.065, 0.01, 1.4e4, "single_cord", "a single telephone cord"),
+    "below": Statement(0.06, 0.01, 1.4e4, "no_growth", "below eps = 0.065 the blister is not able to grow"),
+}
+
+
+def statement_holds(name: str, result: dict, settled: float = 0.02) -> bool:
+    """Whether a finished point shows the statement's class.  ``"spreading"`` (Fig. 6)
+    holds for an almost complete film, or one that grew at least twice the seed and
+    still grew by ``settled`` (relative) over the last quarter of its run."""
+    wanted = SEC3_STATEMENTS[name].wanted
+    if wanted == "spreading":
+        return result["morphology"] == "almost_complete" or (
+            result["growth_ratio"] >= 2.0 and result["late_growth"] >= settled and result["stopped"] != "quiet")
+    return result["morphology"] == wanted
 
 
 def end_tau_for(k_h: float) -> float:
@@ -267,3 +307,60 @@ def classify_run(folder) -> tuple[str, dict]:
     seed_fraction = float(seed.mask(reference_positions(n, n, spacing), box_size(n, n, spacing)).mean())
     return classify_morphology([float(r["tau"]) for r in rows], [float(r["delaminated_fraction"]) for r in rows],
                                detached, n, n, seed_fraction)
+
+
+def window_of(rows, cases, cs, centre: float = math.sqrt(3.0)):
+    """The window of the factor c: the smallest and largest grid value of the unbroken
+    run of grid points, around the one nearest ``centre``, at which every case was run
+    and holds (rows: dicts with ``case``, ``c``, ``holds``); None where none does."""
+    cs = sorted(cs)
+    holds: dict = {}
+    for r in rows:
+        holds.setdefault(r["c"], {})[r["case"]] = bool(r["holds"])
+    good = [c for c in cs if set(holds.get(c, {})) >= set(cases) and all(holds[c][n] for n in cases)]
+    if not good:
+        return None
+    i = j = cs.index(min(good, key=lambda c: abs(c - centre)))
+    while i > 0 and cs[i - 1] in good:
+        i -= 1
+    while j < len(cs) - 1 and cs[j + 1] in good:
+        j += 1
+    return cs[i], cs[j]
+
+
+def window_figure(rows, cases, path, window=None, title: str = "") -> None:
+    """A row per statement, a cell per factor c coloured by the class found, a tick where
+    the statement holds and a cross where it fails; the window shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    cs = sorted({r["c"] for r in rows})
+    fig, ax = plt.subplots(figsize=(1.6 + 0.95 * len(cs), 1.0 + 0.55 * len(cases)))
+    for r in rows:
+        x, y = cs.index(r["c"]), len(cases) - 1 - cases.index(r["case"])
+        ax.add_patch(plt.Rectangle((x - 0.46, y - 0.42), 0.92, 0.84, color=CLASS_COLOURS[r["morphology"]], lw=0))
+        ax.text(x, y + 0.12, "\u2713" if r["holds"] else "\u2717", ha="center", va="center", fontsize=12,
+                color="k" if r["holds"] else "#b00000")
+        ax.text(x, y - 0.22, f"{r['fraction']:.3f}", ha="center", va="center", fontsize=6)
+    if window:
+        lo, hi = cs.index(window[0]), cs.index(window[1])
+        ax.add_patch(plt.Rectangle((lo - 0.5, -0.5), hi - lo + 1, len(cases), fill=False, lw=2.5, ec="k"))
+    ax.set_xlim(-0.5, len(cs) - 0.5)
+    ax.set_ylim(-0.5, len(cases) - 0.5)
+    ax.set_xticks(range(len(cs)), [("sqrt3" if abs(c - math.sqrt(3)) < 1e-12 else f"{c:g}") + f"\n{c * 0.03:.4f}"
+                                   for c in cs], fontsize=7)
+    labels = [f"{n}: eps {SEC3_STATEMENTS[n].eps:g}, k_h {SEC3_STATEMENTS[n].k_h:g}\n"
+              f"want {SEC3_STATEMENTS[n].wanted.replace('_', ' ')}" for n in cases]
+    ax.set_yticks(range(len(cases)), labels[::-1], fontsize=7)
+    ax.set_xlabel("factor c (second line: f_max = c x 0.03)")
+    present = [c for c in CLASS_COLOURS if any(r["morphology"] == c for r in rows)]
+    ax.legend(handles=[Patch(color=CLASS_COLOURS[c], label=c.replace("_", " ")) for c in present], fontsize=7,
+              loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    ax.set_title(title + ("" if not window else f";\nall hold for c = {window[0]:.3g}-{window[1]:.3g} (box)"),
+                 fontsize=8, wrap=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -33,7 +33,7 @@ import numpy as np
 from . import backend
 from .analysis import state_metrics
 from .lattice import PeriodicBox
-from .params import Params
+from .params import CALIBRATED_F_MAX, CALIBRATION_REASON, DETACHMENT_CALIBRATION, PAPER_F_MAX, Params
 from .protocol import Seed, Stage1, relax_seed, run_schedule, seed_film, start_stage2
 
 __all__ = ["DelaminationScene", "main", "build_parser"]
@@ -55,7 +55,8 @@ class DelaminationScene:
     name: str
     figure: str
     description: str
-    params: Params              # the values that give the named pattern here
+    #: the paper's values, with the calibrated f_max (params.CALIBRATED_F_MAX)
+    params: Params
     snapshots: tuple            # the paper's snapshot times (tau)
     z_max: float                # top of the colour scale (l0)
     size: int = 300
@@ -64,31 +65,27 @@ class DelaminationScene:
     seed: Seed = field(default_factory=Seed)
     stage1: Stage1 = field(default_factory=Stage1)
     cmap: str = "viridis"
-    #: the paper's literal values where they differ from ``params`` (``--paper`` runs them)
-    paper_params: Params | None = None
-    #: why the defaults differ from the paper's values
-    note: str = ""
 
     @property
     def end_tau(self) -> float:
         return float(self.snapshots[-1])
 
     @property
-    def papers(self) -> Params:
-        return self.paper_params or self.params
+    def literal_params(self) -> Params:
+        """The paper's values as printed: ``params`` with f_max = 0.03 (``--literal``)."""
+        return self.params.replace(f_max=PAPER_F_MAX)
 
 
 def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
-    p, q = scene.params, scene.papers
-    differs = "" if scene.paper_params is None else (
-        f"\n\nDefaults here: eps = {p.eps:g}, k_h = {p.k_h:g}, f_max = {p.f_max:g}. {scene.note} "
-        "--paper runs the paper's values.")
+    p = scene.params
+    calibration = ("\n\nDetachment force: " + CALIBRATION_REASON if p.f_max == CALIBRATED_F_MAX
+                   else f"\n\nDetachment force: f_max = {p.f_max:g}.")
     parser = argparse.ArgumentParser(
         prog=f"python scenes/{scene.name}.py",
         description=f"{scene.figure} of Jagla, PRB 75, 085405 (2007): {scene.description}\n\n"
-                    f"Paper's parameters: eps = {q.eps:g}, k_h = {q.k_h:g}, k_b = {q.k_b:g}, "
-                    f"f_max = {q.f_max:g}, nu = 1/3, {scene.size} x {scene.size} nodes, periodic; "
-                    f"snapshots at tau = {', '.join(f'{t:g}' for t in scene.snapshots)}." + differs,
+                    f"Parameters (the paper's): eps = {p.eps:g}, k_h = {p.k_h:g}, k_b = {p.k_b:g}, "
+                    f"nu = 1/3, {scene.size} x {scene.size} nodes, periodic; "
+                    f"snapshots at tau = {', '.join(f'{t:g}' for t in scene.snapshots)}." + calibration,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Outputs in the output folder: " + ", ".join(OUTPUTS) + ".")
     parser.add_argument("--out", type=Path, default=None, help=f"output folder (default renders/{scene.name})")
@@ -98,8 +95,9 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
     parser.add_argument("--quick", action="store_true",
                         help=f"a preview: {scene.quick_size} x {scene.quick_size} nodes to tau = {scene.quick_tau:g} "
                              "(under a minute on two cores)")
-    parser.add_argument("--paper", action="store_true", help="the paper's literal parameter values"
-                        + ("" if scene.paper_params is None else f" (f_max = {q.f_max:g}, eps = {q.eps:g})"))
+    parser.add_argument("--literal", "--paper", dest="literal", action="store_true",
+                        help=f"the paper's f_max as printed, {PAPER_F_MAX:g}, instead of the calibrated "
+                             f"{CALIBRATED_F_MAX:.5g} (--paper is the old name)")
     parser.add_argument("--params", type=Path, default=None, metavar="FILE",
                         help="a TOML or JSON file of parameters: any of " + ", ".join(PARAM_KEYS)
                              + " at the top level, and optional tables [seed] (" + ", ".join(SEED_KEYS)
@@ -189,7 +187,7 @@ def _settings(scene: DelaminationScene, args, parser, file_changes: dict | None 
     changes = dict(file_changes or {})
     changes.update({k: v for k, v in (("eps", args.eps), ("k_h", args.k_h), ("f_max", args.f_max)) if v is not None})
     try:
-        params = (scene.papers if args.paper else scene.params).replace(**changes)
+        params = (scene.literal_params if args.literal else scene.params).replace(**changes)
         geometry = PeriodicBox(size, size)
         from .integrators import check_time_step
         check_time_step(params)
@@ -326,8 +324,11 @@ def main(scene: DelaminationScene, argv=None) -> Path:
     from . import __version__
     record = {
         "scene": scene.name, "figure": scene.figure, "params": dataclasses.asdict(params),
-        "paper_params": dataclasses.asdict(scene.papers), "paper_values": bool(args.paper or scene.paper_params is None),
-        "why_not_the_paper": scene.note, "size": geometry.nx, "end_tau": end_tau,
+        "detachment": {"f_max": params.f_max, "f_max_printed": PAPER_F_MAX,
+                       "factor": params.f_max / PAPER_F_MAX, "calibrated_factor": DETACHMENT_CALIBRATION,
+                       "literal": bool(args.literal), "calibrated": params.f_max == CALIBRATED_F_MAX,
+                       "reason": CALIBRATION_REASON},
+        "size": geometry.nx, "end_tau": end_tau,
         "snapshots": list(snapshots), "seed": dataclasses.asdict(scene.seed), "random_seed": args.seed,
         "stage1": dataclasses.asdict(scene.stage1), "arch": args.arch, "precision": precision,
         "frame_every": frame_every, "metrics_every": metrics_every, "fps": args.fps,

@@ -70,16 +70,24 @@ def test_scene_refuses_to_overwrite_and_reports_bad_flags(tmp_path, capsys):
     assert not (tmp_path / "other").exists()  # nothing written before the flags were checked
 
 
-def test_paper_flag_runs_the_papers_values(tmp_path):
+def test_literal_flag_runs_the_printed_f_max_and_the_record_says_which(tmp_path):
+    """Default: the calibrated f_max, recorded with its reason; --literal (old name
+    --paper): f_max = 0.03 as printed, everything else the same."""
+    from taichi_film.params import CALIBRATED_F_MAX, PAPER_F_MAX
+
     scene = load("telephone_cord")
-    assert scene.paper_params.eps == 0.065 and scene.params.eps != scene.paper_params.eps
-    out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / "paper"), "--paper"])
-    record = json.loads((out / "params.json").read_text())
-    assert record["params"]["eps"] == 0.065 and record["paper_values"] is True
     out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / "default")])
     record = json.loads((out / "params.json").read_text())
-    assert record["params"]["eps"] == scene.params.eps and record["paper_params"]["eps"] == 0.065
-    assert "branching network" in record["why_not_the_paper"]
+    assert record["params"]["f_max"] == CALIBRATED_F_MAX and record["params"]["eps"] == 0.065
+    assert record["detachment"]["calibrated"] is True and record["detachment"]["literal"] is False
+    assert record["detachment"]["factor"] == pytest.approx(3 ** 0.5) and "sqrt(3)" in record["detachment"]["reason"]
+    for flag in ("--literal", "--paper"):
+        out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / flag[2:]), flag])
+        record = json.loads((out / "params.json").read_text())
+        assert record["params"] == {**dataclasses.asdict(scene.params), "f_max": PAPER_F_MAX}
+        assert record["detachment"]["literal"] is True and record["detachment"]["calibrated"] is False
+    out = main(tiny(scene), FLAGS + ["--out", str(tmp_path / "mine"), "--literal", "--f-max", "0.04"])
+    assert json.loads((out / "params.json").read_text())["params"]["f_max"] == 0.04  # a flag given wins
 
 
 def test_measure_reads_a_final_state(tmp_path, capsys):
