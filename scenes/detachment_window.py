@@ -21,6 +21,13 @@ the middle of the window.
     python scenes/detachment_window.py --c 1.7 1.75 --size 200
     python scenes/detachment_window.py --plot-only           # redraw from finished points
 
+A candidate convention that scales more than f_max is run with --k-h-factor and
+--tau-factor: e.g. film springs sqrt(3) softer than printed against the substrate's k_h
+and f_max (in units of the film's k_s: f_max and k_h times sqrt(3), tau / sqrt(3)):
+
+    python scenes/detachment_window.py --c 1.7320508075688772 --k-h-factor 1.7320508075688772 \
+        --tau-factor 0.5773502691896258 --out renders/detachment_window_soft_film
+
 Writes renders/detachment_window/: window.png, window.csv, sweep/.
 """
 import argparse
@@ -43,6 +50,10 @@ def build_parser():
                         help="factors c, f_max = c x 0.03 (default 1.5 1.6 1.7 sqrt(3) 1.8 1.9 2.0 2.1)")
     parser.add_argument("--cases", nargs="+", default=None, metavar="NAME",
                         help="only these statements (e.g. 'Fig. 7' 'below'); default all six")
+    parser.add_argument("--k-h-factor", type=float, default=1.0,
+                        help="multiply every statement's k_h by this (a candidate convention; default 1)")
+    parser.add_argument("--tau-factor", type=float, default=1.0,
+                        help="multiply every statement's end time by this (default 1)")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
     parser.add_argument("--plot-only", action="store_true", help="draw from the finished points only")
@@ -69,6 +80,10 @@ def main(argv=None):
             fail(f"--cases {name!r} is not one of: " + ", ".join(repr(n) for n in SEC3_STATEMENTS))
     if args.size < 50 or args.size % 2:
         fail(f"--size={args.size} is out of range: an even number >= 50 (the seed is 24 l0 long)")
+    for name in ("k_h_factor", "tau_factor"):
+        value = getattr(args, name)
+        if not (value > 0 and math.isfinite(value)):
+            fail(f"--{name.replace('_', '-')}={value:g} is out of range: a positive number")
     if args.workers is not None and args.workers < 1:
         fail(f"--workers={args.workers} is out of range: a positive integer")
     try:
@@ -85,8 +100,9 @@ def main(argv=None):
     for c in sorted(cs, key=lambda c: abs(c - DETACHMENT_CALIBRATION)):
         for name in cases:
             s = SEC3_STATEMENTS[name]
-            labelled.append((name, c, {"eps": s.eps, "k_h": s.k_h, "f_max": f_max_of(c), "size": args.size,
-                                       "end_tau": s.end_tau}))
+            labelled.append((name, c, {"eps": s.eps, "k_h": round(s.k_h * args.k_h_factor, 10),
+                                       "f_max": f_max_of(c), "size": args.size,
+                                       "end_tau": round(s.end_tau * args.tau_factor, 6)}))
     start = time.perf_counter()
     sweep = args.out / "sweep"
     if args.plot_only:
@@ -118,7 +134,9 @@ def main(argv=None):
         writer.writerows(rows)
     window = window_of(rows, cases, cs)
     window_figure(rows, cases, args.out / "window.png", window,
-                  f"The paper's Sec. III statements against f_max = c x 0.03 ({args.size} x {args.size})")
+                  f"The paper's Sec. III statements against f_max = c x 0.03 ({args.size} x {args.size}"
+                  + (f"; k_h x {args.k_h_factor:.4g}, end tau x {args.tau_factor:.4g}"
+                     if (args.k_h_factor, args.tau_factor) != (1.0, 1.0) else "") + ")")
     for r in rows:
         print(f"{r['case']:>8} c={r['c']:.4f}: {r['morphology']:<18} {'holds' if r['holds'] else 'fails':<5} "
               f"fraction {r['fraction']:.4f} ({r['growth_ratio']:.2f}x seed) at tau {r['tau']:g} [{r['stopped']}]")
