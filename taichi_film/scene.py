@@ -492,7 +492,9 @@ def main(scene: DelaminationScene, argv=None) -> Path:
               f"{resume_hint}", file=sys.stderr)
         raise SystemExit(2) from None
     except SimulationDiverged as exc:
-        (out / "DIVERGED.txt").write_text(f"{exc}\nThe last good checkpoint is kept in this folder.\n")
+        kept = ("The last good checkpoint is kept in this folder." if any(out.glob("checkpoint-*.npz"))
+                else "It diverged before stage 2 began: there is no checkpoint to resume from.")
+        (out / "DIVERGED.txt").write_text(f"{exc}\n{kept}\n")
         print(f"{parser.prog}: {exc}", file=sys.stderr)
         raise SystemExit(3) from None
     finally:

@@ -317,3 +317,124 @@ def test_a_missing_backend_leaves_no_folder_and_spares_an_old_run(straight_run, 
     proc = scene(old, "--arch", "cuda", "--overwrite")
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 2 and sorted(p.name for p in old.iterdir()) == before
+
+
+def test_sigterm_checkpoints_exits_143_and_resume_equals_the_straight_run(straight_run, tmp_path):
+    """Defects caught: SIGTERM not handled (exit -15, no checkpoint) or mapped to
+    SIGINT's 130; a stop that loses or repeats a frame or metrics row on resume."""
+    out = tmp_path / "run"
+    proc = scene(out)
+    assert wait_for_checkpoints(out, proc, 1)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1].startswith("SIGTERM: stopped at tau") and "Traceback" not in err
+    resumed = scene(out, "--resume")
+    _, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    a, b = np.load(straight_run / "final_state.npz"), np.load(out / "final_state.npz")
+    for key in ("positions", "attached", "tau"):
+        np.testing.assert_array_equal(a[key], b[key])
+    assert (straight_run / "metrics.csv").read_text() == (out / "metrics.csv").read_text()
+
+
+def test_sigint_then_resume_equals_the_straight_run(straight_run, tmp_path):
+    out = tmp_path / "run"
+    proc = scene(out)
+    assert wait_for_checkpoints(out, proc, 2)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    resumed = scene(out, "--resume")
+    _, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    a, b = np.load(straight_run / "final_state.npz"), np.load(out / "final_state.npz")
+    np.testing.assert_array_equal(a["positions"], b["positions"])
+    frames = sorted((out / "frames").glob("*.png"))
+    assert [p.name for p in frames] == [p.name for p in sorted((straight_run / "frames").glob("*.png"))]
+
+
+def test_a_diverging_run_stops_with_diverged_txt_and_exit_3(tmp_path, capsys, monkeypatch):
+    """Defect caught: a SimulationDiverged that escapes as a traceback, or a run that
+    goes on to write a movie, a final state and figures of a broken state."""
+    from taichi_film.scene import main
+    from taichi_film.simulation import Simulation, SimulationDiverged
+    scene, tiny_flags = _tiny_scene()
+    real = Simulation.step
+    out = tmp_path / "run"
+
+    def diverge_late(self, n=1):  # in stage 2 (after its first checkpoint), at tau > 6
+        if checkpoint_files(out) and self.tau > 6.0:
+            raise SimulationDiverged(f"non-finite displacement at step {self.steps} (tau = {self.tau:g})")
+        return real(self, n)
+
+    monkeypatch.setattr(Simulation, "step", diverge_late)
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, tiny_flags + ["--out", str(out)])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 3 and "non-finite displacement at step" in err and "Traceback" not in err, err
+    assert "non-finite displacement" in (out / "DIVERGED.txt").read_text()
+    for name in ("movie.mp4", "final_state.npz", "panels.png", "metrics.png"):
+        assert not (out / name).exists(), name
+    assert checkpoint_files(out)  # the last good checkpoint is kept
+    frames = sorted((out / "frames").glob("frame_*.png"))
+    assert 1 <= len(frames) < 5  # frames before the divergence only
+
+
+def test_a_run_diverging_before_any_checkpoint_does_not_claim_one(tmp_path, capsys, monkeypatch):
+    from taichi_film.scene import main
+    from taichi_film.simulation import Simulation, SimulationDiverged
+    scene, tiny_flags = _tiny_scene()
+
+    def diverge(self, n=1):
+        raise SimulationDiverged("non-finite displacement at step 0 (tau = 0)")
+
+    monkeypatch.setattr(Simulation, "step", diverge)  # in stage 1
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, tiny_flags + ["--out", str(out)])
+    assert exit_.value.code == 3 and not checkpoint_files(out)
+    text = (out / "DIVERGED.txt").read_text()
+    assert "no checkpoint" in text and "checkpoint is kept" not in text
+
+
+def test_overwrite_replaces_the_runs_files_and_spares_the_users(straight_run, tmp_path):
+    """Defect caught: --overwrite that empties the folder (the user's notes, a second
+    run's subfolder) instead of removing only what a run writes."""
+    import shutil
+    out = tmp_path / "run"
+    shutil.copytree(straight_run, out)
+    (out / "notes.txt").write_text("mine")
+    (out / "analysis").mkdir()
+    (out / "analysis" / "fit.csv").write_text("1,2\n")
+    old_checkpoints = {p.name for p in checkpoint_files(out)}
+    (out / "frames" / "frame_99999.png").write_bytes(b"stale")  # a frame of the old run
+    proc = scene(out, "--overwrite", "--tau", "60")
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    assert (out / "notes.txt").read_text() == "mine" and (out / "analysis" / "fit.csv").read_text() == "1,2\n"
+    assert not (out / "frames" / "frame_99999.png").exists()
+    assert len(list((out / "frames").glob("frame_*.png"))) == 3  # tau = 0, 30, 60
+    assert not old_checkpoints & {p.name for p in checkpoint_files(out)}
+
+
+def test_a_failed_figure_write_keeps_the_run_and_leaves_no_half_figure(tmp_path, capsys, monkeypatch):
+    """Defect caught: a figure error that loses the finished run, or leaves a
+    half-written panels.png that looks complete."""
+    from taichi_film import render
+    from taichi_film.scene import main
+    scene, tiny_flags = _tiny_scene()
+
+    def half_then_fail(*args, **kwargs):
+        path = [a for a in args if isinstance(a, Path)][0]
+        path.write_bytes(b"\x89PNG half")
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(render, "panel_figure", half_then_fail)
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, tiny_flags + ["--out", str(out)])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "figures could not be written" in err and "Traceback" not in err, err
+    assert (out / "final_state.npz").exists() and (out / "movie.mp4").exists()
+    assert not (out / "panels.png").exists() and not (out / "metrics.png").exists()
