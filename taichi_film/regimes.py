@@ -156,10 +156,11 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
 
 # ------------------------------------------------------------------ the map and its figures
 #: a colour per class, in the order of taichi_film.morphology.MORPHOLOGIES
-CLASS_COLOURS = {"no_growth": "#bdbdbd", "halted_blister": "#d9b26f", "single_cord": "#d7301f",
+CLASS_COLOURS = {"no_growth": "#bdbdbd", "halted_blister": "#d9b26f", "growing_blister": "#f7e08a",
+                 "single_cord": "#d7301f",
                  "branching_network": "#fd8d3c", "polygonal_network": "#41ab5d", "almost_complete": "#2b8cbe"}
-SHORT = {"no_growth": "none", "halted_blister": "halt", "single_cord": "cord", "branching_network": "branch",
-         "polygonal_network": "poly", "almost_complete": "full"}
+SHORT = {"no_growth": "none", "halted_blister": "halt", "growing_blister": "grow", "single_cord": "cord",
+         "branching_network": "branch", "polygonal_network": "poly", "almost_complete": "full"}
 
 
 def reclassify(result: dict, attached: np.ndarray) -> dict:

@@ -70,3 +70,75 @@ def test_a_cord_that_crossed_the_box_and_stopped_is_still_a_cord():
 def test_needs_a_history():
     with pytest.raises(ValueError, match="history"):
         classify_morphology([0.0], [0.1], np.zeros(NX * NY, bool), NX, NY, 0.01)
+
+
+R = np.hypot(X - 40, Y - 34)
+
+
+def growing(mask):
+    return np.linspace(SEED, fraction(mask), 11)
+
+
+@pytest.mark.parametrize("name, mask, wanted", [
+    # the old "young cord" branch called the first three of these single_cord
+    ("growing compact disc", R < 8, "growing_blister"),
+    ("closed ring around attached film", (R > 12) & (R < 16), "branching_network"),
+    ("empty mask", np.zeros(NX * NY, bool), "no_growth"),
+    ("two separate cords", band(0.35, 25, 20, 30, 5) | band(0.35, 55, 50, 30, 5), "branching_network"),
+    ("full mask", np.ones(NX * NY, bool), "almost_complete"),
+    ("one cord", band(0.35, 40, 34, 50, 6), "single_cord"),
+])
+def test_shapes_that_are_not_a_single_cord_are_not_called_one(name, mask, wanted):
+    history = growing(mask) if mask.any() else np.zeros(11)
+    for seed in (SEED, 0.0):  # an empty mask is no growth even with a seed of zero area
+        cls, measures = classify_morphology(TAUS, history, mask, NX, NY, seed)
+        assert cls == wanted, (name, measures)
+
+
+def test_ring_and_cord_measures():
+    cls, m = classify_morphology(TAUS, growing((R > 12) & (R < 16)), (R > 12) & (R < 16), NX, NY, SEED)
+    assert m["tips"] == 0 and m["junctions"] == 0 and m["attached_islands"] == 2 and m["detached_clusters"] == 1
+    cls, m = classify_morphology(TAUS, growing(R < 8), R < 8, NX, NY, SEED)
+    assert m["aspect"] < 2.5 and m["late_growth"] > 0.02
+
+
+def thresholds_around(value, field, **base):
+    """Thresholds with ``field`` just above and just below a measured ``value``."""
+    from taichi_film.morphology import MorphologyThresholds
+    above = MorphologyThresholds(**{**base, field: value * (1 + 1e-9) + 1e-12})
+    below = MorphologyThresholds(**{**base, field: value * (1 - 1e-9) - 1e-12})
+    return above, below
+
+
+def test_each_threshold_switches_the_class_exactly_at_its_value():
+    """Each comparison of the classifier, at the measured value of its measure: just
+    above and just below the threshold give the two classes it separates."""
+    cord = band(0.35, 40, 34, 50, 6)
+    _, m = classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED)
+    above, below = thresholds_around(m["aspect"], "cord_aspect")  # aspect >= cord_aspect is long
+    assert classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED, below)[0] == "single_cord"
+    assert classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED, above)[0] == "growing_blister"
+    final = fraction(cord)
+    above, below = thresholds_around(final, "complete")  # fraction >= complete
+    assert classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED, below)[0] == "almost_complete"
+    assert classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED, above)[0] == "single_cord"
+    above, below = thresholds_around(final / SEED, "grown")  # fraction < grown x seed is no growth
+    assert classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED, above)[0] == "no_growth"
+    assert classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED, below)[0] == "single_cord"
+    net = (np.abs(X % 20 - 10) < 4.5) | (np.abs(Y % 17.32 - 8.66) < 4.5)
+    _, m = classify_morphology(TAUS, growing(net), net, NX, NY, SEED)
+    above, below = thresholds_around(m["fraction"], "network")  # fraction >= network
+    assert classify_morphology(TAUS, growing(net), net, NX, NY, SEED, below)[0] == "polygonal_network"
+    assert classify_morphology(TAUS, growing(net), net, NX, NY, SEED, above)[0] != "polygonal_network"
+    from taichi_film.morphology import MorphologyThresholds
+    islands = m["attached_islands"]
+    assert classify_morphology(TAUS, growing(net), net, NX, NY, SEED,
+                               MorphologyThresholds(polygons=islands))[0] == "polygonal_network"
+    assert classify_morphology(TAUS, growing(net), net, NX, NY, SEED,
+                               MorphologyThresholds(polygons=islands + 1))[0] != "polygonal_network"
+    blob = R < 8
+    history = np.r_[np.linspace(SEED, 0.8 * fraction(blob), 8), np.linspace(0.9, 1.0, 3) * fraction(blob)]
+    _, m = classify_morphology(TAUS, history, blob, NX, NY, SEED)
+    above, below = thresholds_around(m["late_growth"], "settled")  # late growth < settled is halted
+    assert classify_morphology(TAUS, history, blob, NX, NY, SEED, above)[0] == "halted_blister"
+    assert classify_morphology(TAUS, history, blob, NX, NY, SEED, below)[0] == "growing_blister"
