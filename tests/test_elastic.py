@@ -28,8 +28,9 @@ def test_biaxial_modulus_from_isotropic_strain(make_sim):
     w = [energy_density(make_sim, params, np.eye(2) * x) for x in (s, -s)]
     # W = (B d) s^2 for an isotropic strain s (B d = 2 (lambda + mu))
     Bd = 0.5 * (w[0] + w[1]) / s ** 2
-    assert Bd == pytest.approx(params.biaxial_modulus, rel=1e-2)
-    assert Bd == pytest.approx(SQRT3 * 1.7, rel=1e-2)
+    # measured relative error 6.6e-12 (the strain's second order is exact for springs)
+    assert Bd == pytest.approx(params.biaxial_modulus, rel=1e-10)
+    assert Bd == pytest.approx(SQRT3 * 1.7, rel=1e-10)
 
 
 @pytest.mark.parametrize("k_nu, nu_paper", [(0.0, 1 / 3), (0.0416, 0.255), (0.1602, 0.075), (2 / 9, 0.0)])
@@ -44,8 +45,10 @@ def test_poisson_ratio_from_uniaxial_stretch(make_sim, k_nu, nu_paper):
     W_tt = (W(0, h) - 2 * W(0, 0) + W(0, -h)) / h ** 2
     W_st = (W(h, h) - W(h, -h) - W(-h, h) + W(-h, -h)) / (4 * h ** 2)
     nu = W_st / W_tt
-    assert nu == pytest.approx(params.poisson_ratio, rel=1e-2, abs=1e-3)
-    assert nu == pytest.approx(nu_paper, rel=1e-2, abs=2e-3)
+    # measured: within 9.4e-8 of eq. 2 (the finite-difference step); the paper prints
+    # three decimals (0.255, 0.075), hence 5e-4 against its numbers
+    assert nu == pytest.approx(params.poisson_ratio, abs=1e-6)
+    assert nu == pytest.approx(nu_paper, abs=5e-4)
 
 
 def test_poisson_ratio_is_isotropic(make_sim):
@@ -55,7 +58,7 @@ def test_poisson_ratio_is_isotropic(make_sim):
     W = lambda s, t: energy_density(make_sim, params, np.diag([s, t]))
     nu_x = (W(h, h) - W(h, -h) - W(-h, h) + W(-h, -h)) / (4 * h ** 2) / ((W(0, h) - 2 * W(0, 0) + W(0, -h)) / h ** 2)
     nu_y = (W(h, h) - W(h, -h) - W(-h, h) + W(-h, -h)) / (4 * h ** 2) / ((W(h, 0) - 2 * W(0, 0) + W(-h, 0)) / h ** 2)
-    assert nu_x == pytest.approx(nu_y, rel=1e-3)
+    assert nu_x == pytest.approx(nu_y, rel=1.5e-6)  # measured 1.5e-7
 
 
 @pytest.mark.parametrize("axis", ["x", "y"])
@@ -73,8 +76,10 @@ def test_bending_rigidity_from_a_cylindrical_mode(make_sim, axis):
     sim.set_displacements(u)
     area = sim.box[0] * sim.box[1]
     D = 4 * sim.energy(FILM) / (A ** 2 * q ** 4 * area)
-    assert D == pytest.approx(params.bending_rigidity, rel=1e-2)
-    assert D == pytest.approx(3 * SQRT3 / 4 * 0.05, rel=1e-2)
+    # measured -7.1e-4 (x) and -7.4e-4 (y): the lattice's dispersion at 96 sites per
+    # wavelength and the rounding of cos + 1 near zero; tolerance 10x
+    assert D == pytest.approx(params.bending_rigidity, rel=7.5e-3)
+    assert D == pytest.approx(3 * SQRT3 / 4 * 0.05, rel=7.5e-3)
 
 
 def test_substrate_stiffness_from_a_uniform_horizontal_displacement(make_sim):
@@ -86,13 +91,45 @@ def test_substrate_stiffness_from_a_uniform_horizontal_displacement(make_sim):
     force = sim.forces().sum(axis=0)
     area = sim.box[0] * sim.box[1]
     E_s = -force[:2] / area / d[:2]
-    np.testing.assert_allclose(E_s, params.substrate_stiffness, rtol=1e-2)
+    np.testing.assert_allclose(E_s, params.substrate_stiffness, rtol=1e-14)  # measured 8.9e-16
     assert params.substrate_stiffness == pytest.approx(2 * 0.37 / (SQRT3 * 1.3 ** 2))
 
 
+def wave_energy(make_sim, params, component, n):
+    """Energy per area over A^2/4 of the attached film displaced by u_c = A cos(q x),
+    q = 2 pi / L_x (c = 0: longitudinal, 1: transverse), and q^2."""
+    sim = make_sim(params, tf.PeriodicBox(n, 4))
+    q = 2 * math.pi / sim.box[0]
+    A = 1e-4
+    u = np.zeros((sim.nodes, 3))
+    u[:, component] = A * np.cos(q * sim.anchors()[:, 0])
+    sim.set_displacements(u)
+    w = sim.energy() / (sim.box[0] * sim.box[1]) / (A ** 2 / 4)
+    sim.close()
+    return q ** 2, w
+
+
+@pytest.mark.parametrize("k_h", [0.04, 0.01])
+def test_relaxation_lengths_from_plane_waves(make_sim, k_h):
+    """W(q) / (A^2/4) = M q^2 + E_s for a wave A cos(q x) on the attached film, M =
+    lambda + 2 mu (longitudinal) or mu (transverse); the relaxation lengths are
+    l = sqrt(M / E_s): l_L = sqrt(9/8) l0 sqrt(k_s/k_h), l_T = sqrt(3/8) l0 sqrt(k_s/k_h)
+    (lambda = mu = sqrt3/4 k_s).  Measured within 2.1e-4 (l_L) and 3.2e-4 (l_T) from two
+    wavelengths (96 and 192 l0; the q^4 of the lattice's dispersion); tolerance 10x,
+    which tells l_L from the L2 = sqrt(k_s/k_h) of the paper's estimate (6 % apart)."""
+    params = tf.Params(k_h=k_h, eps=0.0, dtau=0.1)
+    for component, factor in ((0, 9 / 8), (1, 3 / 8)):
+        (x1, y1), (x2, y2) = (wave_energy(make_sim, params, component, n) for n in (96, 192))
+        modulus = (y2 - y1) / (x2 - x1)
+        e_s = y1 - modulus * x1
+        assert e_s == pytest.approx(params.substrate_stiffness, rel=4e-4)  # measured 3.7e-5
+        assert math.sqrt(modulus / e_s) == pytest.approx(math.sqrt(factor / k_h), rel=3.2e-3)
+    assert math.sqrt(9 / 8 / k_h) / params.relaxation_length - 1 > 10 * 3.2e-3
+
+
 def relaxed_point_displacement(make_sim, k_h, n):
-    """Hold one node displaced by d along x, relax the attached film, return u_x along
-    the row through it as a function of the distance r (in l0)."""
+    """Hold one node displaced by d along x, relax the attached film (FIRE), return u_x
+    along the row through it as a function of the distance r (in l0)."""
     params = tf.Params(k_h=k_h, eps=0.0)
     sim = make_sim(params, tf.PeriodicBox(n, n))
     j0, i0 = n // 2, n // 2
@@ -103,15 +140,9 @@ def relaxed_point_displacement(make_sim, k_h, n):
     mask = np.zeros(sim.nodes, bool)
     mask[centre] = True
     sim.clamp(mask)
-    previous = sim.displacements()
-    for _ in range(200):
-        sim.step(200)
-        now = sim.displacements()
-        if np.abs(now - previous).max() < 1e-10:
-            break
-        previous = now
-    else:
-        raise AssertionError("did not relax")
+    steps, fmax = sim.relax(ftol=1e-12)
+    assert fmax < 1e-12
+    now = sim.displacements()
     row = now[j0 * n:(j0 + 1) * n, 0]
     r = np.arange(n) - i0
     return r[i0:], row[i0:]
@@ -119,8 +150,10 @@ def relaxed_point_displacement(make_sim, k_h, n):
 
 def test_relaxation_length_grows_as_sqrt_of_ks_over_kh(make_sim):
     """The far field of a point displacement decays as exp(-r/l)/sqrt(r); the fitted l
-    scales as sqrt(k_s/k_h) (L2 of Sec. III). The longitudinal continuum length is
-    l_L = sqrt((lambda + 2 mu)/E_s) = sqrt(9/8) l0 sqrt(k_s/k_h)."""
+    scales as sqrt(k_s/k_h) (L2 of Sec. III): measured ratio 2.008 for k_h = 0.04 -> 0.01
+    (tolerance 10x the 0.4 %), lengths 5.02 and 10.09 l0 = 0.947 and 0.951 l_L (the fit
+    window still sees the sub-leading terms; tolerance 10x the 0.3 % spread about 0.95;
+    l_L itself is tested with plane waves above)."""
     lengths = {}
     for k_h, n in [(0.04, 64), (0.01, 120)]:
         r, ux = relaxed_point_displacement(make_sim, k_h, n)
@@ -128,5 +161,5 @@ def test_relaxation_length_grows_as_sqrt_of_ks_over_kh(make_sim):
         window = (r >= 1.5 * l_pred) & (r <= 4.0 * l_pred)
         slope = np.polyfit(r[window], np.log(ux[window] * np.sqrt(r[window])), 1)[0]
         lengths[k_h] = -1 / slope
-        assert lengths[k_h] == pytest.approx(l_pred, rel=0.15)
-    assert lengths[0.01] / lengths[0.04] == pytest.approx(2.0, rel=0.05)
+        assert lengths[k_h] == pytest.approx(0.95 * l_pred, rel=0.03)
+    assert lengths[0.01] / lengths[0.04] == pytest.approx(2.0, rel=0.04)

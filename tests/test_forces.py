@@ -32,17 +32,26 @@ def numerical_forces(sim, terms, h=1e-5):
     return -grad
 
 
+# Tolerances: 10x the largest error measured (python: tests/README.md), per precision.
+# The gradient by central differences of the energy: f64 with h = 1e-5, largest
+# relative error measured 1.9e-10 (poisson); f32 with h = 3e-3 (the energy's f32 rounding
+# over a larger step), 4.8e-5 (bending).
+GRADIENT = {"f64": (1e-5, 2e-9), "f32": (3e-3, 5e-4)}
+
+
+@pytest.mark.parametrize("precision", ["f64", "f32"])
 @pytest.mark.parametrize("terms", TERMS + [None], ids=TERMS + ["all"])
-def test_force_is_minus_gradient_of_energy(make_sim, rng, terms):
+def test_force_is_minus_gradient_of_energy(make_sim, rng, terms, precision):
+    h, tolerance = GRADIENT[precision]
     params = tf.Params(k_b=0.2, k_nu=0.16, k_h=0.3, eps=0.05, dtau=0.1)
-    sim = make_sim(params, tf.PeriodicBox(6, 6))
+    sim = make_sim(params, tf.PeriodicBox(6, 6), precision=precision)
     random_state(sim, rng)
     assert 0 < np.count_nonzero(sim.attached()) < sim.nodes
     analytic = sim.forces(terms)
-    numeric = numerical_forces(sim, terms)
+    numeric = numerical_forces(sim, terms, h=h)
     assert np.linalg.norm(analytic) > 1e-3  # the term is exercised
     err = np.linalg.norm(analytic - numeric) / np.linalg.norm(analytic)
-    assert err < 1e-6, f"{terms}: relative error {err:.2e}"
+    assert err < tolerance, f"{terms}: relative error {err:.2e}"
 
 
 def test_terms_add_up(make_sim, rng):
@@ -54,32 +63,48 @@ def test_terms_add_up(make_sim, rng):
     np.testing.assert_allclose(total, sim.forces(), rtol=0, atol=1e-12)
 
 
-def test_flat_reference_state_has_no_force_and_no_energy(make_sim):
-    sim = make_sim(tf.Params(k_b=0.05, k_nu=0.1, k_h=1.0, eps=0.0, dtau=0.1), tf.PeriodicBox(8, 8))
-    assert abs(sim.energy()) < 1e-12
-    assert np.abs(sim.forces()).max() < 1e-12
+@pytest.mark.parametrize("precision", ["f64", "f32"])
+def test_flat_reference_state_has_no_force_and_no_energy(make_sim, precision):
+    """Measured: f64 energy 7e-16, forces 1e-32; f32 exactly zero."""
+    sim = make_sim(tf.Params(k_b=0.05, k_nu=0.1, k_h=1.0, eps=0.0, dtau=0.1), tf.PeriodicBox(8, 8),
+                   precision=precision)
+    assert abs(sim.energy()) < 1e-14
+    assert np.abs(sim.forces()).max() < 1e-14
 
 
+# measured relative changes under a rigid translation, (energy, forces): f64 4.8e-16,
+# 1.6e-15; f32 1.2e-7, 1.1e-6 (the positions themselves are rounded after the shift)
+TRANSLATION = {"f64": (5e-15, 2e-14), "f32": (1.2e-6, 1.2e-5)}
+
+
+@pytest.mark.parametrize("precision", ["f64", "f32"])
 @pytest.mark.parametrize("eps", [0.0, 0.05])
-def test_rigid_translation_changes_neither_energy_nor_force(make_sim, rng, eps):
+def test_rigid_translation_changes_neither_energy_nor_force(make_sim, rng, eps, precision):
+    energy_tol, force_tol = TRANSLATION[precision]
     params = tf.Params(k_b=0.1, k_nu=0.1, eps=eps, dtau=0.1)
-    sim = make_sim(params, tf.PeriodicBox(8, 8, attached=False))
+    sim = make_sim(params, tf.PeriodicBox(8, 8, attached=False), precision=precision)
     film = ["stretching", "bending", "poisson"]
     u = rng.normal(0, 0.05, (sim.nodes, 3))
     sim.set_displacements(u)
     e0, f0 = sim.energy(film), sim.forces(film)
     sim.set_displacements(u + np.array([0.37, -1.21, 0.55]))
-    assert sim.energy(film) == pytest.approx(e0, rel=1e-12, abs=1e-14)
-    np.testing.assert_allclose(sim.forces(film), f0, atol=1e-12)
+    assert sim.energy(film) == pytest.approx(e0, rel=energy_tol)
+    assert np.abs(sim.forces(film) - f0).max() <= force_tol * np.abs(f0).max()
 
 
-def test_uniformly_compressed_flat_film_is_in_equilibrium(make_sim):
+# measured: forces f64 2.4e-15, f32 0; energy relative f64 3.5e-18, f32 1.0e-6
+COMPRESSED = {"f64": (3e-14, 1e-15), "f32": (3e-14, 1e-5)}
+
+
+@pytest.mark.parametrize("precision", ["f64", "f32"])
+def test_uniformly_compressed_flat_film_is_in_equilibrium(make_sim, precision):
     """On the anchors at eps > 0 every in-plane force cancels by symmetry; the energy
     is three compressed bonds per node."""
+    force_tol, energy_tol = COMPRESSED[precision]
     eps = 0.04
-    sim = make_sim(tf.Params(eps=eps, k_b=0.05, k_nu=0.1, dtau=0.1), tf.PeriodicBox(8, 8))
-    assert np.abs(sim.forces()).max() < 1e-12
-    assert sim.energy() == pytest.approx(sim.nodes * 3 * 0.5 * (eps * 1.0) ** 2, rel=1e-10)
+    sim = make_sim(tf.Params(eps=eps, k_b=0.05, k_nu=0.1, dtau=0.1), tf.PeriodicBox(8, 8), precision=precision)
+    assert np.abs(sim.forces()).max() < force_tol
+    assert sim.energy() == pytest.approx(sim.nodes * 3 * 0.5 * (eps * 1.0) ** 2, rel=energy_tol)
 
 
 def test_f32_forces_agree_with_f64(make_sim, rng):
