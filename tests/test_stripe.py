@@ -47,11 +47,14 @@ def eps1():
     return euler_threshold(tf.Params(k_b=0.05), ROWS)
 
 
-@pytest.mark.parametrize("nu, ratio, expected", [(1 / 3, 0.8, "flat"), (1 / 3, 3.0, "euler"),
-                                                  (1 / 3, 25.0, "undulating"), (0.0, 4.37, "varicose_deep")])
-def test_relaxed_stripes(eps1, nu, ratio, expected):
+@pytest.mark.parametrize("nu, ratio, expected, length", [
+    # flat and Euler states are uniform along the stripe: a short periodic stripe holds
+    # them; the modulated ones come out the same at 40, 50, 66, 100 and 200 sites (tried)
+    (1 / 3, 0.8, "flat", 16), (1 / 3, 3.0, "euler", 16),
+    (1 / 3, 25.0, "undulating", 50), (0.0, 4.37, "varicose_deep", 50)])
+def test_relaxed_stripes(eps1, nu, ratio, expected, length):
     u, band, measures, pattern, steps, fmax = relax_stripe(stripe_params(nu, ratio * eps1), rows=ROWS,
-                                                           length=LENGTH, ftol=1e-7)
+                                                           length=length, ftol=1e-7)
     assert fmax < 1e-7
     assert pattern == expected, measures
 
