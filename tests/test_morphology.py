@@ -68,7 +68,7 @@ def test_a_cord_that_crossed_the_box_and_stopped_is_still_a_cord():
 
 
 def test_needs_a_history():
-    with pytest.raises(ValueError, match="history"):
+    with pytest.raises(ValueError, match="^classify_morphology needs a fraction history of at least two points$"):
         classify_morphology([0.0], [0.1], np.zeros(NX * NY, bool), NX, NY, 0.01)
 
 
@@ -142,3 +142,50 @@ def test_each_threshold_switches_the_class_exactly_at_its_value():
     above, below = thresholds_around(m["late_growth"], "settled")  # late growth < settled is halted
     assert classify_morphology(TAUS, history, blob, NX, NY, SEED, above)[0] == "halted_blister"
     assert classify_morphology(TAUS, history, blob, NX, NY, SEED, below)[0] == "growing_blister"
+
+
+def test_a_threshold_met_exactly_decides_as_documented():
+    """Each rule at equality (the mutation run found every < / <= swap unseen):
+    fraction >= complete is complete; fraction < grown x seed is no growth (equal is
+    grown); fraction >= network with enough islands is polygonal; aspect < cord_aspect is
+    compact (equal is long); late growth < settled is halted (equal is growing)."""
+    from taichi_film.morphology import MorphologyThresholds as T
+    cord = band(0.35, 40, 34, 50, 6)
+    hist = growing(cord)
+    _, m = classify_morphology(TAUS, hist, cord, NX, NY, SEED)
+    final = hist[-1]
+    assert classify_morphology(TAUS, hist, cord, NX, NY, SEED, T(complete=final))[0] == "almost_complete"
+    assert classify_morphology(TAUS, hist, cord, NX, NY, final / 2.0, T(grown=2.0))[0] == "single_cord"
+    assert classify_morphology(TAUS, hist, cord, NX, NY, SEED, T(cord_aspect=m["aspect"]))[0] == "single_cord"
+    net = (np.abs(X % 20 - 10) < 4.5) | (np.abs(Y % 17.32 - 8.66) < 4.5)
+    _, n = classify_morphology(TAUS, growing(net), net, NX, NY, SEED)
+    assert classify_morphology(TAUS, growing(net), net, NX, NY, SEED, T(network=n["fraction"]))[0] \
+        == "polygonal_network"
+    blob = R < 8
+    history = np.r_[np.linspace(SEED, 0.8 * fraction(blob), 8), np.linspace(0.9, 1.0, 3) * fraction(blob)]
+    _, b = classify_morphology(TAUS, history, blob, NX, NY, SEED)
+    assert classify_morphology(TAUS, history, blob, NX, NY, SEED, T(settled=b["late_growth"]))[0] \
+        == "growing_blister"
+
+
+def test_late_growth_is_measured_from_the_first_row_of_the_last_quarter():
+    """Rows at uneven times that do not start at zero: the last quarter of [200, 1000]
+    starts at tau = 800, a row that exists (>= includes it), not the next one, and not
+    the 750 that a span from the second row or to the last-but-one would give."""
+    taus = [200.0, 300.0, 500.0, 750.0, 800.0, 1000.0]
+    fractions = [0.01, 0.02, 0.03, 0.04, 0.06, 0.08]
+    blob = R < 8
+    _, m = classify_morphology(taus, fractions, blob, NX, NY, SEED)
+    assert m["late_growth"] == pytest.approx((0.08 - 0.06) / 0.08, rel=1e-12)
+    assert m["growth_ratio"] == pytest.approx(0.08 / SEED, rel=1e-12)
+    assert m["skeleton_length"] > 0 and m["aspect"] == pytest.approx(
+        m["skeleton_length"] ** 2 / (blob.sum() * np.sqrt(3) / 2), rel=1e-9)
+    cls, _ = classify_morphology([0.0, 1000.0], [SEED, 0.2], band(0.35, 40, 34, 50, 6), NX, NY, SEED)
+    assert cls == "single_cord"  # two rows are a history
+
+
+def test_a_mask_of_zeros_and_ones_is_read_as_booleans():
+    cord = band(0.35, 40, 34, 50, 6)
+    as_bool = classify_morphology(TAUS, growing(cord), cord, NX, NY, SEED)
+    as_int = classify_morphology(TAUS, growing(cord), cord.astype(np.int64), NX, NY, SEED)
+    assert as_int[0] == as_bool[0] == "single_cord" and as_int[1] == as_bool[1]
