@@ -1,23 +1,12 @@
 """The detachment calibration: one constant, the one every delamination scene runs, and
 a cheap run in which the printed and the calibrated f_max give different outcomes."""
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
 
 from taichi_film.params import CALIBRATED_F_MAX, CALIBRATION_REASON, DETACHMENT_CALIBRATION, PAPER_F_MAX
 from taichi_film.regimes import PAPER_CASES, SEC3_STATEMENTS, delamination_point, statement_holds, window_of
-
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
-DELAMINATION = ["brain_like", "halted_blister", "polygonal", "branching", "telephone_cord"]
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, SCENES / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.SCENE
+from test_scenes import DELAMINATION, load
 
 
 def test_the_constant_is_sqrt3_times_the_printed_f_max():
