@@ -70,7 +70,7 @@ def test_resume_after_sigkill_is_bitwise_identical(straight_run, tmp_path):
     assert len(checkpoint_files(out)) == 2  # the last two are kept
 
 
-def test_sigint_writes_a_checkpoint_and_says_how_to_resume(tmp_path):
+def test_sigint_writes_a_checkpoint_says_how_to_resume_and_resumes_to_the_straight_run(straight_run, tmp_path):
     out = tmp_path / "run"
     proc = scene(out)
     assert wait_for_checkpoints(out, proc, 1)
@@ -82,6 +82,13 @@ def test_sigint_writes_a_checkpoint_and_says_how_to_resume(tmp_path):
     assert "Traceback" not in err
     header, _ = load_checkpoint(checkpoint_files(out)[-1])
     assert header["tau"] > 0
+    resumed = scene(out, "--resume")
+    _, err = resumed.communicate(timeout=600)
+    assert resumed.returncode == 0, err
+    a, b = np.load(straight_run / "final_state.npz"), np.load(out / "final_state.npz")
+    np.testing.assert_array_equal(a["positions"], b["positions"])
+    frames = sorted((out / "frames").glob("*.png"))
+    assert [p.name for p in frames] == [p.name for p in sorted((straight_run / "frames").glob("*.png"))]
 
 
 def test_resume_refuses_other_flags_and_bad_checkpoints(straight_run, tmp_path):
@@ -336,22 +343,6 @@ def test_sigterm_checkpoints_exits_143_and_resume_equals_the_straight_run(straig
     for key in ("positions", "attached", "tau"):
         np.testing.assert_array_equal(a[key], b[key])
     assert (straight_run / "metrics.csv").read_text() == (out / "metrics.csv").read_text()
-
-
-def test_sigint_then_resume_equals_the_straight_run(straight_run, tmp_path):
-    out = tmp_path / "run"
-    proc = scene(out)
-    assert wait_for_checkpoints(out, proc, 2)
-    proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=120)
-    assert proc.returncode == 130
-    resumed = scene(out, "--resume")
-    _, err = resumed.communicate(timeout=600)
-    assert resumed.returncode == 0, err
-    a, b = np.load(straight_run / "final_state.npz"), np.load(out / "final_state.npz")
-    np.testing.assert_array_equal(a["positions"], b["positions"])
-    frames = sorted((out / "frames").glob("*.png"))
-    assert [p.name for p in frames] == [p.name for p in sorted((straight_run / "frames").glob("*.png"))]
 
 
 def test_a_diverging_run_stops_with_diverged_txt_and_exit_3(tmp_path, capsys, monkeypatch):
