@@ -23,7 +23,7 @@ SCENE = DelaminationScene(
     params=Params(eps=0.09, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
     snapshots=(1.2e3, 3e3, 5.4e3, 1.8e4),
     z_max=9.0,
-    quick_tau=12000.0,
+    quick_tau=18000.0,
 )
 
 if __name__ == "__main__":
