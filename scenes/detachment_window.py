@@ -17,7 +17,7 @@ point saved as it finishes, a rerun resumes).  The window is the range of c over
 all six hold.  The points nearest c = sqrt(3) run first, so an interrupted scan has
 the middle of the window.
 
-    python scenes/detachment_window.py                       # c = 1.5 .. 2.1, 120 x 120
+    python scenes/detachment_window.py                       # c = 1.6 1.7 sqrt(3) 1.8 1.9, 120 x 120
     python scenes/detachment_window.py --c 1.7 1.75 --size 200
     python scenes/detachment_window.py --plot-only           # redraw from finished points
 
@@ -37,7 +37,7 @@ import sys
 import time
 from pathlib import Path
 
-C_GRID = (1.5, 1.6, 1.7, math.sqrt(3.0), 1.8, 1.9, 2.0, 2.1)
+C_GRID = (1.6, 1.7, math.sqrt(3.0), 1.8, 1.9)
 
 
 def build_parser():
@@ -47,7 +47,7 @@ def build_parser():
                         help="output folder (default renders/detachment_window)")
     parser.add_argument("--size", type=int, default=120, help="nodes per side of every point (default 120)")
     parser.add_argument("--c", type=float, nargs="+", default=None, metavar="C",
-                        help="factors c, f_max = c x 0.03 (default 1.5 1.6 1.7 sqrt(3) 1.8 1.9 2.0 2.1)")
+                        help="factors c, f_max = c x 0.03 (default 1.6 1.7 sqrt(3) 1.8 1.9)")
     parser.add_argument("--cases", nargs="+", default=None, metavar="NAME",
                         help="only these statements (e.g. 'Fig. 7' 'below'); default all six")
     parser.add_argument("--k-h-factor", type=float, default=1.0,
