@@ -43,8 +43,9 @@ CALIBRATED_F_MAX = DETACHMENT_CALIBRATION * PAPER_F_MAX
 CALIBRATION_REASON = (
     "f_max = sqrt(3) x 0.03 = 0.05196, not the printed 0.03: with the printed value every regime boundary of "
     "this model (eq. 1 read literally) sits at 0.55-0.7 times the paper's eps, and with this one factor all six "
-    "of the paper's Sec. III statements hold at its own eps and k_h (the window of the factor that does so is "
-    "measured in the README). The paper states no such factor; its T_max = f_max sqrt(3)/2 and its dtau = 0.3 "
+    "of the paper's Sec. III statements hold at its own eps and k_h (measured: they all hold for factors "
+    "1.7-1.75 on 120 x 120 lattices; README, \"The window of the factor\"). The paper states no such factor; "
+    "its T_max = f_max sqrt(3)/2 and its dtau = 0.3 "
     "(unstable for the literal stiffness at k_h = k_s) say its code's conventions differ from a literal reading "
     "of eq. 1. --literal runs f_max = 0.03.")
 

@@ -331,7 +331,7 @@ def window_of(rows, cases, cs, centre: float = math.sqrt(3.0)):
 
 def window_figure(rows, cases, path, window=None, title: str = "") -> None:
     """A row per statement, a cell per factor c coloured by the class found, a tick where
-    the statement holds and a cross where it fails; the window shaded."""
+    the statement holds and a cross where it fails; the window boxed."""
     import matplotlib
 
     matplotlib.use("Agg")
