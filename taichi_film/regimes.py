@@ -69,11 +69,14 @@ class Statement:
 #: where a halt happens by tau ~ 5,000 and the spreading of Fig. 6 is well under way
 SEC3_STATEMENTS = {
     "Fig. 6": Statement(0.09, 1.0, 2e4, "spreading", "the film delaminates almost completely"),
-    "Fig. 7": Statement(0.085, 1.0, 2e4, "halted_blister", "a small blister grows, then stops completely"),
-    "Fig. 8": Statement(0.09, 0.01, 1.8e4, "polygonal_network", "attached polygons bounded by undulated wrinkles"),
-    "Fig. 9": Statement(0.07, 0.01, 3.5e4, "branching_network", "branching is reduced"),
-    "Fig. 10": Statement(0.065, 0.01, 1.4e4, "single_cord", "a single telephone cord"),
-    "below": Statement(0.06, 0.01, 1.4e4, "no_growth", "below eps = 0.065 the blister is not able to grow"),
+    "Fig. 7": Statement(0.085, 1.0, 2e4, "halted_blister",
+                        "after the delamination of a small region near the original defect, the evolution stopped "
+                        "completely"),
+    "Fig. 8": Statement(0.09, 0.01, 1.8e4, "polygonal_network", "a pattern of polygons bounded by undulated wrinkles"),
+    "Fig. 9": Statement(0.07, 0.01, 3.5e4, "branching_network", "the branching of the undulated blisters reduces"),
+    "Fig. 10": Statement(0.065, 0.01, 1.4e4, "single_cord", "a single one dimensional delaminated region (a telephone cord)"),
+    "below": Statement(0.06, 0.01, 1.4e4, "no_growth",
+                       "for lower values of eps the original blister is not able to grow at all"),
 }
 
 
