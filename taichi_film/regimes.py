@@ -74,7 +74,8 @@ SEC3_STATEMENTS = {
                         "completely"),
     "Fig. 8": Statement(0.09, 0.01, 1.8e4, "polygonal_network", "a pattern of polygons bounded by undulated wrinkles"),
     "Fig. 9": Statement(0.07, 0.01, 3.5e4, "branching_network", "the branching of the undulated blisters reduces"),
-    "Fig. 10": Statement(0.065, 0.01, 1.4e4, "single_cord", "a single one dimensional delaminated region (a telephone cord)"),
+    "Fig. 10": Statement(0.065, 0.01, 1.4e4, "single_cord",
+                         "a single one dimensional delaminated region (a telephone cord)"),
     "below": Statement(0.06, 0.01, 1.4e4, "no_growth",
                        "for lower values of eps the original blister is not able to grow at all"),
 }
