@@ -94,7 +94,7 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
                         help=f"end time of stage 2 (default {scene.end_tau:g}); snapshots scale with it")
     parser.add_argument("--quick", action="store_true",
                         help=f"a preview: {scene.quick_size} x {scene.quick_size} nodes to tau = {scene.quick_tau:g} "
-                             "(under a minute on two cores)")
+                             "(1-2 minutes on two cores)")
     parser.add_argument("--literal", "--paper", dest="literal", action="store_true",
                         help=f"the paper's f_max as printed, {PAPER_F_MAX:g}, instead of the calibrated "
                              f"{CALIBRATED_F_MAX:.5g} (--paper is the old name)")
