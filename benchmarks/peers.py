@@ -59,9 +59,10 @@ def numba_kernels():
     from numba import njit, prange
 
     @njit(parallel=True, fastmath=True, cache=True)
-    def bond_gradients(u, nbr, ref, g, k_s, k_b, k_nu, l0, units, lengths):
+    def bond_gradients(u, nbr, ref, g, k_s, k_b, k_nu, l0, units, lengths, zero, half, one):
         # units (n, 6, 3) and lengths (n, 6, 2) are preallocated scratch: an array
-        # allocated per node inside prange costs more than the arithmetic
+        # allocated per node inside prange costs more than the arithmetic.  zero, half and
+        # one come in the arrays' dtype: a Python float literal would promote f32 to f64
         n = u.shape[0]
         for c in prange(n):
             a = units[c]
@@ -69,17 +70,17 @@ def numba_kernels():
             inv = lengths[c, :, 1]
             for k in range(6):
                 m = nbr[c, k]
-                s = 0.0
+                s = zero
                 for d in range(3):
                     bd = ref[k, d] + u[m, d] - u[c, d]
                     a[k, d] = bd
                     s += bd * bd
                 L[k] = np.sqrt(s)
-                inv[k] = 1.0 / L[k]
+                inv[k] = one / L[k]
                 for d in range(3):
                     a[k, d] *= inv[k]
             for k in range(6):
-                w = 0.5 * k_s * (L[k] - l0)
+                w = half * k_s * (L[k] - l0)
                 for d in range(3):
                     g[c, k, d] = w * a[k, d]
             for k in range(3):
@@ -87,24 +88,24 @@ def numba_kernels():
                 for d in range(3):
                     g[c, k, d] += k_b * inv[k] * (a[k + 3, d] - cos * a[k, d])
                     g[c, k + 3, d] += k_b * inv[k + 3] * (a[k, d] - cos * a[k + 3, d])
-            if k_nu != 0.0:
+            if k_nu != zero:
                 for k in range(6):
                     kp = (k + 1) % 6
                     cos = a[k, 0] * a[kp, 0] + a[k, 1] * a[kp, 1] + a[k, 2] * a[kp, 2]
-                    w = k_nu * (cos - 0.5)
+                    w = k_nu * (cos - half)
                     for d in range(3):
                         g[c, k, d] += w * inv[k] * (a[kp, d] - cos * a[k, d])
                         g[c, kp, d] += w * inv[kp] * (a[k, d] - cos * a[kp, d])
 
     @njit(parallel=True, fastmath=True, cache=True)
-    def update(u, g, nbr, status, k_h, f_max, h, detached):
+    def update(u, g, nbr, status, k_h, f_max, h, detached, zero, one):
         n = u.shape[0]
         for c in prange(n):
             if status[c] == CLAMPED:
                 continue
-            f0 = 0.0
-            f1 = 0.0
-            f2 = 0.0
+            f0 = zero
+            f1 = zero
+            f2 = zero
             for k in range(6):
                 m = nbr[c, k]
                 o = (k + 3) % 6
@@ -115,22 +116,22 @@ def numba_kernels():
             if s == ATTACHED and f2 > f_max[c]:
                 s = DETACHED
                 status[c] = DETACHED
-                k_h[c] = 0.0
+                k_h[c] = zero
                 detached[c] = 1
             if s == ATTACHED:
-                u[c, 0] = (u[c, 0] + h * f0) / (1.0 + h * k_h[c])
-                u[c, 1] = (u[c, 1] + h * f1) / (1.0 + h * k_h[c])
-                u[c, 2] = 0.0
+                u[c, 0] = (u[c, 0] + h * f0) / (one + h * k_h[c])
+                u[c, 1] = (u[c, 1] + h * f1) / (one + h * k_h[c])
+                u[c, 2] = zero
             else:
                 u[c, 0] += h * f0
                 u[c, 1] += h * f1
-                u[c, 2] = max(u[c, 2] + h * f2, 0.0)
+                u[c, 2] = max(u[c, 2] + h * f2, zero)
 
     @njit(parallel=True, fastmath=True, cache=True)
-    def film_force(g, nbr, out):
+    def film_force(g, nbr, out, zero):
         for c in prange(g.shape[0]):
             for d in range(3):
-                s = 0.0
+                s = zero
                 for k in range(6):
                     s += g[c, k, d] - g[nbr[c, k], (k + 3) % 6, d]
                 out[c, d] = s
@@ -150,14 +151,16 @@ class NumbaStepper:
         self.units = np.zeros((u.shape[0], 6, 3), dtype=u.dtype)
         self.lengths = np.zeros((u.shape[0], 6, 2), dtype=u.dtype)
         self.detached = np.zeros(u.shape[0], dtype=np.int8)
+        self.consts = (dt(0), dt(0.5), dt(1))
 
     def forces(self):
-        self._grad(self.u, self.nbr, self.ref, self.g, *self.k, self.units, self.lengths)
+        self._grad(self.u, self.nbr, self.ref, self.g, *self.k, self.units, self.lengths, *self.consts)
         out = np.zeros_like(self.u)
-        self._force(self.g, self.nbr, out)
+        self._force(self.g, self.nbr, out, self.consts[0])
         return out
 
     def step(self, n=1):
         for _ in range(n):
-            self._grad(self.u, self.nbr, self.ref, self.g, *self.k, self.units, self.lengths)
-            self._update(self.u, self.g, self.nbr, self.status, self.k_h, self.f_max, self.h, self.detached)
+            self._grad(self.u, self.nbr, self.ref, self.g, *self.k, self.units, self.lengths, *self.consts)
+            self._update(self.u, self.g, self.nbr, self.status, self.k_h, self.f_max, self.h, self.detached,
+                         self.consts[0], self.consts[2])

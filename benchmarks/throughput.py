@@ -97,6 +97,8 @@ def main(argv=None):
     parser.add_argument("--precisions", nargs="+", default=["f32", "f64"])
     parser.add_argument("--seconds", type=float, default=2.0, help="wall time per measurement")
     parser.add_argument("--no-peers", action="store_true")
+    parser.add_argument("--layout", choices=["auto", "nodes", "lanes"], default="auto",
+                        help="the step's layout (Simulation's layout; default auto: lanes where they apply)")
     parser.add_argument("--peer-sizes", type=int, nargs="+", default=[64, 300])
     parser.add_argument("--json", type=Path, default=Path(__file__).parent / "results" / "throughput.json")
     args = parser.parse_args(argv)
@@ -116,11 +118,11 @@ def main(argv=None):
 
     cases = [(f"{n}^2", tf.PeriodicBox(n, n)) for n in args.sizes] + [("stripe 24x200", tf.Stripe(200, 24))]
     params = tf.Params(eps=0.07, k_h=0.01)
-    print(f"\n{'lattice':>14} {'nodes':>9} {'prec':>5} {'M node-steps/s':>15} {'bytes/node':>11}")
+    print(f"\n{'lattice':>14} {'nodes':>9} {'prec':>5} {'lanes':>5} {'M node-steps/s':>15} {'bytes/node':>11}")
     for label, geometry in cases:
         for precision in args.precisions:
             p = params if isinstance(geometry, tf.PeriodicBox) else tf.Params(eps=0.02)
-            with tf.Simulation(p, geometry, precision=precision) as sim:
+            with tf.Simulation(p, geometry, precision=precision, layout=args.layout) as sim:
                 if isinstance(geometry, tf.PeriodicBox):
                     delamination_state(sim, rng)
                 else:
@@ -129,9 +131,10 @@ def main(argv=None):
                     sim.set_displacements(u)
                 rate = time_steps(sim.step, sim.nodes, args.seconds)
                 mem = field_bytes_per_node(sim)
+                lanes = sim.lanes
             results["taichi"].append({"lattice": label, "nodes": geometry.nodes, "precision": precision,
-                                      "mnodesteps": rate, "bytes_per_node": mem})
-            print(f"{label:>14} {geometry.nodes:>9} {precision:>5} {rate:>15.2f} {mem:>11.0f}")
+                                      "lanes": lanes, "mnodesteps": rate, "bytes_per_node": mem})
+            print(f"{label:>14} {geometry.nodes:>9} {precision:>5} {lanes or '-':>5} {rate:>15.2f} {mem:>11.0f}")
 
     if not args.no_peers:
         print(f"\n{'peer':>14} {'lattice':>9} {'prec':>5} {'M node-steps/s':>15}")
@@ -163,9 +166,10 @@ def main(argv=None):
         summary["f64_over_f32_at_300"] = by.get(("300^2", "f64"), math.nan) / by[("300^2", "f32")]
         if ("2048^2", "f32") in by:
             summary["cost_per_node_2048_over_300_f32"] = by[("300^2", "f32")] / by[("2048^2", "f32")]
-        for r in results["peers"]:
-            if r["lattice"] == "300^2" and r["precision"] == "f32":
-                summary[f"taichi_over_{r['peer']}_at_300_f32"] = by[("300^2", "f32")] / r["mnodesteps"]
+    for r in results["peers"]:
+        if (r["lattice"], r["precision"]) in by:
+            n = r["lattice"].split("^")[0]
+            summary[f"taichi_over_{r['peer']}_at_{n}_{r['precision']}"] = by[(r["lattice"], r["precision"])] / r["mnodesteps"]
     results["summary"] = summary
     print("\nsummary:", json.dumps({k: round(v, 2) for k, v in summary.items()}))
     args.json.parent.mkdir(parents=True, exist_ok=True)

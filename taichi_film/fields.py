@@ -63,11 +63,25 @@ class FieldSet:
         fb.dense(ti.i, 6).place(self.ref)
         fb.place(self.detached)
         self._tree = fb.finalize()
+        self._real = real
+        self._lanes = {}
+
+    def lanes(self, lanes: int):
+        """The lane-packed mirror of the evolving fields (taichi_film.lanes), made once per lane count."""
+        if lanes not in self._lanes:
+            from .lanes import LaneFields
+
+            ny, nx = self.key[0], self.key[1]
+            self._lanes[lanes] = LaneFields(ny, nx, lanes, self._real)
+        return self._lanes[lanes]
 
     def destroy(self) -> None:
         if self._tree is not None and self.key[3] == backend.generation:
             self._tree.destroy()
+            for lanes in self._lanes.values():
+                lanes.destroy()
         self._tree = None
+        self._lanes = {}
 
 
 _pool: "OrderedDict[int, FieldSet]" = OrderedDict()

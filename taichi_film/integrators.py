@@ -18,9 +18,11 @@ Hessian of the energy (tests/test_integrators.py repeats the measurement) is, wi
 ``k_b' = k_b / l0^2`` and ``k_nu' = k_nu / l0^2``:
 
 * in-plane: ``max(6 k_s + 8 k_b', 2 k_s + 24 k_b') + 9 k_nu'`` (exact for
-  ``k_nu' <= 1/2``; for larger k_nu' the bound ``10.07 k_nu'`` of the Poisson term
-  alone is used instead of ``9 k_nu'``), plus ``k_h`` on attached nodes when
-  the spring is explicit;
+  ``k_nu' <= 1/2`` and ``k_b' <= k_s/4``; elsewhere the bound ``10.07 |k_nu'|`` of the
+  Poisson term alone is used instead of ``9 k_nu'``: with ``k_b' > k_s/4`` the
+  sum is not additive, and ``+ 9 k_nu'`` fell 0.6-3.6 % short of the spectrum, e.g.
+  at k_b = 0.26-0.3, k_nu = 0.1-0.5), plus ``k_h`` on attached nodes when the spring
+  is explicit;
 * out of plane: ``32 k_b'``.
 
 For the paper's k_b = 0.05 that is 6.4 in-plane: dtau = 0.3 is stable with the
@@ -209,8 +211,9 @@ def max_rate(params: Params, scheme: str = "semi-implicit") -> float:
     p = params
     kb = p.k_b / p.l0 ** 2
     knu = p.k_nu / p.l0 ** 2
-    poisson = 9.0 * knu if knu <= 0.5 else 10.07 * knu
-    in_plane = max(6.0 * p.k_s + 8.0 * kb, 2.0 * p.k_s + 24.0 * kb) + poisson
+    stretch_bend = max(6.0 * p.k_s + 8.0 * kb, 2.0 * p.k_s + 24.0 * kb)
+    poisson = 9.0 * knu if knu <= 0.5 and kb <= 0.25 * p.k_s else 10.07 * abs(knu)
+    in_plane = stretch_bend + poisson
     if scheme == "explicit":
         in_plane += p.k_h
     return max(in_plane, 32.0 * kb)

@@ -17,6 +17,7 @@ import numpy as np
 from . import backend, fields
 from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, kernels
 from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
+from .lanes import LANE_WIDTHS, lane_kernels, lane_width
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
 from .params import Params
 
@@ -40,6 +41,24 @@ def _terms_mask(terms) -> int:
     return mask
 
 
+#: Values of Simulation's ``layout``.
+LAYOUTS = ("auto", "lanes", "nodes")
+
+
+def _choose_lanes(layout: str, nx: int, ny: int, precision: str, arch: str) -> int | None:
+    """The lane count of the step, or None for the per-node step.  ``"auto"`` keeps lattices
+    of up to SERIAL_NODES nodes on the per-node serial kernel: there a launch costs more
+    than the arithmetic, and the lane kernels' compile (3-20 s) more than the run."""
+    if layout == "nodes" or (layout == "auto" and nx * ny <= SERIAL_NODES):
+        return None
+    lanes = lane_width(nx, precision) if arch == "cpu" else None
+    if layout == "lanes" and lanes is None:
+        why = (f"the {arch} backend steps node by node (lanes are for the CPU)" if arch != "cpu" else
+               f"no lane count of {LANE_WIDTHS[precision]} divides nx={nx}")
+        raise ValueError(f"layout='lanes' is not possible here: {why}; use layout='auto' or 'nodes'")
+    return lanes
+
+
 class Simulation:
     """A film on a rigid substrate (paper Sec. I), evolved by overdamped dynamics (eq. 4).
 
@@ -60,6 +79,13 @@ class Simulation:
         substrate springs (elastic-constant measurements).
     check_every : int
         Steps between checks for non-finite or runaway displacements (default 100).
+    layout : "auto" (default), "lanes" or "nodes"
+        How the step walks the lattice: ``"lanes"`` packs L nodes of a row into one
+        SIMD vector (:mod:`taichi_film.lanes`; the CPU only, nx a multiple of a lane
+        count of :data:`taichi_film.lanes.LANE_WIDTHS`), ``"nodes"`` steps node by
+        node; ``"auto"`` takes lanes where they apply, for lattices of more than
+        ``SERIAL_NODES`` nodes.  Same physics either way
+        (forces equal to rounding); the choice is :attr:`lanes` (None: by node).
 
     Use it as a context manager, or call :meth:`close`, to free its fields at once.
     """
@@ -68,7 +94,8 @@ class Simulation:
     RUNAWAY = 10.0
 
     def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
-                 scheme: str = "semi-implicit", box_strain=None, check_every: int = 100):
+                 scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
+                 layout: str = "auto"):
         if not isinstance(params, Params):
             raise TypeError(f"params must be a taichi_film.Params, not {type(params).__name__}")
         if not isinstance(geometry, (PeriodicBox, Stripe)):
@@ -86,6 +113,8 @@ class Simulation:
         if np.any(strain) and np.any(status == ATTACHED):
             raise ValueError("box_strain is only allowed for geometries with no attached nodes "
                              "(the anchors would not follow the strained box)")
+        if layout not in LAYOUTS:
+            raise ValueError(f"layout={layout!r} is not known; allowed: {', '.join(LAYOUTS)}")
         check_time_step(params, scheme)
 
         cfg = backend.ensure_initialized()
@@ -107,6 +136,8 @@ class Simulation:
 
         ny, nx = geometry.ny, geometry.nx
         self.nx, self.ny = nx, ny
+        self.lanes = _choose_lanes(layout, nx, ny, self.precision, cfg.arch)
+        self._l = lane_kernels(self._real, self.lanes) if self.lanes else None
         spacing = params.substrate_spacing
         self.box = tuple(np.array(box_size(nx, ny, spacing)) * (1 + np.diag(strain)))
         self._anchors = reference_positions(nx, ny, spacing)
@@ -177,13 +208,15 @@ class Simulation:
         self._alive()
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"n={n!r} is out of range: a non-negative integer")
+        if self.lanes:
+            return self._step_lanes(n)
         k, s, p = self._k, self._s, self.params
         h = p.dtau / p.k_s
         implicit = self.scheme == "semi-implicit"
         self._detached[None] = 0
         done = 0
         while done < n:
-            chunk = min(n - done, self.check_every - (self._steps - self._last_good_step))
+            chunk = self._chunk(n - done)
             if self.nodes <= SERIAL_NODES and self._on_cpu:
                 s.overdamped_steps_serial(chunk, self._u, self._ref, self._grad, self._status, self._k_h,
                                           self._f_max, self._detached, p.k_s, p.k_b, p.k_nu, p.l0,
@@ -195,9 +228,37 @@ class Simulation:
                     s.overdamped_update(self._u, self._grad, self._status, self._k_h, self._f_max,
                                         self._detached, h, implicit)
             done += chunk
-            self._steps += chunk
-            if self._steps - self._last_good_step >= self.check_every or done == n:
-                self._check_finite()
+            self._advance(chunk, done == n, self._u)
+        return int(self._detached[None])
+
+    def _chunk(self, left: int) -> int:
+        """Steps until the next finiteness check, at most ``left``."""
+        return min(left, self.check_every - (self._steps - self._last_good_step))
+
+    def _advance(self, chunk: int, last: bool, u_field) -> None:
+        self._steps += chunk
+        if self._steps - self._last_good_step >= self.check_every or last:
+            self._check_finite(u_field)
+
+    def _step_lanes(self, n: int) -> int:
+        """:meth:`step` on the lane-packed fields: pack, step, unpack (also when it diverges)."""
+        lk, p, f = self._l, self.params, self._fields
+        lf = f.lanes(self.lanes)
+        h = p.dtau / p.k_s
+        implicit = self.scheme == "semi-implicit"
+        self._detached[None] = 0
+        lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
+        done = 0
+        try:
+            while done < n:
+                chunk = self._chunk(n - done)
+                for _ in range(chunk):
+                    lk.bond_gradients(lf.u, f.ref, lf.grad, p.k_s, p.k_b, p.k_nu, p.l0, self._step_terms)
+                    lk.update(lf.u, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, h, implicit)
+                done += chunk
+                self._advance(chunk, done == n, lf.u)
+        finally:
+            lk.unpack(lf.u, lf.status, lf.k_h, f.u, f.status, f.k_h)
         return int(self._detached[None])
 
     def relax(self, ftol: float = 1e-6, max_steps: int = 500_000, dt: float = 0.1, dt_max: float = 0.5,
@@ -233,8 +294,8 @@ class Simulation:
                 break
         return steps, float(f.fire[3])
 
-    def _check_finite(self) -> None:
-        u = self._u.to_numpy()
+    def _check_finite(self, u_field=None) -> None:
+        u = (self._u if u_field is None else u_field).to_numpy()
         limit = self.RUNAWAY * max(self.box)
         if not np.all(np.isfinite(u)) or np.max(np.abs(u)) > limit:
             bad = "non-finite" if not np.all(np.isfinite(u)) else f"runaway (|u| > {limit:g})"

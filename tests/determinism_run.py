@@ -1,4 +1,5 @@
-"""A short delamination run on a lattice large enough for the parallel kernels;
+"""A short delamination run on a lattice large enough for the parallel kernels (the lane
+step by default, the per-node step with ``nodes``);
 prints a hash of the final state.  Used by test_dynamics.py in subprocesses
 (the thread count is fixed at taichi_film.init)."""
 import hashlib
@@ -9,10 +10,11 @@ from helpers import delamination_params, seed_blister
 
 
 def main():
-    threads, precision = int(sys.argv[1]), sys.argv[2]
+    threads, precision, layout = int(sys.argv[1]), sys.argv[2], sys.argv[3]
     tf.init(precision=precision, threads=threads)
-    with tf.Simulation(delamination_params(), tf.PeriodicBox(96, 96)) as sim:
+    with tf.Simulation(delamination_params(), tf.PeriodicBox(96, 96), layout=layout) as sim:
         assert sim.nodes > tf.integrators.SERIAL_NODES
+        assert (sim.lanes is not None) == (layout != "nodes")
         seed_blister(sim, radius=8.0, stage1_steps=100)
         sim.step(400)
         digest = hashlib.sha256(sim._fields.u.to_numpy().tobytes() + sim.status().tobytes())

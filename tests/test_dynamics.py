@@ -130,13 +130,14 @@ def test_runaway_stops_with_the_step_and_tau(make_sim):
 DETERMINISM_SCRIPT = Path(__file__).with_name("determinism_run.py")
 
 
-def run_hash(threads, precision):
-    out = subprocess.run([sys.executable, str(DETERMINISM_SCRIPT), str(threads), precision],
-                         capture_output=True, text=True, check=True, timeout=300)
+def run_hash(threads, precision, layout):
+    out = subprocess.run([sys.executable, str(DETERMINISM_SCRIPT), str(threads), precision, layout],
+                         capture_output=True, text=True, check=True, timeout=600)
     return out.stdout.strip().splitlines()[-1]
 
 
-@pytest.mark.parametrize("precision", ["f32", "f64"])
-def test_runs_are_bitwise_identical_for_any_thread_count(precision):
-    hashes = {run_hash(2, precision), run_hash(2, precision), run_hash(1, precision)}
+@pytest.mark.parametrize("precision, layout", [("f32", "auto"), ("f64", "auto"), ("f64", "nodes")])
+def test_runs_are_bitwise_identical_for_any_thread_count(precision, layout):
+    """``auto`` is the lane step on this 96 x 96 lattice, ``nodes`` the per-node step."""
+    hashes = {run_hash(2, precision, layout), run_hash(2, precision, layout), run_hash(1, precision, layout)}
     assert len(hashes) == 1, hashes

@@ -117,3 +117,37 @@ def test_f32_forces_agree_with_f64(make_sim, rng):
     f64, f32 = s64.forces(), s32.forces()
     assert np.linalg.norm(f32 - f64) / np.linalg.norm(f64) < 1e-5
     assert s32.energy() == pytest.approx(s64.energy(), rel=1e-5)
+
+
+def numpy_node_energies(sim, params):
+    """H_c of eq. 1 plus the substrate spring, evaluated independently of the kernels:
+    NumPy, with the neighbours from ``lattice.neighbour_table``."""
+    from taichi_film.lattice import bond_directions, neighbour_table
+
+    u = sim.displacements()
+    table = neighbour_table(sim.nx, sim.ny)
+    ref = np.zeros((6, 3))
+    ref[:, :2] = params.substrate_spacing * bond_directions()
+    b = ref[None, :, :] + u[table] - u[:, None, :]              # (nodes, 6, 3)
+    length = np.linalg.norm(b, axis=2)
+    a = b / length[:, :, None]
+    e = 0.25 * params.k_s * ((length - params.l0) ** 2).sum(axis=1)
+    e += params.k_b * (np.einsum("nkd,nkd->nk", a[:, :3], a[:, 3:]) + 1).sum(axis=1)
+    cos_next = np.einsum("nkd,nkd->nk", a, np.roll(a, -1, axis=1))
+    e += 0.5 * params.k_nu * ((cos_next - 0.5) ** 2).sum(axis=1)
+    e += np.where(sim.attached(), 0.5 * sim.k_h() * (u[:, 0] ** 2 + u[:, 1] ** 2), 0.0)
+    return e
+
+
+@pytest.mark.parametrize("shape", [(10, 6), (6, 10)], ids=["wide", "tall"])
+def test_energy_on_a_rectangular_lattice_is_eq_1_evaluated_independently(make_sim, rng, shape):
+    """Defect: the kernels' rows and columns mixed up (``ny`` taken from ``u.shape[1]``), which
+    a square lattice cannot show and a gradient test cannot either (energy and force share the
+    mistake).  Measured: relative error 2e-16 per node (f64)."""
+    params = tf.Params(k_b=0.2, k_nu=0.16, k_h=0.3, eps=0.05, dtau=0.1)
+    nx, ny = shape
+    sim = make_sim(params, tf.PeriodicBox(nx, ny))
+    random_state(sim, rng)
+    sim.clamp(rng.random(sim.nodes) < 0.1)  # clamped nodes hold no spring energy
+    expected = numpy_node_energies(sim, params)
+    np.testing.assert_allclose(sim.node_energies(), expected, rtol=1e-13, atol=1e-15)

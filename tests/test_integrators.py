@@ -20,15 +20,22 @@ def hessian(sim, h=1e-6):
     return 0.5 * (H + H.T)
 
 
-@pytest.mark.parametrize("k_b, k_nu", [(0.05, 0.0), (0.05, 2 / 9), (0.2, 0.1), (1.0, 0.0), (0.05, -0.1), (0.05, 1.0)])
-def test_rate_estimate_bounds_the_flat_film_spectrum_tightly(make_sim, k_b, k_nu):
+# (k_b, k_nu, how far the estimate may sit above the largest eigenvalue): exact cases
+# measured to 4e-11 (bound 1e-6), the bounds 6.0 % (k_nu = 1), 2.1 % (0.3, 0.3), 3.3 %
+# (0.4, 0.5) and 0 (1.0, 0.3: bending out of plane dominates).  (0.3, 0.3) is where the
+# additive estimate fell 0.56 % short of the spectrum; (1.0, 0.0) tells 32 k_b from
+# 33 k_b, and (0.4, 0.5) the branch 2 k_s + 24 k_b' from 1 k_s + 24 k_b'.
+@pytest.mark.parametrize("k_b, k_nu, above", [(0.05, 0.0, 1e-6), (0.05, 2 / 9, 1e-6), (0.2, 0.1, 1e-6),
+                                              (1.0, 0.0, 1e-6), (0.05, -0.1, 1e-6), (0.05, 1.0, 0.07),
+                                              (0.3, 0.3, 0.03), (0.4, 0.5, 0.05), (1.0, 0.3, 1e-6)])
+def test_rate_estimate_bounds_the_flat_film_spectrum_tightly(make_sim, k_b, k_nu, above):
     params = tf.Params(k_b=k_b, k_nu=k_nu, k_h=0.0)
     params = params.replace(dtau=0.5 * stable_dtau(params))
     sim = make_sim(params, tf.PeriodicBox(8, 8, attached=False))
     lam = np.linalg.eigvalsh(hessian(sim)).max()
     estimate = max_rate(params)
-    assert estimate >= lam * (1 - 1e-6)
-    assert estimate <= lam * 1.07
+    assert estimate >= lam * (1 - 1e-9)
+    assert estimate <= lam * (1 + above)
 
 
 def test_explicit_rate_adds_the_substrate_spring(make_sim):
@@ -99,3 +106,34 @@ def test_fire_respects_the_wall_and_the_attachment(make_sim, rng):
     assert fmax < 1e-8 and sim.energy() < e0
     assert z.min() >= 0 and np.all(z[sim.attached()] == 0)
     np.testing.assert_array_equal(sim.detached(), mask)  # nothing detaches during a relaxation
+
+
+def test_fire_minimises_the_constrained_force_and_converges_across_batches(make_sim, rng):
+    """FIRE's force is the film force with the constraints applied: nothing on clamped
+    nodes, no z on attached ones, no downward z on a detached node resting on the wall.
+    Defects: the wall rule applied only below the wall (``z < 0``: a node resting on it
+    keeps its downward force and FIRE never converges), and a batch count off by one
+    (``relax`` stopping after its first batch as if converged)."""
+    sim = make_sim(tf.Params(eps=0.1, k_b=0.002, k_h=0.1, dtau=0.3), tf.PeriodicBox(12, 12))
+    sim.detach(np.ones(sim.nodes, bool))  # a free film, all of it raised to a plateau but two nodes
+    u = np.zeros((sim.nodes, 3))
+    u[:, :2] = rng.normal(0, 0.01, (sim.nodes, 2))
+    u[sim.detached(), 2] = 0.3
+    holes = [5 * 12 + 3, 8 * 12 + 8]  # detached nodes on the wall inside the raised plateau:
+    u[holes, 2] = 0.0                 # their six compressed bonds push them down
+    sim.set_displacements(u)
+    f = sim.forces()
+    f[sim.clamped()] = 0
+    f[sim.attached(), 2] = 0
+    on_wall = sim.detached() & (u[:, 2] <= 0)
+    pushed_down = on_wall & (f[:, 2] < 0)
+    assert pushed_down.any()
+    unconstrained_wall = np.linalg.norm(f, axis=1).max()
+    f[pushed_down, 2] = 0
+    expected = np.linalg.norm(f, axis=1).max()
+    assert unconstrained_wall > 1.02 * expected  # the wall rule decides the largest force (measured 5 %)
+    _, first = sim.relax(ftol=1e-12, max_steps=1)  # the largest force of the state it started from
+    assert first == pytest.approx(expected, rel=1e-12)
+    sim.set_displacements(u)
+    steps, fmax = sim.relax(ftol=1e-7, check_every=50)
+    assert fmax < 1e-7 and steps > 50

@@ -1,0 +1,85 @@
+"""The lane-packed step (taichi_film/lanes.py) against the per-node step it replaces on the CPU.
+
+Lane l of cell (j, b) is node (j, l W + b); the lattices below put W = 1 (one cell per row:
+both x-neighbours are the same cell, rotated), odd W and W > 2 under test, with rows of
+both parities, clamped nodes, per-node k_h and f_max, Poisson and bending on, and nodes
+detaching during the steps.
+"""
+import numpy as np
+import pytest
+
+import taichi_film as tf
+from taichi_film import lanes
+
+# measured largest relative difference of the displacements after 30 steps, lanes against
+# nodes: f64 8e-16, f32 1.6e-7 (the issue's bounds: 1e-13 and 1e-6, about 100x and 6x)
+TOLERANCE = {"f64": 1e-13, "f32": 1e-6}
+
+
+def run(make_sim, layout, nx, ny, precision, scheme, steps=30):
+    params = tf.Params(k_b=0.05, k_nu=0.1, k_h=0.05, eps=0.09, f_max=0.03, dtau=0.2)
+    sim = make_sim(params, tf.PeriodicBox(nx, ny), precision=precision, scheme=scheme, layout=layout)
+    rng = np.random.default_rng(11)
+    u = rng.normal(0, 0.05, (sim.nodes, 3))
+    u[:, 2] = np.abs(u[:, 2])
+    sim.set_displacements(u)
+    sim.detach(rng.random(sim.nodes) < 0.3)
+    sim.clamp(rng.random(sim.nodes) < 0.05)
+    sim.set_k_h(rng.uniform(0.01, 0.1, sim.nodes))
+    sim.set_f_max(rng.uniform(0.002, 0.04, sim.nodes))
+    attached = sim.attached()
+    detached = sim.step(steps)
+    assert detached == np.count_nonzero(attached & sim.detached())  # step counts what it detached
+    return sim, detached
+
+
+@pytest.mark.parametrize("precision, nx, ny, scheme", [
+    ("f64", 4, 6, "semi-implicit"),     # L = 4, W = 1
+    ("f64", 12, 8, "semi-implicit"),    # W = 3
+    ("f64", 12, 8, "explicit"),
+    ("f32", 24, 8, "semi-implicit"),    # L = 8, W = 3
+], ids=["f64-W1", "f64-W3", "f64-W3-explicit", "f32-W3"])
+def test_the_lane_step_is_the_per_node_step(make_sim, precision, nx, ny, scheme):
+    """Defects this catches (each put in once): the block-edge rotation the wrong way,
+    the odd-row shift dropped in the interior cells, a lane that detaches without its
+    k_h set to zero, the explicit and implicit updates swapped; and in either step, a
+    detachment counted 0 or 2 times."""
+    lanes_sim, lanes_detached = run(make_sim, "lanes", nx, ny, precision, scheme)
+    nodes_sim, nodes_detached = run(make_sim, "nodes", nx, ny, precision, scheme)
+    assert lanes_sim.lanes == lanes.lane_width(nx, precision) and nodes_sim.lanes is None
+    assert nodes_detached > 0, "the case must detach nodes during the steps"
+    assert lanes_detached == nodes_detached
+    np.testing.assert_array_equal(lanes_sim.status(), nodes_sim.status())
+    np.testing.assert_array_equal(lanes_sim.k_h() == 0, nodes_sim.k_h() == 0)
+    a, b = lanes_sim.displacements(), nodes_sim.displacements()
+    assert np.max(np.abs(a - b)) / np.max(np.abs(b)) < TOLERANCE[precision]
+    assert np.all(a[lanes_sim.clamped()] == b[nodes_sim.clamped()])
+
+
+def test_auto_takes_lanes_above_the_serial_size_only(make_sim):
+    assert make_sim(tf.Params(), tf.PeriodicBox(96, 96)).lanes == 4  # f64: 96 = 24 x 4
+    assert make_sim(tf.Params(), tf.PeriodicBox(8, 8)).lanes is None  # serial per-node kernel
+    assert make_sim(tf.Params(), tf.PeriodicBox(98, 98)).lanes is None  # no lane count divides 98 in f64
+
+
+@pytest.mark.parametrize("layout, message", [("rows", "layout='rows' is not known"),
+                                             ("lanes", "no lane count of .* divides nx=14")])
+def test_a_layout_that_cannot_be_had_is_refused(make_sim, layout, message):
+    with pytest.raises(ValueError, match=message):
+        make_sim(tf.Params(), tf.PeriodicBox(14, 8), layout=layout)
+
+
+def test_a_diverging_lane_step_stops_and_leaves_the_state_readable(make_sim):
+    """The lanes are unpacked into the per-node fields even when the step raises."""
+    sim = make_sim(tf.Params(), tf.PeriodicBox(12, 8), layout="lanes")
+    u = np.zeros((sim.nodes, 3))
+    sim.detach(np.ones(sim.nodes, bool))
+    u[5, 2] = 1.0
+    sim.set_displacements(u)
+    sim.step(10)
+    moved = sim.displacements()
+    assert np.all(np.isfinite(moved)) and moved[5, 2] < 1.0
+    sim._fields.u[0, 3] = [np.nan, 0.0, 0.0]
+    with pytest.raises(tf.SimulationDiverged, match="non-finite"):
+        sim.step(100)
+    assert np.isnan(sim.displacements()).any()
