@@ -96,10 +96,10 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
         enable_fallback=False,
         debug=bool(debug),
         log_level=ti.WARN,
-        # Taichi's own IR optimisations: LLVM's -O3 does the same work after them, and
-        # they cost minutes on the unrolled lane kernels (measured: the f32 L = 8 bond pass
-        # compiled in 136 s with them, 9 s without; benchmarks/lanes.py times both)
-        advanced_optimization=False,
+        # Taichi's control-flow-graph optimisations (store-to-load forwarding, dead stores):
+        # quadratic on the unrolled lane kernels (measured: the f32 L = 4 bond pass compiled
+        # in 58 s with them, 7.8 s without) and LLVM does the same work after them
+        cfg_optimization=False,
     )
     if arch == "cpu":
         kwargs["cpu_max_num_threads"] = threads or available_cores()

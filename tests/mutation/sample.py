@@ -16,7 +16,8 @@ comparison, boolean and loop mutant, and then a random sample of ``--keep`` of t
     cr-report /tmp/film.sqlite --show-pending
 
 ``--same-as OTHER.sqlite`` keeps instead exactly the mutants that were run in another
-session (same operator, occurrence and position): the "before" score of a module is the
+session (same operator, line text and columns; ``--other-root`` names the checkout that
+session mutated, if its file differs): the "before" score of a module is the
 same sample run against an older checkout's tests.  The sample is drawn from the mutants
 ordered by (operator, occurrence, position), so a seed gives the same sample on the same
 file in any session.
@@ -25,7 +26,9 @@ The score of the sample estimates the module's score (binomial standard error
 sqrt(p(1-p)/n)); the survivors are listed in tests/README.md.
 """
 import argparse
+import functools
 import random
+from pathlib import Path
 
 from cosmic_ray.work_db import WorkDB, use_db
 from cosmic_ray.work_item import WorkerOutcome, WorkResult
@@ -47,10 +50,29 @@ def kept(operator: str) -> bool:
     return True
 
 
-def key(mutation) -> tuple:
-    """What identifies a mutant across sessions of the same file."""
-    return (str(mutation.module_path), mutation.operator_name, mutation.occurrence,
-            tuple(mutation.start_pos), tuple(mutation.end_pos))
+def key(mutation, root: Path = Path(".")) -> tuple:
+    """What identifies a mutant across sessions: its operator, occurrence count in its line's
+    text and columns; the line's text, not its number, so that a session on an edited file
+    still finds the mutants of the lines that did not change."""
+    lines = _lines(root / mutation.module_path)
+    row, col = mutation.start_pos
+    return (str(mutation.module_path), mutation.operator_name, lines[row - 1].strip(), col, mutation.end_pos[1])
+
+
+def numbered(items, root: Path) -> dict:
+    """job id -> (key, n): the n-th mutant of that key in file order (equal lines repeat keys)."""
+    order = sorted(items, key=lambda item: [(m.start_pos, m.end_pos, m.operator_name) for m in item.mutations])
+    seen, names = {}, {}
+    for item in order:
+        k = tuple(key(m, root) for m in item.mutations)
+        seen[k] = seen.get(k, -1) + 1
+        names[item.job_id] = (k, seen[k])
+    return names
+
+
+@functools.cache
+def _lines(path: Path) -> list:
+    return path.read_text().splitlines()
 
 
 def main(argv=None) -> None:
@@ -59,6 +81,8 @@ def main(argv=None) -> None:
     parser.add_argument("--keep", type=int, default=60, help="mutants to keep after the operator filter (default 60)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the sample (default 1)")
     parser.add_argument("--same-as", metavar="SESSION", help="keep the mutants that ran in this other session")
+    parser.add_argument("--other-root", type=Path, default=Path("."), metavar="DIR",
+                        help="the checkout the other session mutated (default: this one)")
     args = parser.parse_args(argv)
     if args.keep < 1:
         parser.error(f"--keep must be at least 1, got {args.keep}")
@@ -67,9 +91,11 @@ def main(argv=None) -> None:
         candidates = [item for item in items if all(kept(m.operator_name) for m in item.mutations)]
         if args.same_as:
             with use_db(args.same_as, WorkDB.Mode.open) as other:
-                ran = {tuple(key(m) for m in item.mutations) for item, result in other.completed_work_items
-                       if result.worker_outcome != WorkerOutcome.SKIPPED}
-            sample = {item.job_id for item in items if tuple(key(m) for m in item.mutations) in ran}
+                done = [(item, result) for item, result in other.completed_work_items]
+                names = numbered([item for item, _ in done], args.other_root)
+                ran = {names[item.job_id] for item, result in done if result.worker_outcome != WorkerOutcome.SKIPPED}
+            mine = numbered(items, Path("."))
+            sample = {item.job_id for item in items if mine[item.job_id] in ran}
         else:
             rng = random.Random(args.seed)
             sample = {item.job_id for item in rng.sample(candidates, min(args.keep, len(candidates)))}
