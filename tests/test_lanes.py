@@ -16,8 +16,8 @@ from taichi_film import lanes
 TOLERANCE = {"f64": 1e-13, "f32": 1e-6}
 
 
-def run(make_sim, layout, nx, ny, precision, scheme, steps=30):
-    params = tf.Params(k_b=0.05, k_nu=0.1, k_h=0.05, eps=0.09, f_max=0.03, dtau=0.2)
+def run(make_sim, layout, nx, ny, precision, scheme, k_nu, steps=30):
+    params = tf.Params(k_b=0.05, k_nu=k_nu, k_h=0.05, eps=0.09, f_max=0.03, dtau=0.2)
     sim = make_sim(params, tf.PeriodicBox(nx, ny), precision=precision, scheme=scheme, layout=layout)
     rng = np.random.default_rng(11)
     u = rng.normal(0, 0.05, (sim.nodes, 3))
@@ -33,19 +33,22 @@ def run(make_sim, layout, nx, ny, precision, scheme, steps=30):
     return sim, detached
 
 
-@pytest.mark.parametrize("precision, nx, ny, scheme", [
-    ("f64", 4, 6, "semi-implicit"),     # L = 4, W = 1
-    ("f64", 12, 8, "semi-implicit"),    # W = 3
-    ("f64", 12, 8, "explicit"),
-    ("f32", 24, 8, "semi-implicit"),    # L = 8, W = 3
+# k_nu = 0 (the paper's nu = 1/3) leaves the Poisson term out of the compiled step, which
+# cut the lane tests' compile time from ~125 s to ~57 s on a cold cache; the two W = 3
+# cases in f64 keep it in
+@pytest.mark.parametrize("precision, nx, ny, scheme, k_nu", [
+    ("f64", 4, 6, "semi-implicit", 0.0),    # L = 4, W = 1
+    ("f64", 12, 8, "semi-implicit", 0.1),   # W = 3
+    ("f64", 12, 8, "explicit", 0.1),
+    ("f32", 24, 8, "semi-implicit", 0.0),   # L = 8, W = 3
 ], ids=["f64-W1", "f64-W3", "f64-W3-explicit", "f32-W3"])
-def test_the_lane_step_is_the_per_node_step(make_sim, precision, nx, ny, scheme):
+def test_the_lane_step_is_the_per_node_step(make_sim, precision, nx, ny, scheme, k_nu):
     """Defects this catches (each put in once): the block-edge rotation the wrong way,
     the odd-row shift dropped in the interior cells, a lane that detaches without its
     k_h set to zero, the explicit and implicit updates swapped; and in either step, a
     detachment counted 0 or 2 times."""
-    lanes_sim, lanes_detached = run(make_sim, "lanes", nx, ny, precision, scheme)
-    nodes_sim, nodes_detached = run(make_sim, "nodes", nx, ny, precision, scheme)
+    lanes_sim, lanes_detached = run(make_sim, "lanes", nx, ny, precision, scheme, k_nu)
+    nodes_sim, nodes_detached = run(make_sim, "nodes", nx, ny, precision, scheme, k_nu)
     assert lanes_sim.lanes == lanes.lane_width(nx, precision) and nodes_sim.lanes is None
     assert nodes_detached > 0, "the case must detach nodes during the steps"
     assert lanes_detached == nodes_detached
@@ -71,7 +74,7 @@ def test_a_layout_that_cannot_be_had_is_refused(make_sim, layout, message):
 
 def test_a_diverging_lane_step_stops_and_leaves_the_state_readable(make_sim):
     """The lanes are unpacked into the per-node fields even when the step raises."""
-    sim = make_sim(tf.Params(), tf.PeriodicBox(12, 8), layout="lanes")
+    sim = make_sim(tf.Params(), tf.PeriodicBox(4, 6), layout="lanes")  # the W = 1 case's kernels
     u = np.zeros((sim.nodes, 3))
     sim.detach(np.ones(sim.nodes, bool))
     u[5, 2] = 1.0
