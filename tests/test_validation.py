@@ -137,3 +137,26 @@ def test_unavailable_backend_is_an_error_not_a_fallback():
         assert "cuda" in line  # a GPU machine: it really runs on CUDA
     else:
         assert line.startswith("ERROR arch='cuda': this Taichi backend is not available")
+
+
+def test_the_anchors_are_the_substrate_lattice_in_its_periodic_box(make_sim):
+    """Every bond of the flat film on its anchors has the substrate's length l0 (1 - eps),
+    taken through the periodic box: catches anchors or a box of the wrong spacing (a
+    divided lattice constant, an odd-row shift other than half a site, a row height of
+    a / (sqrt3/2)), which runs at eps = 0 and on a rotated stripe cannot show."""
+    from taichi_film.lattice import neighbour_table
+
+    params = tf.Params(eps=0.1)
+    sim = make_sim(params, tf.PeriodicBox(8, 6))
+    assert sim.box == pytest.approx((8 * 0.9, 6 * math.sqrt(3) / 2 * 0.9), rel=1e-12)
+    pos = sim.positions()[:, :2]
+    d = pos[neighbour_table(8, 6)] - pos[:, None, :]
+    d -= np.round(d / np.array(sim.box)) * np.array(sim.box)  # nearest periodic image
+    np.testing.assert_allclose(np.linalg.norm(d, axis=2), params.substrate_spacing, rtol=1e-12)
+
+
+def test_geometries_are_frozen_and_the_default_stripe_is_the_papers():
+    stripe = tf.Stripe()
+    assert (stripe.length, stripe.rows) == (200, 24)  # Sec. II: a stripe of 24 rows, 200 sites long
+    with pytest.raises(AttributeError):
+        stripe.rows = 12
