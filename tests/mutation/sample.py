@@ -60,8 +60,10 @@ def key(mutation, root: Path = Path(".")) -> tuple:
 
 
 def numbered(items, root: Path) -> dict:
-    """job id -> (key, n): the n-th mutant of that key in file order (equal lines repeat keys)."""
-    order = sorted(items, key=lambda item: [(m.start_pos, m.end_pos, m.operator_name) for m in item.mutations])
+    """job id -> (key, n): the n-th mutant of that key in file order (equal lines repeat keys;
+    two number mutants of one site, +1 and -1, are told apart by their occurrence order)."""
+    order = sorted(items, key=lambda item: [(m.start_pos, m.end_pos, m.operator_name, m.occurrence)
+                                            for m in item.mutations])
     seen, names = {}, {}
     for item in order:
         k = tuple(key(m, root) for m in item.mutations)
