@@ -103,73 +103,50 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         return R
 
     @ti.func
-    def cell(f: ti.template(), jj, b, di: ti.template(), width):
+    def at(f: ti.template(), jj, b, bond: ti.template()):
+        """Cell (jj, b) of a displacement field (``bond`` < 0) or bond ``bond`` of a gradient field."""
+        M = ml(0)
+        if ti.static(bond < 0):
+            M = f[jj, b]
+        else:
+            M = f[jj, b, bond]
+        return M
+
+    @ti.func
+    def cell(f: ti.template(), jj, b, di: ti.template(), width, bond: ti.template()):
         """Cell holding the lanes' neighbours ``di`` columns away (-1, 0, 1) in row jj."""
         M = ml(0)
         if ti.static(di == 0):
-            M = f[jj, b]
+            M = at(f, jj, b, bond)
         elif ti.static(di == 1):
             if b + 1 < width:
-                M = f[jj, b + 1]
+                M = at(f, jj, b + 1, bond)
             else:
-                M = rotated(f[jj, 0], 1)
+                M = rotated(at(f, jj, 0, bond), 1)
         else:
             if b > 0:
-                M = f[jj, b - 1]
+                M = at(f, jj, b - 1, bond)
             else:
-                M = rotated(f[jj, width - 1], L - 1)
+                M = rotated(at(f, jj, width - 1, bond), L - 1)
         return M
 
     @ti.func
-    def grad_cell(g: ti.template(), jj, b, k: ti.template(), di: ti.template(), width):
-        """As :func:`cell`, for bond k of the gradient field."""
-        M = ml(0)
-        if ti.static(di == 0):
-            M = g[jj, b, k]
-        elif ti.static(di == 1):
-            if b + 1 < width:
-                M = g[jj, b + 1, k]
-            else:
-                M = rotated(g[jj, 0, k], 1)
-        else:
-            if b > 0:
-                M = g[jj, b - 1, k]
-            else:
-                M = rotated(g[jj, width - 1, k], L - 1)
-        return M
-
-    @ti.func
-    def neighbour_u(u: ti.template(), j, b, k: ti.template(), ny, width, interior: ti.template()):
-        """Displacements of neighbour k of the lanes of cell (j, b); ``interior``: 0 < b < W-1,
-        where every neighbour is a whole cell at a computed column (no lane rotation)."""
+    def neighbour(f: ti.template(), j, b, k: ti.template(), ny, width, interior: ti.template(),
+                  bond: ti.template()):
+        """Neighbour k of the lanes of cell (j, b), in a displacement field (``bond`` = -1) or
+        a gradient field's bond ``bond``; ``interior``: 0 < b < W-1, where every neighbour is
+        a whole cell at a computed column (no lane rotation)."""
         M = ml(0)
         if ti.static(interior):
-            M = u[row_of(j, k, ny), b + column_shift(j, k)]
+            M = at(f, row_of(j, k, ny), b + column_shift(j, k), bond)
         elif ti.static(DJ[k] == 0):
-            M = cell(u, j, b, DI_EVEN[k], width)
+            M = cell(f, j, b, DI_EVEN[k], width, bond)
         else:
             jj = wrap(j + DJ[k], ny)
             if j & 1:
-                M = cell(u, jj, b, DI_ODD[k], width)
+                M = cell(f, jj, b, DI_ODD[k], width, bond)
             else:
-                M = cell(u, jj, b, DI_EVEN[k], width)
-        return M
-
-    @ti.func
-    def neighbour_grad(g: ti.template(), j, b, k: ti.template(), ny, width, interior: ti.template()):
-        """G[n_k(c), k+3] for the lanes c of cell (j, b)."""
-        M = ml(0)
-        kk = ti.static((k + 3) % 6)
-        if ti.static(interior):
-            M = g[row_of(j, k, ny), b + column_shift(j, k), kk]
-        elif ti.static(DJ[k] == 0):
-            M = grad_cell(g, j, b, kk, DI_EVEN[k], width)
-        else:
-            jj = wrap(j + DJ[k], ny)
-            if j & 1:
-                M = grad_cell(g, jj, b, kk, DI_ODD[k], width)
-            else:
-                M = grad_cell(g, jj, b, kk, DI_EVEN[k], width)
+                M = cell(f, jj, b, DI_EVEN[k], width, bond)
         return M
 
     @ti.func
@@ -216,7 +193,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         length = [vl(0) for _ in ti.static(range(6))]
         inv = [vl(0) for _ in ti.static(range(6))]
         for k in ti.static(range(6)):
-            bk = neighbour_u(u, j, b, k, ny, width, interior) - uc
+            bk = neighbour(u, j, b, k, ny, width, interior, -1) - uc
             for d in ti.static(range(3)):
                 for l in ti.static(range(L)):
                     bk[d, l] = ref[k][d] + bk[d, l]
@@ -249,7 +226,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         ny, width = u.shape[0], u.shape[1]
         f = ml(0)
         for k in ti.static(range(6)):
-            f += grad[j, b, k] - neighbour_grad(grad, j, b, k, ny, width, interior)
+            f += grad[j, b, k] - neighbour(grad, j, b, k, ny, width, interior, (k + 3) % 6)
         s = status[j, b]
         kh = k_h[j, b]
         uc = u[j, b]

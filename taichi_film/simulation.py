@@ -208,12 +208,12 @@ class Simulation:
         self._alive()
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"n={n!r} is out of range: a non-negative integer")
-        if self.lanes:
-            return self._step_lanes(n)
         k, s, p = self._k, self._s, self.params
         h = p.dtau / p.k_s
         implicit = self.scheme == "semi-implicit"
         self._detached[None] = 0
+        if self.lanes:
+            return self._step_lanes(n, h, implicit)
         done = 0
         while done < n:
             chunk = self._chunk(n - done)
@@ -240,13 +240,10 @@ class Simulation:
         if self._steps - self._last_good_step >= self.check_every or last:
             self._check_finite(u_field)
 
-    def _step_lanes(self, n: int) -> int:
+    def _step_lanes(self, n: int, h: float, implicit: bool) -> int:
         """:meth:`step` on the lane-packed fields: pack, step, unpack (also when it diverges)."""
         lk, p, f = self._l, self.params, self._fields
         lf = f.lanes(self.lanes)
-        h = p.dtau / p.k_s
-        implicit = self.scheme == "semi-implicit"
-        self._detached[None] = 0
         lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
         done = 0
         try:
@@ -294,8 +291,8 @@ class Simulation:
                 break
         return steps, float(f.fire[3])
 
-    def _check_finite(self, u_field=None) -> None:
-        u = (self._u if u_field is None else u_field).to_numpy()
+    def _check_finite(self, u_field) -> None:
+        u = u_field.to_numpy()
         limit = self.RUNAWAY * max(self.box)
         if not np.all(np.isfinite(u)) or np.max(np.abs(u)) > limit:
             bad = "non-finite" if not np.all(np.isfinite(u)) else f"runaway (|u| > {limit:g})"
