@@ -100,6 +100,11 @@ def init(arch: str = "cpu", precision: str = "f64", threads: int | None = None,
         # quadratic on the unrolled lane kernels (measured: the f32 L = 4 bond pass compiled
         # in 58 s with them, 7.8 s without) and LLVM does the same work after them
         cfg_optimization=False,
+        # Taichi's pass that cuts every CPU range-for into one chunk per thread (of at
+        # least 512 iterations): with it, a loop's second chunk waits for a thread that a
+        # virtual machine wakes late, and the first thread does both (measured at 300^2,
+        # 2 threads: per-node step 13.3 -> 18.9 M node-steps/s without it)
+        make_cpu_multithreading_loop=False,
     )
     if arch == "cpu":
         kwargs["cpu_max_num_threads"] = threads or available_cores()

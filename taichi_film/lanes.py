@@ -10,7 +10,11 @@ folds each row of ``nx`` nodes into ``L`` lanes of ``W = nx / L`` cells:
 An x-neighbour of a cell is the same lane of the next cell, except across the block
 edge: the right neighbour of cell W-1 is cell 0 *rotated by one lane* (lane l reads
 lane l+1, and the last lane wraps to lane 0 of the row: the periodic wrap), the left
-neighbour of cell 0 is cell W-1 rotated the other way.  Rows are not folded, so the
+neighbour of cell 0 is cell W-1 rotated the other way.  The rotated cells are kept in
+ghost columns W and -1 of the displacement and gradient fields, refilled after each
+pass, so that every cell reads its neighbours the same way: one copy of each pass in
+the compiled step (an edge copy beside an interior copy took 3x the compile time; a
+branch at each neighbour instead ran at 0.4x the speed).  Rows are not folded, so the
 row neighbours and the odd-row shift of the triangular lattice stay as in
 :mod:`taichi_film.film`, one per cell (all lanes of a cell share the row).
 
@@ -22,6 +26,12 @@ substrate spring semi-implicitly or explicitly, the hard wall, clamped nodes sti
 It is a gather, so it is bitwise the same for any thread count.  Per-lane choices
 (attached or not, detaching now) are ``ti.select`` on lane masks.
 
+Many steps run in one kernel launch: each thread takes a band of rows and the bands
+meet at a spin barrier after each pass (:func:`band_count`).  A launch per pass left
+the second core of a 2-vCPU virtual machine idle (its thread woke too late to take a
+task; 40 M node-steps/s on one thread and on two, at 300^2 in f32), one launch per
+``check_every`` steps uses both (135 M on two).
+
 The per-node fields stay the simulation's state (energy, forces, FIRE, checkpoints
 and every accessor read them): :class:`~taichi_film.Simulation` packs them into the
 lanes at the start of a call of ``step`` and unpacks them at its end, two passes over
@@ -31,11 +41,14 @@ memory per call, not per step.
 import functools
 from types import SimpleNamespace
 
-from .backend import ti
+from .backend import available_cores, ti
 from .film import BEND, POISSON, STRETCH
 from .lattice import ATTACHED, CLAMPED, DETACHED, DI_EVEN, DI_ODD, DJ
 
-__all__ = ["LANE_WIDTHS", "lane_width", "LaneFields", "lane_kernels"]
+__all__ = ["LANE_WIDTHS", "lane_width", "band_count", "LaneFields", "lane_kernels"]
+
+#: Loop indices per band in the step kernel (see ``steps``): at least Taichi's 512.
+BAND_STRIDE = 512
 
 #: Lane counts tried for each precision, best first (measured by benchmarks/lanes.py on
 #: this 2-core AVX-512 machine: f32 at 240^2 L = 8 4.5x the per-node step, L = 4 3.6x; at
@@ -52,13 +65,22 @@ def lane_width(nx: int, precision: str) -> int | None:
     return None
 
 
+def band_count(ny: int, threads: int) -> int:
+    """Bands of rows the step splits the lattice into: one per thread, at most one per
+    core of this machine (a band waits for the others at every pass, so two bands on one
+    core would take turns a time slice at a time), and at least 4 rows each."""
+    return max(1, min(threads, available_cores(), ny // 4))
+
+
 class LaneFields:
     """The evolving state of an ny x nx film in lanes: cells (ny, W) of L lanes.
 
-    u       (ny, W) 3 x L     displacement components (rows x, y, z) of the L nodes
-    grad    (ny, W, 6) 3 x L  dH_c/db_k of the L nodes
+    u       (ny, W) 3 x L     displacement components (rows x, y, z) of the L nodes,
+                              with ghost columns -1 and W (the rotated edge cells)
+    grad    (ny, W, 6) 3 x L  dH_c/db_k of the L nodes, ghost columns as u
     status  (ny, W) L i32     DETACHED / ATTACHED / CLAMPED
     k_h, f_max (ny, W) L      per-node substrate spring and detachment threshold
+    barrier ()  i32           arrivals at the step kernel's band barrier
     """
 
     def __init__(self, ny: int, nx: int, lanes: int, real):
@@ -71,9 +93,14 @@ class LaneFields:
         self.status = ti.Vector.field(lanes, ti.i32)
         self.k_h = ti.Vector.field(lanes, real)
         self.f_max = ti.Vector.field(lanes, real)
-        for field in (self.u, self.status, self.k_h, self.f_max):
+        self.barrier = ti.field(ti.i32)
+        for field in (self.status, self.k_h, self.f_max):
             fb.dense(ti.ij, (ny, self.width)).place(field)
-        fb.dense(ti.ijk, (ny, self.width, 6)).place(self.grad)
+        # u and grad with a ghost column on each side (-1 and W): the block edges' rotated
+        # neighbours, so that every cell takes its neighbours the same way
+        fb.dense(ti.ij, (ny, self.width + 2)).place(self.u, offset=(0, -1))
+        fb.dense(ti.ijk, (ny, self.width + 2, 6)).place(self.grad, offset=(0, -1, 0))
+        fb.place(self.barrier)
         self._tree = fb.finalize()
 
     def destroy(self) -> None:
@@ -113,41 +140,24 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         return M
 
     @ti.func
-    def cell(f: ti.template(), jj, b, di: ti.template(), width, bond: ti.template()):
-        """Cell holding the lanes' neighbours ``di`` columns away (-1, 0, 1) in row jj."""
-        M = ml(0)
-        if ti.static(di == 0):
-            M = at(f, jj, b, bond)
-        elif ti.static(di == 1):
-            if b + 1 < width:
-                M = at(f, jj, b + 1, bond)
-            else:
-                M = rotated(at(f, jj, 0, bond), 1)
-        else:
-            if b > 0:
-                M = at(f, jj, b - 1, bond)
-            else:
-                M = rotated(at(f, jj, width - 1, bond), L - 1)
-        return M
+    def neighbour(f: ti.template(), j, b, k: ti.template(), ny, bond: ti.template()):
+        """Neighbour k of the lanes of cell (j, b), in a displacement field (``bond`` = -1) or
+        a gradient field's bond ``bond``: the cell at the neighbour's column, a ghost column
+        (-1 or W) at the block edges."""
+        return at(f, row_of(j, k, ny), b + column_shift(j, k), bond)
 
     @ti.func
-    def neighbour(f: ti.template(), j, b, k: ti.template(), ny, width, interior: ti.template(),
-                  bond: ti.template()):
-        """Neighbour k of the lanes of cell (j, b), in a displacement field (``bond`` = -1) or
-        a gradient field's bond ``bond``; ``interior``: 0 < b < W-1, where every neighbour is
-        a whole cell at a computed column (no lane rotation)."""
-        M = ml(0)
-        if ti.static(interior):
-            M = at(f, row_of(j, k, ny), b + column_shift(j, k), bond)
-        elif ti.static(DJ[k] == 0):
-            M = cell(f, j, b, DI_EVEN[k], width, bond)
+    def fill_ghosts(f: ti.template(), j, width, bond: ti.template()):
+        """Ghost columns of row j: column W is cell 0 rotated by one lane (lane l is node
+        (l + 1) W, the last lane wraps to node 0: the periodic wrap), column -1 is cell W-1
+        rotated the other way."""
+        if ti.static(bond < 0):
+            f[j, width] = rotated(f[j, 0], 1)
+            f[j, -1] = rotated(f[j, width - 1], L - 1)
         else:
-            jj = wrap(j + DJ[k], ny)
-            if j & 1:
-                M = cell(f, jj, b, DI_ODD[k], width, bond)
-            else:
-                M = cell(f, jj, b, DI_EVEN[k], width, bond)
-        return M
+            for k in ti.static(range(6)):
+                f[j, width, k] = rotated(f[j, 0, k], 1)
+                f[j, -1, k] = rotated(f[j, width - 1, k], L - 1)
 
     @ti.func
     def row_of(j, k: ti.template(), ny):
@@ -183,9 +193,9 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
 
     @ti.func
     def store_bond_gradients(u: ti.template(), ref: ti.template(), grad: ti.template(), j, b,
-                             k_s, k_b, k_nu, l0, terms: ti.template(), interior: ti.template()):
+                             k_s, k_b, k_nu, l0, terms: ti.template()):
         """grad[j, b, k] = dH_c/db_k for the L nodes c of cell (j, b) (film.node_gradient)."""
-        ny, width = u.shape[0], u.shape[1]
+        ny = u.shape[0]
         uc = u[j, b]
         half = ti.cast(0.5, real)
         one = ti.cast(1, real)
@@ -193,7 +203,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         length = [vl(0) for _ in ti.static(range(6))]
         inv = [vl(0) for _ in ti.static(range(6))]
         for k in ti.static(range(6)):
-            bk = neighbour(u, j, b, k, ny, width, interior, -1) - uc
+            bk = neighbour(u, j, b, k, ny, -1) - uc
             for d in ti.static(range(3)):
                 for l in ti.static(range(L)):
                     bk[d, l] = ref[k][d] + bk[d, l]
@@ -220,13 +230,12 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
 
     @ti.func
     def update_cell(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
-                    f_max: ti.template(), detached: ti.template(), j, b, h, implicit: ti.template(),
-                    interior: ti.template()):
+                    f_max: ti.template(), detached: ti.template(), j, b, h, implicit: ti.template()):
         """Second pass for the L nodes of cell (j, b): integrators.update_node lane by lane."""
-        ny, width = u.shape[0], u.shape[1]
+        ny = u.shape[0]
         f = ml(0)
         for k in ti.static(range(6)):
-            f += grad[j, b, k] - neighbour(grad, j, b, k, ny, width, interior, (k + 3) % 6)
+            f += grad[j, b, k] - neighbour(grad, j, b, k, ny, (k + 3) % 6)
         s = status[j, b]
         kh = k_h[j, b]
         uc = u[j, b]
@@ -259,30 +268,62 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             un[2, l] = zn[l]
         u[j, b] = un
 
-    @ti.kernel
-    def bond_gradients(u: ti.template(), ref: ti.template(), grad: ti.template(),
-                       k_s: real, k_b: real, k_nu: real, l0: real, terms: ti.template()):
-        for j, b in u:
-            if 0 < b < u.shape[1] - 1:
-                store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, True)
-            else:
-                store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, False)
+    @ti.func
+    def band_barrier(barrier: ti.template(), target, zero):
+        """Wait until every band has arrived ``target`` times in all (a spin barrier).
+
+        The read is an atomic add of ``zero``, a kernel argument, so that neither Taichi
+        nor LLVM can turn it into a load hoisted out of the loop; Taichi's atomics are
+        sequentially consistent, so what a band wrote before it arrived is what the
+        others read after the barrier."""
+        ti.atomic_add(barrier[None], 1)
+        while ti.atomic_add(barrier[None], zero) < target:
+            pass
 
     @ti.kernel
-    def update(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
-               f_max: ti.template(), detached: ti.template(), h: real, implicit: ti.template()):
-        for j, b in u:
-            if 0 < b < u.shape[1] - 1:
-                update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit, True)
-            else:
-                update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit, False)
+    def steps(u: ti.template(), ref: ti.template(), grad: ti.template(), status: ti.template(),
+              k_h: ti.template(), f_max: ti.template(), detached: ti.template(), barrier: ti.template(),
+              k_s: real, k_b: real, k_nu: real, l0: real, h: real, n: ti.i32, bands: ti.i32, zero: ti.i32,
+              terms: ti.template(), implicit: ti.template()):
+        """``n`` overdamped steps in one launch: band t of the rows runs on its own thread,
+        the bond pass and the update of all bands kept apart by a barrier (``barrier`` must
+        be 0 at the launch; ``bands`` at most the threads of Taichi's pool).
+
+        One launch for many steps, because waking the pool's threads is slow on virtual
+        machines (measured: two 1 ms tasks on 2 vCPUs ran one after the other; a launch per
+        pass left the second core idle).  Band t is the index t * BAND_STRIDE, so that it is
+        a task of its own however Taichi cuts the range into tasks (block_dim 1, or its
+        make_cpu_multithreaded_range_for pass: chunks of max(N / threads, 512))."""
+        ti.loop_config(block_dim=1)
+        for slot in range(bands * BAND_STRIDE):
+            if slot % BAND_STRIDE == 0:
+                t = slot // BAND_STRIDE
+                ny, width = status.shape[0], status.shape[1]
+                j0, j1 = t * ny // bands, (t + 1) * ny // bands
+                for j in range(j0, j1):
+                    fill_ghosts(u, j, width, -1)
+                arrived = bands
+                band_barrier(barrier, arrived, zero)
+                for _ in range(n):
+                    for j in range(j0, j1):
+                        for b in range(width):
+                            store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms)
+                        fill_ghosts(grad, j, width, 0)
+                    arrived += bands
+                    band_barrier(barrier, arrived, zero)
+                    for j in range(j0, j1):
+                        for b in range(width):
+                            update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit)
+                        fill_ghosts(u, j, width, -1)
+                    arrived += bands
+                    band_barrier(barrier, arrived, zero)
 
     @ti.kernel
     def pack(u: ti.template(), status: ti.template(), k_h: ti.template(), f_max: ti.template(),
              lu: ti.template(), lstatus: ti.template(), lk_h: ti.template(), lf_max: ti.template()):
         """Per-node fields -> lanes: lane l of cell (j, b) is node (j, l W + b)."""
-        width = lu.shape[1]
-        for j, b in lu:
+        width = lstatus.shape[1]
+        for j, b in lstatus:
             M = ml(0)
             s = ti.Vector.zero(ti.i32, L)
             kh, fm = vl(0), vl(0)
@@ -302,8 +343,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
     def unpack(lu: ti.template(), lstatus: ti.template(), lk_h: ti.template(),
                u: ti.template(), status: ti.template(), k_h: ti.template()):
         """Lanes -> per-node fields (what a step changes: u, status, k_h)."""
-        width = lu.shape[1]
-        for j, b in lu:
+        width = lstatus.shape[1]
+        for j, b in lstatus:
             M = lu[j, b]
             s = lstatus[j, b]
             kh = lk_h[j, b]
@@ -313,4 +354,21 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 status[j, i] = ti.cast(s[l], ti.i8)
                 k_h[j, i] = kh[l]
 
-    return SimpleNamespace(bond_gradients=bond_gradients, update=update, pack=pack, unpack=unpack)
+    int_type, exponent = (ti.u32, 0x7F800000) if ti.static(real == ti.f32) else (ti.u64, 0x7FF0000000000000)
+
+    @ti.kernel
+    def unsound(u: ti.template(), status: ti.template(), limit: real) -> ti.i32:
+        """How many displacement components are non-finite (all exponent bits set: a bit
+        test, which fast math cannot assume away) or larger than ``limit`` in magnitude."""
+        bad = 0
+        mask = int_type(exponent)
+        for j, b in status:
+            M = u[j, b]
+            for d in ti.static(range(3)):
+                for l in ti.static(range(L)):
+                    x = M[d, l]
+                    if (ti.bit_cast(x, int_type) & mask) == mask or ti.abs(x) > limit:
+                        bad += 1
+        return bad
+
+    return SimpleNamespace(steps=steps, pack=pack, unpack=unpack, unsound=unsound)

@@ -17,7 +17,7 @@ import numpy as np
 from . import backend, fields
 from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, kernels
 from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
-from .lanes import LANE_WIDTHS, lane_kernels, lane_width
+from .lanes import LANE_WIDTHS, band_count, lane_kernels, lane_width
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
 from .params import Params
 
@@ -43,6 +43,10 @@ def _terms_mask(terms) -> int:
 
 #: Values of Simulation's ``layout``.
 LAYOUTS = ("auto", "lanes", "nodes")
+
+#: Node-steps per launch of the lane step at most (~0.3 s on 2 cores), so that Ctrl-C
+#: is heard between launches on a large lattice.
+LAUNCH_NODE_STEPS = 1 << 25
 
 
 def _choose_lanes(layout: str, nx: int, ny: int, precision: str, arch: str) -> int | None:
@@ -245,13 +249,15 @@ class Simulation:
         lk, p, f = self._l, self.params, self._fields
         lf = f.lanes(self.lanes)
         lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
+        bands = band_count(self.ny, backend.config().threads or backend.available_cores())
+        most = max(1, LAUNCH_NODE_STEPS // self.nodes)
         done = 0
         try:
             while done < n:
-                chunk = self._chunk(n - done)
-                for _ in range(chunk):
-                    lk.bond_gradients(lf.u, f.ref, lf.grad, p.k_s, p.k_b, p.k_nu, p.l0, self._step_terms)
-                    lk.update(lf.u, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, h, implicit)
+                chunk = min(self._chunk(n - done), most)
+                lf.barrier[None] = 0
+                lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
+                         p.k_s, p.k_b, p.k_nu, p.l0, h, chunk, bands, 0, self._step_terms, implicit)
                 done += chunk
                 self._advance(chunk, done == n, lf.u)
         finally:
@@ -292,8 +298,13 @@ class Simulation:
         return steps, float(f.fire[3])
 
     def _check_finite(self, u_field) -> None:
-        u = u_field.to_numpy()
         limit = self.RUNAWAY * max(self.box)
+        if u_field is not self._u:  # the lane fields: count on the machine, read only to report
+            lf = self._fields.lanes(self.lanes)
+            if self._l.unsound(u_field, lf.status, limit) == 0:
+                self._last_good_step = self._steps
+                return
+        u = u_field.to_numpy()
         if not np.all(np.isfinite(u)) or np.max(np.abs(u)) > limit:
             bad = "non-finite" if not np.all(np.isfinite(u)) else f"runaway (|u| > {limit:g})"
             raise SimulationDiverged(

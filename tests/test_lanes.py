@@ -86,3 +86,38 @@ def test_a_diverging_lane_step_stops_and_leaves_the_state_readable(make_sim):
     with pytest.raises(tf.SimulationDiverged, match="non-finite"):
         sim.step(100)
     assert np.isnan(sim.displacements()).any()
+
+
+def packed(sim):
+    """The lane fields of ``sim`` with its per-node state packed into them."""
+    f = sim._fields
+    lf = f.lanes(sim.lanes)
+    sim._l.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
+    return f, lf
+
+
+@pytest.mark.skipif(tf.backend.available_cores() < 2, reason="two bands need two cores")
+def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
+    """The bands split 10 rows 5 + 5 (the second band starts on an odd row; the wrap across the last row
+    in the other band); a band that read a neighbour band's rows before the barrier, or a
+    ghost column filled from the wrong row, changes the result."""
+    results = []
+    for bands in (1, 2):
+        sim, _ = run(make_sim, "lanes", 12, 10, "f64", "semi-implicit", 0.1, steps=0)
+        f, lf = packed(sim)
+        p = sim.params
+        lf.barrier[None] = 0
+        sim._l.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
+                     p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 30, bands, 0, sim._step_terms, True)
+        assert lf.barrier[None] == bands * 61  # the ghost fill's barrier and two per step
+        results.append((lf.u.to_numpy(), lf.status.to_numpy()))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+
+
+@pytest.mark.parametrize("bad, count", [(np.nan, 1), (np.inf, 1), (-np.inf, 1), (50.0, 1), (2.0, 0)])
+def test_the_lane_check_counts_non_finite_and_runaway_components(make_sim, bad, count):
+    sim = make_sim(tf.Params(), tf.PeriodicBox(12, 8), layout="lanes")
+    sim._fields.u[3, 1] = [0.0, bad, 0.0]  # node 37 (set_displacements refuses non-finite values)
+    f, lf = packed(sim)
+    assert sim._l.unsound(lf.u, lf.status, 10.0) == count
