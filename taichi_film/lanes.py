@@ -19,18 +19,24 @@ row neighbours and the odd-row shift of the triangular lattice stay as in
 :mod:`taichi_film.film`, one per cell (all lanes of a cell share the row).
 
 The step is the per-node step of :mod:`taichi_film.integrators`, term for term and in
-the same order of operations: the first pass stores every node's bond gradients
-``G[c, k] = dH_c/db_k``, the second gathers ``F_c = sum_k G[c, k] - G[n_k(c), k+3]``,
-detaches (synchronously, counted with an integer atomic), and moves the node (the
-substrate spring semi-implicitly or explicitly, the hard wall, clamped nodes still).
-It is a gather, so it is bitwise the same for any thread count.  Per-lane choices
-(attached or not, detaching now) are ``ti.select`` on lane masks.
+the same order of operations: the bond gradients ``G[c, k] = dH_c/db_k`` of every
+node, then the gather ``F_c = sum_k G[c, k] - G[n_k(c), k+3]``, detachment
+(synchronously, counted with an integer atomic), and the move (the substrate spring
+semi-implicitly or explicitly, the hard wall, clamped nodes still).  It is a gather,
+so it is bitwise the same for any thread count.  Per-lane choices (attached or not,
+detaching now) are ``ti.select`` on lane masks.
 
-Many steps run in one kernel launch: each thread takes a band of rows and the bands
-meet at a spin barrier after each pass (:func:`band_count`).  A launch per pass left
-the second core of a 2-vCPU virtual machine idle (its thread woke too late to take a
-task; 40 M node-steps/s on one thread and on two, at 300^2 in f32), one launch per
-``check_every`` steps uses both (135 M on two).
+Many steps run in one kernel launch: each thread takes a band of rows
+(:func:`band_count`), and the bands meet at a spin barrier twice a step.  A launch per
+pass left the second core of a 2-vCPU virtual machine idle (its thread woke too late
+to take a task: 40 M node-steps/s on one thread and on two, at 300^2 in f32).  Within
+a step a band first computes the gradients of the four rows that read another band's
+displacements (its first and last rows and the rows beyond them), meets the others,
+and then sweeps its rows in order: the gradients of row j + 1 into a ring of three
+rows, the update of row j in place (row j's old displacements were last needed by row
+j + 1's gradients).  So the gradients never leave the cache: ~40 bytes of memory
+traffic per node-step instead of ~190 with a gradient field between two passes
+(2048^2 f32, 2 threads: 153 M node-steps/s against 58).
 
 The per-node fields stay the simulation's state (energy, forces, FIRE, checkpoints
 and every accessor read them): :class:`~taichi_film.Simulation` packs them into the
@@ -49,6 +55,10 @@ __all__ = ["LANE_WIDTHS", "lane_width", "band_count", "LaneFields", "lane_kernel
 
 #: Loop indices per band in the step kernel (see ``steps``): at least Taichi's 512.
 BAND_STRIDE = 512
+
+#: Rows of bond gradients a band keeps: its first and last rows and the rows beyond
+#: them, and a ring of three for the rows in between.
+SLOTS = 7
 
 #: Lane counts tried for each precision, best first (measured by benchmarks/lanes.py on
 #: this 2-core AVX-512 machine: f32 at 240^2 L = 8 4.5x the per-node step, L = 4 3.6x; at
@@ -77,7 +87,8 @@ class LaneFields:
 
     u       (ny, W) 3 x L     displacement components (rows x, y, z) of the L nodes,
                               with ghost columns -1 and W (the rotated edge cells)
-    grad    (ny, W, 6) 3 x L  dH_c/db_k of the L nodes, ghost columns as u
+    grad    (bands, SLOTS, W, 6) 3 x L  dH_c/db_k of the L nodes of the rows a band
+                              holds (see ``slot_of``), ghost columns as u
     status  (ny, W) L i32     DETACHED / ATTACHED / CLAMPED
     k_h, f_max (ny, W) L      per-node substrate spring and detachment threshold
     barrier ()  i32           arrivals at the step kernel's band barrier
@@ -99,7 +110,8 @@ class LaneFields:
         # u and grad with a ghost column on each side (-1 and W): the block edges' rotated
         # neighbours, so that every cell takes its neighbours the same way
         fb.dense(ti.ij, (ny, self.width + 2)).place(self.u, offset=(0, -1))
-        fb.dense(ti.ijk, (ny, self.width + 2, 6)).place(self.grad, offset=(0, -1, 0))
+        self.bands = max(1, min(available_cores(), ny // 4))
+        fb.dense(ti.ijkl, (self.bands, SLOTS, self.width + 2, 6)).place(self.grad, offset=(0, 0, -1, 0))
         fb.place(self.barrier)
         self._tree = fb.finalize()
 
@@ -130,34 +142,48 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         return R
 
     @ti.func
-    def at(f: ti.template(), jj, b, bond: ti.template()):
-        """Cell (jj, b) of a displacement field (``bond`` < 0) or bond ``bond`` of a gradient field."""
-        M = ml(0)
-        if ti.static(bond < 0):
-            M = f[jj, b]
-        else:
-            M = f[jj, b, bond]
-        return M
+    def neighbour(u: ti.template(), j, b, k: ti.template(), ny):
+        """Displacements of neighbour k of the lanes of cell (j, b): the cell at the
+        neighbour's column, a ghost column (-1 or W) at the block edges."""
+        return u[row_of(j, k, ny), b + column_shift(j, k)]
 
     @ti.func
-    def neighbour(f: ti.template(), j, b, k: ti.template(), ny, bond: ti.template()):
-        """Neighbour k of the lanes of cell (j, b), in a displacement field (``bond`` = -1) or
-        a gradient field's bond ``bond``: the cell at the neighbour's column, a ghost column
-        (-1 or W) at the block edges."""
-        return at(f, row_of(j, k, ny), b + column_shift(j, k), bond)
-
-    @ti.func
-    def fill_ghosts(f: ti.template(), j, width, bond: ti.template()):
+    def fill_ghosts(u: ti.template(), j, width):
         """Ghost columns of row j: column W is cell 0 rotated by one lane (lane l is node
         (l + 1) W, the last lane wraps to node 0: the periodic wrap), column -1 is cell W-1
         rotated the other way."""
-        if ti.static(bond < 0):
-            f[j, width] = rotated(f[j, 0], 1)
-            f[j, -1] = rotated(f[j, width - 1], L - 1)
-        else:
-            for k in ti.static(range(6)):
-                f[j, width, k] = rotated(f[j, 0, k], 1)
-                f[j, -1, k] = rotated(f[j, width - 1, k], L - 1)
+        u[j, width] = rotated(u[j, 0], 1)
+        u[j, -1] = rotated(u[j, width - 1], L - 1)
+
+    @ti.func
+    def fill_gradient_ghosts(grad: ti.template(), t, slot, width):
+        """The ghost columns of band t's gradient slot, as :func:`fill_ghosts`."""
+        for k in ti.static(range(6)):
+            grad[t, slot, width, k] = rotated(grad[t, slot, 0, k], 1)
+            grad[t, slot, -1, k] = rotated(grad[t, slot, width - 1, k], L - 1)
+
+    @ti.func
+    def slot_of(r, j0, j1):
+        """The gradient slot of (unwrapped) row r in the band of rows j0 .. j1-1: 0-3 for
+        rows j0-1, j0, j1-1, j1 (computed before the barrier), a ring 4-6 for the rest."""
+        s = 4 + (r - j0 - 1) % 3
+        if r == j0 - 1:
+            s = 0
+        elif r == j0:
+            s = 1
+        elif r == j1 - 1:
+            s = 2
+        elif r == j1:
+            s = 3
+        return s
+
+    @ti.func
+    def gradient_row(u: ti.template(), ref: ti.template(), grad: ti.template(), r, width, k_s, k_b, k_nu, l0,
+                     terms: ti.template(), t, slot):
+        j = wrap(r, u.shape[0])
+        for b in range(width):
+            store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, t, slot)
+        fill_gradient_ghosts(grad, t, slot, width)
 
     @ti.func
     def row_of(j, k: ti.template(), ny):
@@ -193,8 +219,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
 
     @ti.func
     def store_bond_gradients(u: ti.template(), ref: ti.template(), grad: ti.template(), j, b,
-                             k_s, k_b, k_nu, l0, terms: ti.template()):
-        """grad[j, b, k] = dH_c/db_k for the L nodes c of cell (j, b) (film.node_gradient)."""
+                             k_s, k_b, k_nu, l0, terms: ti.template(), t, slot):
+        """grad[t, slot, b, k] = dH_c/db_k for the L nodes c of cell (j, b) (film.node_gradient)."""
         ny = u.shape[0]
         uc = u[j, b]
         half = ti.cast(0.5, real)
@@ -203,7 +229,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         length = [vl(0) for _ in ti.static(range(6))]
         inv = [vl(0) for _ in ti.static(range(6))]
         for k in ti.static(range(6)):
-            bk = neighbour(u, j, b, k, ny, -1) - uc
+            bk = neighbour(u, j, b, k, ny) - uc
             for d in ti.static(range(3)):
                 for l in ti.static(range(L)):
                     bk[d, l] = ref[k][d] + bk[d, l]
@@ -226,16 +252,23 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 g[k] += times(k_nu * inv[k], times(c[k] - half, a[kp] - times(c[k], a[k]))
                               + times(c[km] - half, a[km] - times(c[km], a[k])))
         for k in ti.static(range(6)):
-            grad[j, b, k] = g[k]
+            grad[t, slot, b, k] = g[k]
 
     @ti.func
     def update_cell(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
-                    f_max: ti.template(), detached: ti.template(), j, b, h, implicit: ti.template()):
-        """Second pass for the L nodes of cell (j, b): integrators.update_node lane by lane."""
-        ny = u.shape[0]
+                    f_max: ti.template(), detached: ti.template(), j, b, h, implicit: ti.template(),
+                    t, below, here, above):
+        """Second pass for the L nodes of cell (j, b): integrators.update_node lane by lane.
+        The bond gradients of rows j - 1, j, j + 1 are slots ``below``, ``here``, ``above``
+        of band t."""
         f = ml(0)
         for k in ti.static(range(6)):
-            f += grad[j, b, k] - neighbour(grad, j, b, k, ny, (k + 3) % 6)
+            slot = here
+            if ti.static(DJ[k] == 1):
+                slot = above
+            elif ti.static(DJ[k] == -1):
+                slot = below
+            f += grad[t, here, b, k] - grad[t, slot, b + column_shift(j, k), (k + 3) % 6]
         s = status[j, b]
         kh = k_h[j, b]
         uc = u[j, b]
@@ -301,20 +334,33 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 ny, width = status.shape[0], status.shape[1]
                 j0, j1 = t * ny // bands, (t + 1) * ny // bands
                 for j in range(j0, j1):
-                    fill_ghosts(u, j, width, -1)
+                    fill_ghosts(u, j, width)
                 arrived = bands
                 band_barrier(barrier, arrived, zero)
                 for _ in range(n):
-                    for j in range(j0, j1):
-                        for b in range(width):
-                            store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms)
-                        fill_ghosts(grad, j, width, 0)
-                    arrived += bands
-                    band_barrier(barrier, arrived, zero)
-                    for j in range(j0, j1):
-                        for b in range(width):
-                            update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit)
-                        fill_ghosts(u, j, width, -1)
+                    # items 0-3: the gradients of the rows that need another band's
+                    # displacements (j0-1, j0, j1-1, j1), then the barrier: before any band
+                    # moves a node.  Items 4...: a sweep, the gradients of row j + 1 (into
+                    # the ring) and the update of row j.  One loop, so that the bond pass
+                    # is compiled once.
+                    for item in range(4 + j1 - j0):
+                        j = j0 + item - 4
+                        r = j + 1
+                        if item < 2:
+                            r = j0 - 1 + item
+                        elif item < 4:
+                            r = j1 - 3 + item
+                        if item < 4 or r < j1 - 1:
+                            gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t, slot_of(r, j0, j1))
+                        if item == 3:
+                            arrived += bands
+                            band_barrier(barrier, arrived, zero)
+                        elif item >= 4:
+                            below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
+                            for b in range(width):
+                                update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
+                                            t, below, here, above)
+                            fill_ghosts(u, j, width)
                     arrived += bands
                     band_barrier(barrier, arrived, zero)
 
