@@ -1,12 +1,17 @@
 """Where the time of one overdamped step goes: each pass, and each term of pass 1.
 
-    python benchmarks/profile_step.py [--size 300] [--precision f32] [--threads 1]
+    python benchmarks/profile_step.py [--size 300] [--precision f32] [--threads 1] [--layout lanes]
 
 Times, on a delamination state (a buckled seed in an attached film), the first pass
 (bond gradients, ``film.kernels(real).bond_gradients``) with no term (only the writes
 of the 6 gradients per node), stretching alone, bending alone, Poisson alone, the
 step's own selection of terms (the paper's nu = 1/3 has k_nu = 0, so no Poisson), and
 the second pass (gather, detachment, update), each as ms per call.
+
+``--layout lanes`` profiles the lane step instead (``taichi_film.lanes``: one kernel for
+many steps, both passes fused in a sweep), by the terms it is compiled with: none (the
+sweep, the gather, the update and the barriers alone), each term alone, the paper's
+stretching + bending, all three; ns per node-step over ``--steps`` steps per launch.
 """
 import argparse
 import time
@@ -35,10 +40,14 @@ def main(argv=None):
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--arch", default="cpu")
     parser.add_argument("--reps", type=int, default=200)
+    parser.add_argument("--layout", choices=["nodes", "lanes"], default="nodes")
+    parser.add_argument("--steps", type=int, default=50, help="steps per launch of the lane step")
     args = parser.parse_args(argv)
     tf.init(arch=args.arch, precision=args.precision, threads=args.threads)
     params = tf.Params(k_h=1.0, eps=0.09, f_max=0.03, k_nu=0.1, dtau=0.2)  # k_nu > 0: Poisson timed too
-    with tf.Simulation(params, tf.PeriodicBox(args.size, args.size)) as sim:
+    if args.layout == "lanes":
+        return profile_lanes(args, params)
+    with tf.Simulation(params, tf.PeriodicBox(args.size, args.size), layout="nodes") as sim:
         seed_film(sim, Seed(length=24, width=8), np.random.default_rng(1))
         sim.step(5)
         k, s, p = sim._k, sim._s, sim.params
@@ -62,6 +71,35 @@ def main(argv=None):
         for label, fn in rows:
             ms = timed(fn, args.reps)
             print(f"  {label:42s} {ms:7.3f} ms  {ms * 1e6 / n:6.1f} ns/node")
+
+
+def profile_lanes(args, params):
+    from taichi_film.lanes import band_count
+
+    with tf.Simulation(params, tf.PeriodicBox(args.size, args.size), layout="lanes") as sim:
+        seed_film(sim, Seed(length=24, width=8), np.random.default_rng(1))
+        sim.step(5)
+        f, p, lk = sim._fields, sim.params, sim._l
+        lf = f.lanes(sim.lanes)
+        lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
+        bands = band_count(sim.ny, tf.backend.config().threads or tf.backend.available_cores())
+
+        def launch(terms):
+            def run():
+                lf.barrier[None] = 0
+                lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
+                         p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, args.steps, bands, 0, terms, True)
+            return run
+
+        rows = [("no term (sweep, gather, update, barriers)", 0), ("stretching", STRETCH), ("bending", BEND),
+                ("Poisson", POISSON), ("stretching + bending (nu = 1/3)", STRETCH | BEND),
+                ("all three", STRETCH | BEND | POISSON)]
+        print(f"{args.size}^2, {args.precision}, lanes L = {sim.lanes}, {bands} band(s), "
+              f"threads {tf.backend.config().threads or 'all'}, {args.steps} steps per launch")
+        for label, terms in rows:
+            ms = timed(launch(terms), max(2, args.reps // args.steps))
+            ns = ms * 1e6 / (sim.nodes * args.steps)
+            print(f"  {label:42s} {ns:6.2f} ns/node-step  {1e3 / ns:7.1f} M node-steps/s")
 
 
 if __name__ == "__main__":
