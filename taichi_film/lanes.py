@@ -60,11 +60,15 @@ BAND_STRIDE = 512
 #: them, and a ring of three for the rows in between.
 SLOTS = 7
 
-#: Lane counts tried for each precision, best first (measured by benchmarks/lanes.py on
-#: this 2-core AVX-512 machine: f32 at 240^2 L = 8 4.5x the per-node step, L = 4 3.6x; at
-#: 300^2 L = 10 3.2x, 12 2.8x, 6 2.6x, 4 2.4x; f64 at 300^2 L = 4 2.7x, 6 2.1x, 12 1.9x):
-#: the first that divides nx is used; none: the per-node step.
-LANE_WIDTHS = {"f32": (8, 10, 12, 16, 4, 6), "f64": (4, 8, 6)}
+#: Lane counts tried for each precision, best first (measured by
+#: ``python benchmarks/lanes.py --sizes 240 300 --lanes 4 6 8 10 12 16 --threads 2`` on a
+#: 2-vCPU Intel Xeon with AVX-512, M node-steps/s: f32 at 240^2 L = 8 124, 16 126, 12 112,
+#: 10 90, 4 79, 6 46; at 300^2 12 125, 10 108, 4 90, 6 56; f64 at 240^2 8 62, 12 61, 4 58,
+#: 10 56, 6 48; at 300^2 4 68, 12 62, 10 54, 6 53).  A multiple of an earlier entry
+#: would never be reached, and a wider L costs compile time (L = 4: 4-6 s, 8: 14-16 s,
+#: 12: 18-27 s, 16: 38 s), so f64 takes 4 before 8 or 12.  The first that divides nx is
+#: used; none: the per-node step.
+LANE_WIDTHS = {"f32": (8, 12, 10, 4, 6), "f64": (4, 6, 10)}
 
 
 def lane_width(nx: int, precision: str) -> int | None:
