@@ -57,7 +57,7 @@ def main(argv=None):
                     sim.step(20)
                     compile_s = time.perf_counter() - t0
                     u20 = sim.displacements()
-                    rate = time_steps(sim.step, sim.nodes, args.seconds)
+                    rate = time_steps(sim.step, sim.nodes, args.seconds, batch=sim.check_every)
                 if base is None:
                     base, u_ref, diff = rate, u20, 0.0
                 else:

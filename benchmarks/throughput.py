@@ -45,10 +45,14 @@ def delamination_state(sim, rng):
     seed_film(sim, Seed(length=min(24, sim.nx / 3), width=min(8, sim.nx / 8)), rng)
 
 
-def time_steps(step, nodes, seconds):
+def time_steps(step, nodes, seconds, batch=None):
+    """M node-steps/s of ``step(batch)`` called for ``seconds``; ``batch`` defaults to
+    ~2e6 node-steps per call (one step per call at 2048^2).  The simulations are timed
+    in calls of ``check_every`` = 100 steps, as a scene calls them between its events
+    (a call of the lane step packs and unpacks the state: 3.5 steps' worth at 2048^2)."""
     step(2)  # warm up (compiles)
     n, start = 0, time.perf_counter()
-    batch = max(1, int(2e6 // nodes))
+    batch = batch or max(1, int(2e6 // nodes))
     while time.perf_counter() - start < seconds:
         step(batch)
         n += batch
@@ -129,7 +133,7 @@ def main(argv=None):
                     u = sim.displacements()
                     u[sim.detached(), 2] = 0.1
                     sim.set_displacements(u)
-                rate = time_steps(sim.step, sim.nodes, args.seconds)
+                rate = time_steps(sim.step, sim.nodes, args.seconds, batch=sim.check_every)
                 mem = field_bytes_per_node(sim)
                 lanes = sim.lanes
             results["taichi"].append({"lattice": label, "nodes": geometry.nodes, "precision": precision,
