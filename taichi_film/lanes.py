@@ -51,7 +51,7 @@ from .backend import available_cores, ti
 from .film import BEND, POISSON, STRETCH
 from .lattice import ATTACHED, CLAMPED, DETACHED, DI_EVEN, DI_ODD, DJ
 
-__all__ = ["LANE_WIDTHS", "lane_width", "band_count", "LaneFields", "lane_kernels"]
+__all__ = ["LANE_WIDTHS", "lane_width", "band_count", "BandPolicy", "BANDS", "LaneFields", "lane_kernels"]
 
 #: Loop indices per band in the step kernel (see ``steps``): at least Taichi's 512.
 BAND_STRIDE = 512
@@ -84,6 +84,37 @@ def band_count(ny: int, threads: int) -> int:
     core of this machine (a band waits for the others at every pass, so two bands on one
     core would take turns a time slice at a time), and at least 4 rows each."""
     return max(1, min(threads, available_cores(), ny // 4))
+
+
+class BandPolicy:
+    """How many bands the next launch of the step takes: :func:`band_count`, or one for
+    the next ``backoff`` launches after a launch whose bands did not each get a core.
+
+    A band that waits at the barrier spins, so when other work shares the cores (a
+    second run, a test suite) the bands take turns a time slice at a time: two runs of
+    two threads each on two cores ran at 16 M node-steps/s each, against 69 each on one
+    thread (300^2 f32).  Such a launch shows as process CPU time well under ``bands``
+    times its wall time.  The results do not depend on the band count (bitwise)."""
+
+    def __init__(self, backoff: int = 20, share: float = 0.75, shortest: float = 0.02):
+        self.backoff, self.share, self.shortest = backoff, share, shortest
+        self.waiting = 0
+
+    def bands(self, ny: int, threads: int) -> int:
+        if self.waiting > 0:
+            self.waiting -= 1
+            return 1
+        return band_count(ny, threads)
+
+    def record(self, bands: int, wall: float, cpu: float) -> None:
+        """After a launch of ``bands`` bands that took ``wall`` seconds and ``cpu`` seconds
+        of this process's CPU time (launches shorter than ``shortest`` say nothing)."""
+        if bands > 1 and wall >= self.shortest and cpu < self.share * bands * wall:
+            self.waiting = self.backoff
+
+
+#: The policy of every simulation of this process (contention is the machine's).
+BANDS = BandPolicy()
 
 
 class LaneFields:

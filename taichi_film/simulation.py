@@ -9,6 +9,7 @@ periodic wrap-around enters the bond vectors.
 from __future__ import annotations
 
 import math
+import time
 import weakref
 from typing import Callable
 
@@ -17,7 +18,7 @@ import numpy as np
 from . import backend, fields
 from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, kernels
 from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
-from .lanes import LANE_WIDTHS, band_count, lane_kernels, lane_width
+from .lanes import BANDS, LANE_WIDTHS, lane_kernels, lane_width
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
 from .params import Params
 
@@ -142,6 +143,7 @@ class Simulation:
         self.nx, self.ny = nx, ny
         self.lanes = _choose_lanes(layout, nx, ny, self.precision, cfg.arch)
         self._l = lane_kernels(self._real, self.lanes) if self.lanes else None
+        self._lanes_warm = False
         spacing = params.substrate_spacing
         self.box = tuple(np.array(box_size(nx, ny, spacing)) * (1 + np.diag(strain)))
         self._anchors = reference_positions(nx, ny, spacing)
@@ -249,15 +251,20 @@ class Simulation:
         lk, p, f = self._l, self.params, self._fields
         lf = f.lanes(self.lanes)
         lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
-        bands = band_count(self.ny, backend.config().threads or backend.available_cores())
+        threads = backend.config().threads or backend.available_cores()
         most = max(1, LAUNCH_NODE_STEPS // self.nodes)
         done = 0
         try:
             while done < n:
                 chunk = min(self._chunk(n - done), most)
+                bands = BANDS.bands(self.ny, threads)
                 lf.barrier[None] = 0
+                wall, cpu = time.perf_counter(), time.process_time()
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
                          p.k_s, p.k_b, p.k_nu, p.l0, h, chunk, bands, 0, self._step_terms, implicit)
+                if self._lanes_warm:  # a first launch may have compiled the kernel, on one core
+                    BANDS.record(bands, time.perf_counter() - wall, time.process_time() - cpu)
+                self._lanes_warm = True
                 done += chunk
                 self._advance(chunk, done == n, lf.u)
         finally:

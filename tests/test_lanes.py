@@ -121,3 +121,20 @@ def test_the_lane_check_counts_non_finite_and_runaway_components(make_sim, bad, 
     sim._fields.u[3, 1] = [0.0, bad, 0.0]  # node 37 (set_displacements refuses non-finite values)
     f, lf = packed(sim)
     assert sim._l.unsound(lf.u, lf.status, 10.0) == count
+
+
+@pytest.mark.skipif(tf.backend.available_cores() < 2, reason="two bands need two cores")
+def test_bands_fall_back_to_one_while_they_do_not_get_a_core_each():
+    """A launch of two bands that got one core's worth of CPU time (another run sharing
+    the cores) sends the next ``backoff`` launches to one band; launches too short to
+    tell, and launches that used both cores, change nothing."""
+    policy = lanes.BandPolicy(backoff=3)
+    assert policy.bands(100, 2) == 2
+    policy.record(2, wall=0.005, cpu=0.005)   # too short to say
+    policy.record(2, wall=0.10, cpu=0.19)     # both cores busy
+    assert policy.bands(100, 2) == 2
+    policy.record(2, wall=0.10, cpu=0.11)     # the bands took turns
+    assert [policy.bands(100, 2) for _ in range(4)] == [1, 1, 1, 2]
+    policy.record(1, wall=0.10, cpu=0.10)     # one band is never contended
+    assert policy.bands(100, 2) == 2
+    assert policy.bands(6, 2) == 1            # at least 4 rows a band
