@@ -22,11 +22,14 @@ __all__ = ["label_regions", "region_sizes", "StateMetrics", "state_metrics", "Sk
 
 
 @functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=8)
 def _bonds(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
-    """Each lattice bond once: the E, NE and NW neighbour of every node."""
+    """Each lattice bond once: the E, NE and NW neighbour of every node (read-only; kept,
+    since a scene labels two masks of the same lattice at every metrics row)."""
     table = neighbour_table(nx, ny)
     src = np.repeat(np.arange(nx * ny), 3)
     dst = table[:, :3].ravel()
+    src.flags.writeable = dst.flags.writeable = False
     return src, dst
 
 
