@@ -30,6 +30,8 @@ import sys
 import time
 from pathlib import Path
 
+from taichi_film.runs import out_folder
+
 
 K_H = (1.0, 0.1, 0.01)
 
@@ -70,7 +72,7 @@ def parse_point(text, parser, flag="--sensitivity", form="EPS:K_H, e.g. 0.065:0.
 def build_parser():
     parser = argparse.ArgumentParser(prog="python scenes/delamination_map.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=None,
+    parser.add_argument("--out", type=out_folder, default=None,
                         help="output folder (default renders/delamination_map; with --quick "
                              "renders/delamination_map_quick)")
     parser.add_argument("--size", type=int, default=120, help="nodes per side of every point (default 120)")

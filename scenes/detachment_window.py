@@ -37,13 +37,15 @@ import sys
 import time
 from pathlib import Path
 
+from taichi_film.runs import out_folder
+
 C_GRID = (1.6, 1.7, math.sqrt(3.0), 1.8, 1.9)
 
 
 def build_parser():
     parser = argparse.ArgumentParser(prog="python scenes/detachment_window.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("renders/detachment_window"),
+    parser.add_argument("--out", type=out_folder, default=Path("renders/detachment_window"),
                         help="output folder (default renders/detachment_window)")
     parser.add_argument("--size", type=int, default=120, help="nodes per side of every point (default 120)")
     parser.add_argument("--c", type=float, nargs="+", default=None, metavar="C",

@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from taichi_film.runs import out_folder
+
 import numpy as np
 
 NU = (-0.2, -0.1, 0.0, 0.05, 0.075, 0.15, 0.2, 0.255, 0.3, 1 / 3)
@@ -59,7 +61,7 @@ def plot(rows, path, eps1):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("renders/phase_diagram"))
+    parser.add_argument("--out", type=out_folder, default=Path("renders/phase_diagram"))
     parser.add_argument("--nu", type=float, nargs="+", default=list(NU), help="Poisson ratios")
     parser.add_argument("--ratios", type=float, nargs="+", default=list(RATIOS), help="values of eps/eps1")
     parser.add_argument("--rows", type=int, default=24)

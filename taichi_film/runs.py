@@ -28,6 +28,16 @@ class CheckpointError(ValueError):
     """A checkpoint that cannot be used: corrupt, truncated, or of another run."""
 
 
+def out_folder(text: str) -> Path:
+    """argparse type of ``--out``: a folder name; an empty one (which would write into
+    the current folder) is refused."""
+    if not text.strip():
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r} is not a folder name: give a folder, e.g. renders/myrun")
+    return Path(text)
+
+
 def checkpoint_files(folder: Path) -> list[Path]:
     """The checkpoints of a run folder, oldest first."""
     return sorted(Path(folder).glob("checkpoint-*.npz"))

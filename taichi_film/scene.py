@@ -35,6 +35,7 @@ from .analysis import state_metrics
 from .lattice import PeriodicBox
 from .params import CALIBRATED_F_MAX, CALIBRATION_REASON, DETACHMENT_CALIBRATION, PAPER_F_MAX, Params
 from .protocol import Seed, Stage1, relax_seed, run_schedule, seed_film, start_stage2
+from .runs import out_folder
 
 __all__ = ["DelaminationScene", "main", "build_parser"]
 
@@ -88,7 +89,7 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
                     f"snapshots at tau = {', '.join(f'{t:g}' for t in scene.snapshots)}." + calibration,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Outputs in the output folder: " + ", ".join(OUTPUTS) + ".")
-    parser.add_argument("--out", type=Path, default=None, help=f"output folder (default renders/{scene.name})")
+    parser.add_argument("--out", type=out_folder, default=None, help=f"output folder (default renders/{scene.name})")
     parser.add_argument("--size", type=int, default=None, help=f"nodes per side (even; default {scene.size})")
     parser.add_argument("--tau", type=float, default=None,
                         help=f"end time of stage 2 (default {scene.end_tau:g}); snapshots scale with it")
@@ -196,10 +197,11 @@ def _settings(scene: DelaminationScene, args, parser, file_changes: dict | None 
     if max(scene.seed.length, scene.seed.width) > 0.5 * size:
         _fail(parser, f"--size={size} is too small for the seed ({scene.seed.length:g} x {scene.seed.width:g} l0): "
                       f"use at least {int(2 * max(scene.seed.length, scene.seed.width)) + 2}")
-    frame_every = args.frame_every or end_tau / 150
-    metrics_every = args.metrics_every or end_tau / 300
+    # "is None", not "or": --frame-every 0 is refused below rather than read as the default
+    frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
+    metrics_every = args.metrics_every if args.metrics_every is not None else end_tau / 300
     for name, value in (("--frame-every", frame_every), ("--metrics-every", metrics_every), ("--fps", args.fps)):
-        if not value > 0:
+        if not (math.isfinite(value) and value > 0):
             _fail(parser, f"{name}={value!r} is out of range: a positive number")
     if args.threads is not None and args.threads < 1:
         _fail(parser, f"--threads={args.threads!r} is out of range: a positive integer")

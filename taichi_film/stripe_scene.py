@@ -20,6 +20,7 @@ import numpy as np
 
 from . import backend
 from .params import Params
+from .runs import out_folder
 from .scene import _fail, _prepare_output
 
 __all__ = ["StripeScene", "main", "stripe_params", "resolve_eps1"]
@@ -64,7 +65,7 @@ def build_parser(scene: StripeScene) -> argparse.ArgumentParser:
                     f"for eps/eps1 = {', '.join(f'{r:g}' for r in scene.ratios)} (24 rows, 200 sites, "
                     "clamped sides, k_b = 0.05), relaxed with FIRE and classified.",
         epilog="Outputs: panels.png, results.csv, states.npz, params.json.")
-    parser.add_argument("--out", type=Path, default=None, help=f"output folder (default renders/{scene.name})")
+    parser.add_argument("--out", type=out_folder, default=None, help=f"output folder (default renders/{scene.name})")
     parser.add_argument("--rows", type=int, default=24, help="detached rows (default 24)")
     parser.add_argument("--length", type=int, default=200, help="sites along the stripe (default 200)")
     parser.add_argument("--eps1", default="lattice",

@@ -63,11 +63,16 @@ def test_scene_refuses_to_overwrite_and_reports_bad_flags(tmp_path, capsys):
     assert exit_.value.code == 2 and "exists and is not empty" in capsys.readouterr().err
     assert (out / "notes.txt").read_text() == "mine"
     for flags, message in [(["--size", "23"], "ny=23 is out of range"), (["--eps", "1.5"], "eps=1.5 is out of range"),
-                           (["--tau", "-1"], "--tau=-1.0 is out of range"), (["--size", "10"], "too small for the seed")]:
+                           (["--tau", "-1"], "--tau=-1.0 is out of range"), (["--size", "10"], "too small for the seed"),
+                           (["--frame-every", "0"], "--frame-every=0.0 is out of range"),
+                           (["--metrics-every", "inf"], "--metrics-every=inf is out of range")]:
         with pytest.raises(SystemExit) as exit_:
             main(scene, FLAGS + flags + ["--out", str(tmp_path / "other")])
         assert exit_.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "other").exists()  # nothing written before the flags were checked
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, FLAGS + ["--out", ""])
+    assert exit_.value.code == 2 and "'' is not a folder name" in capsys.readouterr().err
 
 
 def test_literal_flag_runs_the_printed_f_max_and_the_record_says_which(tmp_path):
