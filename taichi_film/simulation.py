@@ -257,7 +257,7 @@ class Simulation:
         try:
             while done < n:
                 chunk = min(self._chunk(n - done), most)
-                bands = BANDS.bands(self.ny, threads)
+                bands = min(BANDS.bands(self.ny, threads), lf.bands)  # lf holds gradient rows for lf.bands
                 lf.barrier[None] = 0
                 wall, cpu = time.perf_counter(), time.process_time()
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
