@@ -39,6 +39,9 @@ from .runs import out_folder
 
 __all__ = ["DelaminationScene", "main", "build_parser"]
 
+#: The largest --params file read (a parameter file is a few hundred bytes).
+MAX_PARAM_FILE_BYTES = 1 << 16
+
 OUTPUTS = ("params.json", "frames", "movie.mp4", "metrics.csv", "metrics.png", "panels.png", "final_state.npz")
 #: what a run leaves besides its outputs (removed by --overwrite)
 WORKFILES = (".snapshots", "movie.partial.mp4", "DIVERGED.txt")
@@ -140,6 +143,11 @@ def read_param_file(path: Path) -> tuple[dict, dict, dict]:
     """
     path = Path(path)
     try:
+        # a regular file of sane size only: a FIFO or a device would block or never end
+        if not path.is_file():
+            raise OSError("not a regular file" if path.exists() else "no such file")
+        if path.stat().st_size > MAX_PARAM_FILE_BYTES:
+            raise OSError(f"{path.stat().st_size} bytes; a parameter file has at most {MAX_PARAM_FILE_BYTES}")
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"--params {str(path)!r}: cannot read it ({exc})") from None

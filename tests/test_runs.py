@@ -233,6 +233,17 @@ def test_parameter_file_sets_values_and_bad_files_are_refused(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(scene, tiny_flags + ["--out", str(tmp_path / "bad"), "--params", str(tmp_path / "missing.toml")])
     assert exit_.value.code == 2 and "cannot read it" in capsys.readouterr().err
+    import os
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)  # reading it would block for ever
+    huge = tmp_path / "huge.toml"
+    huge.write_text("# " + "x" * 70_000 + "\neps = 0.07\n")
+    for path, message in [(fifo, "not a regular file"), (tmp_path, "not a regular file"),
+                          (huge, "a parameter file has at most 65536")]:
+        with pytest.raises(SystemExit) as exit_:
+            main(scene, tiny_flags + ["--out", str(tmp_path / "bad"), "--params", str(path)])
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and message in err and "Traceback" not in err, (path, err)
     assert not (tmp_path / "bad").exists()  # refused before anything was written
 
 
