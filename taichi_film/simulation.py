@@ -64,6 +64,36 @@ def _choose_lanes(layout: str, nx: int, ny: int, precision: str, arch: str) -> i
     return lanes
 
 
+def _node_mask(mask, nodes: int, name: str = "mask") -> np.ndarray:
+    """``mask`` as a boolean array (nodes,): booleans, or integers 0 and 1 only."""
+    a = np.asarray(mask)
+    if a.shape != (nodes,):
+        raise ValueError(f"{name} of shape {a.shape} does not fit: expected ({nodes},)")
+    if a.dtype == bool:
+        return a
+    if np.issubdtype(a.dtype, np.integer) and np.all((a == 0) | (a == 1)):
+        return a.astype(bool)
+    raise ValueError(f"{name} must be boolean (or integers 0 and 1), not {a.dtype} values such as {a.ravel()[0]!r}")
+
+
+def _per_node(value, nodes: int, name: str) -> np.ndarray:
+    """A scalar or an array (nodes,) of real numbers, as float64 (nodes,)."""
+    a = np.asarray(value)
+    if a.dtype == bool or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+        raise ValueError(f"{name} must be a real number or an array of them, not {a.dtype}")
+    if a.shape not in ((), (nodes,)):
+        raise ValueError(f"{name} of shape {a.shape} does not fit: a scalar or shape ({nodes},)")
+    return np.broadcast_to(a.astype(np.float64), (nodes,))
+
+
+def _first_bad(value, values: np.ndarray, bad: np.ndarray) -> str:
+    """The offending value as the user gave it: the scalar, or an array's first bad node."""
+    if np.ndim(value) == 0:
+        return repr(value)
+    i = int(np.flatnonzero(bad)[0])
+    return f"{float(values[i])!r} at node {i} ({int(np.count_nonzero(bad))} such nodes)"
+
+
 class Simulation:
     """A film on a rigid substrate (paper Sec. I), evolved by overdamped dynamics (eq. 4).
 
@@ -428,9 +458,7 @@ class Simulation:
         """Detach the attached nodes where ``mask`` (bool, (nodes,)) is true, for good:
         their k_h becomes 0 and their height free.  Returns how many detached."""
         self._alive()
-        mask = np.asarray(mask, dtype=bool)
-        if mask.shape != (self.nodes,):
-            raise ValueError(f"mask of shape {mask.shape} does not fit: expected ({self.nodes},)")
+        mask = _node_mask(mask, self.nodes)
         status = self.status()
         if np.any(mask & (status == CLAMPED)):
             raise ValueError("detach: the mask selects clamped nodes, which never detach")
@@ -446,9 +474,7 @@ class Simulation:
         """Hold the nodes where ``mask`` is true rigidly where they are now, for good
         (a clamped boundary, k_h -> infinity).  Returns how many were clamped."""
         self._alive()
-        mask = np.asarray(mask, dtype=bool)
-        if mask.shape != (self.nodes,):
-            raise ValueError(f"mask of shape {mask.shape} does not fit: expected ({self.nodes},)")
+        mask = _node_mask(mask, self.nodes)
         status = self.status()
         newly = mask & (status != CLAMPED)
         status[newly] = CLAMPED
@@ -466,9 +492,10 @@ class Simulation:
     def set_k_h(self, value) -> None:
         """Set k_h of the attached nodes: a scalar or an array of shape (nodes,), >= 0."""
         self._alive()
-        values = np.broadcast_to(np.asarray(value, dtype=np.float64), (self.nodes,))
-        if not np.all(np.isfinite(values)) or np.any(values < 0):
-            raise ValueError(f"k_h={value!r} is out of range: finite and >= 0")
+        values = _per_node(value, self.nodes, "k_h")
+        bad = ~np.isfinite(values) | (values < 0)
+        if bad.any():
+            raise ValueError(f"k_h={_first_bad(value, values, bad)} is out of range: finite and >= 0")
         check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
         values = np.where(self.attached(), values, 0.0)
         self._k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
@@ -482,9 +509,10 @@ class Simulation:
         """Set the detachment threshold: a scalar or an array (nodes,), >= 0; math.inf
         never detaches (stage 1 of the protocol)."""
         self._alive()
-        values = np.broadcast_to(np.asarray(value, dtype=np.float64), (self.nodes,))
-        if np.any(np.isnan(values)) or np.any(values < 0):
-            raise ValueError(f"f_max={value!r} is out of range: f_max >= 0 (inf allowed)")
+        values = _per_node(value, self.nodes, "f_max")
+        bad = np.isnan(values) | (values < 0)
+        if bad.any():
+            raise ValueError(f"f_max={_first_bad(value, values, bad)} is out of range: f_max >= 0 (inf allowed)")
         big = float(np.finfo(self._np_real).max)
         self._f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
 

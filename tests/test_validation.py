@@ -102,6 +102,21 @@ def test_bad_state_arrays(make_sim):
         sim.set_f_max(-1)
     with pytest.raises(ValueError, match="k_h=-0.5 is out of range"):
         sim.set_k_h(-0.5)
+    k_h = np.full(64, 0.1)
+    k_h[[7, 9]] = np.nan
+    for call, message in [
+        (lambda: sim.set_k_h(k_h), r"k_h=nan at node 7 \(2 such nodes\) is out of range"),
+        (lambda: sim.set_k_h(np.ones(3)), r"k_h of shape \(3,\) does not fit: a scalar or shape \(64,\)"),
+        (lambda: sim.set_f_max(np.array(["0.1"] * 64)), "f_max must be a real number"),
+        (lambda: sim.set_k_h(True), "k_h must be a real number"),
+        (lambda: sim.detach(np.full(64, 0.5)), "mask must be boolean .* not float64"),
+        (lambda: sim.detach(np.full(64, 2)), "mask must be boolean"),
+        (lambda: sim.clamp(["a"] * 64), "mask must be boolean"),
+        (lambda: sim.detach(np.ones(10, bool)), r"mask of shape \(10,\) does not fit: expected \(64,\)"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            call()
+    assert sim.detach(np.eye(8, dtype=int).ravel()) == 8  # integers 0 and 1 are a mask
     with pytest.raises(ValueError, match="terms='twist' is not a term"):
         sim.energy("twist")
     with pytest.raises(ValueError, match="n=-1 is out of range"):
