@@ -12,7 +12,7 @@ edge: the right neighbour of cell W-1 is cell 0 *rotated by one lane* (lane l re
 lane l+1, and the last lane wraps to lane 0 of the row: the periodic wrap), the left
 neighbour of cell 0 is cell W-1 rotated the other way.  The rotated cells are kept in
 ghost columns W and -1 of the displacement and gradient fields, refilled after each
-pass, so that every cell reads its neighbours the same way: one copy of each pass in
+row is computed, so that every cell reads its neighbours the same way: one copy of each pass in
 the compiled step (an edge copy beside an interior copy took 3x the compile time; a
 branch at each neighbour instead ran at 0.4x the speed).  Rows are not folded, so the
 row neighbours and the odd-row shift of the triangular lattice stay as in
@@ -145,7 +145,7 @@ class LaneFields:
         # u and grad with a ghost column on each side (-1 and W): the block edges' rotated
         # neighbours, so that every cell takes its neighbours the same way
         fb.dense(ti.ij, (ny, self.width + 2)).place(self.u, offset=(0, -1))
-        self.bands = max(1, min(available_cores(), ny // 4))
+        self.bands = band_count(ny, available_cores())  # the most bands a step can take
         fb.dense(ti.ijkl, (self.bands, SLOTS, self.width + 2, 6)).place(self.grad, offset=(0, 0, -1, 0))
         fb.place(self.barrier)
         self._tree = fb.finalize()
@@ -354,8 +354,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
               k_s: real, k_b: real, k_nu: real, l0: real, h: real, n: ti.i32, bands: ti.i32, zero: ti.i32,
               terms: ti.template(), implicit: ti.template()):
         """``n`` overdamped steps in one launch: band t of the rows runs on its own thread,
-        the bond pass and the update of all bands kept apart by a barrier (``barrier`` must
-        be 0 at the launch; ``bands`` at most the threads of Taichi's pool).
+        and the bands meet at a barrier twice a step (``barrier`` must be 0 at the launch;
+        ``bands`` at most the threads of Taichi's pool and the bands ``grad`` holds).
 
         One launch for many steps, because waking the pool's threads is slow on virtual
         machines (measured: two 1 ms tasks on 2 vCPUs ran one after the other; a launch per
@@ -363,9 +363,9 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         a task of its own however Taichi cuts the range into tasks (block_dim 1, or its
         make_cpu_multithreaded_range_for pass: chunks of max(N / threads, 512))."""
         ti.loop_config(block_dim=1)
-        for slot in range(bands * BAND_STRIDE):
-            if slot % BAND_STRIDE == 0:
-                t = slot // BAND_STRIDE
+        for index in range(bands * BAND_STRIDE):
+            if index % BAND_STRIDE == 0:
+                t = index // BAND_STRIDE
                 ny, width = status.shape[0], status.shape[1]
                 j0, j1 = t * ny // bands, (t + 1) * ny // bands
                 for j in range(j0, j1):
