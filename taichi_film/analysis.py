@@ -81,13 +81,22 @@ class StateMetrics:
 
 
 def state_metrics(tau: float, energy: float, detached: np.ndarray, heights: np.ndarray,
-                  nx: int, ny: int, movable: int | None = None) -> StateMetrics:
+                  nx: int, ny: int, movable: int | None = None, cache: dict | None = None) -> StateMetrics:
     """Metrics of a state: detached clusters, the largest one (as a fraction of the
-    nodes), and attached islands (connected attached regions, periodic)."""
+    nodes), and attached islands (connected attached regions, periodic).
+
+    ``cache``: a dict kept between calls; the regions are labelled again only when the
+    detached mask differs from the last call's (most rows of a halted or slowly
+    growing run: labelling is 15 ms at 300^2, the comparison 20 us)."""
     detached = np.asarray(detached, dtype=bool).ravel()
     movable = movable or detached.size
-    sizes = region_sizes(detached, nx, ny)
-    islands, _ = label_regions(~detached, nx, ny)
+    if cache is not None and cache.get("key") == (nx, ny) and np.array_equal(cache.get("mask"), detached):
+        sizes, islands = cache["sizes"], cache["islands"]
+    else:
+        sizes = region_sizes(detached, nx, ny)
+        islands, _ = label_regions(~detached, nx, ny)
+        if cache is not None:
+            cache.update(key=(nx, ny), mask=detached.copy(), sizes=sizes, islands=islands)
     return StateMetrics(
         tau=float(tau),
         delaminated_fraction=float(detached.sum()) / movable,

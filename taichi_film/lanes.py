@@ -127,6 +127,11 @@ class LaneFields:
     status  (ny, W) L i32     DETACHED / ATTACHED / CLAMPED
     k_h, f_max (ny, W) L      per-node substrate spring and detachment threshold
     barrier ()  i32           arrivals at the step kernel's band barrier
+    changed (2, ny) i32       whether row j moved (more than the rest tolerance) or had a
+                              node detach in the last step: buffer 0 between launches,
+                              the two taking turns within one (see ``steps``)
+    edges   (bands + 1,) i32  the first row of each band (and ny): set before each launch
+    work    ()  i32           row updates made by the last launch (the active rows' count)
     """
 
     def __init__(self, ny: int, nx: int, lanes: int, real):
@@ -140,6 +145,9 @@ class LaneFields:
         self.k_h = ti.Vector.field(lanes, real)
         self.f_max = ti.Vector.field(lanes, real)
         self.barrier = ti.field(ti.i32)
+        self.changed = ti.field(ti.i32)
+        self.edges = ti.field(ti.i32)
+        self.work = ti.field(ti.i32)
         for field in (self.status, self.k_h, self.f_max):
             fb.dense(ti.ij, (ny, self.width)).place(field)
         # u and grad with a ghost column on each side (-1 and W): the block edges' rotated
@@ -147,7 +155,9 @@ class LaneFields:
         fb.dense(ti.ij, (ny, self.width + 2)).place(self.u, offset=(0, -1))
         self.bands = band_count(ny, available_cores())  # the most bands a step can take
         fb.dense(ti.ijkl, (self.bands, SLOTS, self.width + 2, 6)).place(self.grad, offset=(0, 0, -1, 0))
-        fb.place(self.barrier)
+        fb.place(self.barrier, self.work)
+        fb.dense(ti.ij, (2, ny)).place(self.changed)
+        fb.dense(ti.i, self.bands + 1).place(self.edges)
         self._tree = fb.finalize()
 
     def destroy(self) -> None:
@@ -292,10 +302,11 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
     @ti.func
     def update_cell(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
                     f_max: ti.template(), detached: ti.template(), j, b, h, implicit: ti.template(),
-                    t, below, here, above):
+                    t, below, here, above, delta):
         """Second pass for the L nodes of cell (j, b): integrators.update_node lane by lane.
         The bond gradients of rows j - 1, j, j + 1 are slots ``below``, ``here``, ``above``
-        of band t."""
+        of band t.  Returns 1 if a node of the cell detached or a displacement component
+        changed by more than ``delta`` (0: changed at all), else 0."""
         f = ml(0)
         for k in ti.static(range(6)):
             slot = here
@@ -335,6 +346,9 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         for l in ti.static(range(L)):
             un[2, l] = zn[l]
         u[j, b] = un
+        step = ti.max(ti.max(ti.abs(comp(un, 0) - comp(uc, 0)), ti.abs(comp(un, 1) - comp(uc, 1))),
+                      ti.abs(zn - z))
+        return ti.select(newly > 0 or (step > delta).any(), 1, 0)
 
     @ti.func
     def band_barrier(barrier: ti.template(), target, zero):
@@ -348,14 +362,32 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         while ti.atomic_add(barrier[None], zero) < target:
             pass
 
+    @ti.func
+    def any_changed(changed: ti.template(), p, r, reach: ti.template(), ny):
+        """Whether a row within ``reach`` of row r changed in the last step (buffer p)."""
+        c = 0
+        for d in ti.static(range(-reach, reach + 1)):
+            c |= changed[p, wrap(r + d, ny)]
+        return c
+
     @ti.kernel
     def steps(u: ti.template(), ref: ti.template(), grad: ti.template(), status: ti.template(),
               k_h: ti.template(), f_max: ti.template(), detached: ti.template(), barrier: ti.template(),
-              k_s: real, k_b: real, k_nu: real, l0: real, h: real, n: ti.i32, bands: ti.i32, zero: ti.i32,
-              terms: ti.template(), implicit: ti.template()):
-        """``n`` overdamped steps in one launch: band t of the rows runs on its own thread,
-        and the bands meet at a barrier twice a step (``barrier`` must be 0 at the launch;
-        ``bands`` at most the threads of Taichi's pool and the bands ``grad`` holds).
+              changed: ti.template(), edges: ti.template(), work: ti.template(),
+              k_s: real, k_b: real, k_nu: real, l0: real, h: real, delta: real, n: ti.i32, bands: ti.i32,
+              zero: ti.i32, terms: ti.template(), implicit: ti.template()):
+        """``n`` overdamped steps in one launch: band t (rows ``edges[t]`` .. ``edges[t+1]-1``)
+        runs on its own thread, and the bands meet at a barrier twice a step (``barrier``
+        must be 0 at the launch; ``bands`` at most the threads of Taichi's pool and the
+        bands ``grad`` holds).
+
+        A row is updated only if a row within two of it changed in the step before
+        (``changed``: a displacement component changed by more than ``delta``, or a node
+        detached).  Row j's update reads the displacements of rows j - 2 .. j + 2 alone, so
+        a row whose neighbourhood did not change at all would come out of the step as it
+        went in: with ``delta = 0`` skipping it is exact (bitwise the full step).  A
+        negative ``delta`` counts every row as changed: the full lattice, every step (the
+        same compiled kernel; the flags cost ~1 %).  ``work`` counts the row updates.
 
         One launch for many steps, because waking the pool's threads is slow on virtual
         machines (measured: two 1 ms tasks on 2 vCPUs ran one after the other; a launch per
@@ -367,12 +399,14 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             if index % BAND_STRIDE == 0:
                 t = index // BAND_STRIDE
                 ny, width = status.shape[0], status.shape[1]
-                j0, j1 = t * ny // bands, (t + 1) * ny // bands
+                j0, j1 = edges[t], edges[t + 1]
                 for j in range(j0, j1):
                     fill_ghosts(u, j, width)
                 arrived = bands
                 band_barrier(barrier, arrived, zero)
-                for _ in range(n):
+                updates = 0
+                for s in range(n):
+                    p = s % 2  # changed[p]: the step before; changed[1 - p]: this one
                     # items 0-3: the gradients of the rows that need another band's
                     # displacements (j0-1, j0, j1-1, j1), then the barrier: before any band
                     # moves a node.  Items 4...: a sweep, the gradients of row j + 1 (into
@@ -386,18 +420,31 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                         elif item < 4:
                             r = j1 - 3 + item
                         if item < 4 or r < j1 - 1:
-                            gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t, slot_of(r, j0, j1))
+                            # row r's gradients are read by the updates of rows r - 1 .. r + 1
+                            if any_changed(changed, p, r, 3, ny):
+                                gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t,
+                                             slot_of(r, j0, j1))
                         if item == 3:
                             arrived += bands
                             band_barrier(barrier, arrived, zero)
                         elif item >= 4:
-                            below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
-                            for b in range(width):
-                                update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
-                                            t, below, here, above)
-                            fill_ghosts(u, j, width)
+                            if any_changed(changed, p, j, 2, ny):
+                                below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
+                                moved = 0
+                                for b in range(width):
+                                    moved |= update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
+                                                         t, below, here, above, delta)
+                                fill_ghosts(u, j, width)
+                                updates += 1
+                                changed[1 - p, j] = moved
+                            else:
+                                changed[1 - p, j] = 0
                     arrived += bands
                     band_barrier(barrier, arrived, zero)
+                if n % 2 == 1:  # the last step's flags into buffer 0, for the next launch
+                    for j in range(j0, j1):
+                        changed[0, j] = changed[1, j]
+                ti.atomic_add(work[None], updates)
 
     @ti.kernel
     def pack(u: ti.template(), status: ti.template(), k_h: ti.template(), f_max: ti.template(),

@@ -42,6 +42,10 @@ __all__ = ["DelaminationScene", "main", "build_parser"]
 #: The largest --params file read (a parameter file is a few hundred bytes).
 MAX_PARAM_FILE_BYTES = 1 << 16
 
+#: The default rest tolerance of the delamination scenes (l0 per step; see --rest-delta):
+#: measured by ``python benchmarks/active_tiles.py compare`` (README, "Skipping the film at rest").
+REST_DELTA = 1e-6
+
 OUTPUTS = ("params.json", "frames", "movie.mp4", "metrics.csv", "metrics.png", "panels.png", "final_state.npz")
 #: what a run leaves besides its outputs (removed by --overwrite)
 WORKFILES = (".snapshots", "movie.partial.mp4", "DIVERGED.txt")
@@ -127,7 +131,22 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
     parser.add_argument("--checkpoint-every", type=float, default=None,
                         help="also checkpoint every this much tau")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--full-lattice", action="store_true",
+                        help="update every row of the lattice every step (default: skip the rows at rest, "
+                             "see --rest-delta)")
+    parser.add_argument("--rest-delta", type=float, default=None, metavar="DELTA",
+                        help=f"a row of nodes is at rest, and skipped until a neighbour moves, once no "
+                             f"displacement in it changes by more than DELTA l0 in a step (default "
+                             f"{REST_DELTA:g}; 0: only rows that would not change at all, bitwise the "
+                             f"full lattice)")
     return parser
+
+
+def rest_setting(args) -> dict:
+    """What params.json records of skipping the film at rest: whether, and the tolerance."""
+    if args.full_lattice:
+        return {"skipping": False, "rest_delta": None}
+    return {"skipping": True, "rest_delta": REST_DELTA if args.rest_delta is None else args.rest_delta}
 
 
 def _fail(parser, message):
@@ -213,6 +232,11 @@ def _settings(scene: DelaminationScene, args, parser, file_changes: dict | None 
             _fail(parser, f"{name}={value!r} is out of range: a positive number")
     if args.threads is not None and args.threads < 1:
         _fail(parser, f"--threads={args.threads!r} is out of range: a positive integer")
+    if args.rest_delta is not None:
+        if args.full_lattice:
+            _fail(parser, "--rest-delta and --full-lattice exclude each other")
+        if not (math.isfinite(args.rest_delta) and args.rest_delta >= 0):
+            _fail(parser, f"--rest-delta={args.rest_delta!r} is out of range: a finite number >= 0 (l0)")
     precision = args.precision
     scale = end_tau / scene.end_tau
     snapshots = tuple(t * scale for t in scene.snapshots)
@@ -258,7 +282,7 @@ def _check_resumable(out: Path, record: dict, parser) -> None:
         _fail(parser, f"cannot resume: {out}/params.json is missing or unreadable ({exc}); "
                       "start again with --overwrite")
     for key in ("scene", "params", "size", "end_tau", "snapshots", "seed", "stage1", "random_seed", "precision",
-                "frame_every", "metrics_every"):
+                "frame_every", "metrics_every", "rest"):
         new = json.loads(json.dumps(record[key], default=str))
         if old.get(key) != new:
             if isinstance(new, dict) and isinstance(old.get(key), dict):  # name the fields that differ
@@ -346,6 +370,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
                      "numpy": np.__version__, "python": sys.version.split()[0]},
         "command": " ".join(shlex.quote(a) for a in sys.argv),
         "params_file": None if args.params is None else str(args.params),
+        "rest": rest_setting(args),
     }
     # the backend first: a missing one must not cost the user an existing folder (--overwrite)
     try:
@@ -386,7 +411,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
 
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        with Simulation(params, geometry, precision=precision) as sim:
+        with Simulation(params, geometry, precision=precision, rest_delta=record["rest"]["rest_delta"]) as sim:
             counters = {"frames": 0, "rows": 0, "snapshots": 0}
             if checkpoint is None:
                 rng = np.random.default_rng(args.seed)
@@ -439,9 +464,13 @@ def main(scene: DelaminationScene, argv=None) -> Path:
                 movie.append(rgb)
                 counters["frames"] += 1
 
+            regions = {}  # the last row's labelled regions, reused while the mask is the same
+
             def metrics(s):
                 nonlocal writer
-                row = state_metrics(s.tau, s.energy(), s.detached(), s.heights(), s.nx, s.ny).as_row()
+                row = state_metrics(s.tau, s.energy(), s.detached(), s.heights(), s.nx, s.ny,
+                                    cache=regions).as_row()
+                row["active_fraction"] = s.active_fraction()  # of the rows, since the row before
                 if rows:
                     check_energy(rows[-1]["energy"], row["energy"], s)
                 rows.append(row)

@@ -121,6 +121,13 @@ class Simulation:
         node; ``"auto"`` takes lanes where they apply, for lattices of more than
         ``SERIAL_NODES`` nodes.  Same physics either way
         (forces equal to rounding); the choice is :attr:`lanes` (None: by node).
+    rest_delta : float or None
+        Skip the film at rest (lane layout only; :attr:`skipping` says whether it is in
+        effect).  A row of the lattice is updated in a step only if a row within two of
+        it moved in the step before (a displacement component changed by more than
+        ``rest_delta`` l0, or a node detached).  ``0`` skips only rows that would not
+        change at all: bitwise the full-lattice step.  ``None`` (default): every row,
+        every step.  :meth:`active_fraction` says how much of the lattice was updated.
 
     Use it as a context manager, or call :meth:`close`, to free its fields at once.
     """
@@ -130,7 +137,7 @@ class Simulation:
 
     def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
                  scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
-                 layout: str = "auto"):
+                 layout: str = "auto", rest_delta: float | None = None):
         if not isinstance(params, Params):
             raise TypeError(f"params must be a taichi_film.Params, not {type(params).__name__}")
         if not isinstance(geometry, (PeriodicBox, Stripe)):
@@ -150,6 +157,9 @@ class Simulation:
                              "(the anchors would not follow the strained box)")
         if layout not in LAYOUTS:
             raise ValueError(f"layout={layout!r} is not known; allowed: {', '.join(LAYOUTS)}")
+        if rest_delta is not None and (isinstance(rest_delta, bool) or not isinstance(rest_delta, (int, float))
+                                       or not math.isfinite(rest_delta) or rest_delta < 0):
+            raise ValueError(f"rest_delta={rest_delta!r} is out of range: None or a finite number >= 0 (l0)")
         check_time_step(params, scheme)
 
         cfg = backend.ensure_initialized()
@@ -174,6 +184,11 @@ class Simulation:
         self.lanes = _choose_lanes(layout, nx, ny, self.precision, cfg.arch)
         self._l = lane_kernels(self._real, self.lanes) if self.lanes else None
         self._lanes_warm = False
+        self.rest_delta = None if rest_delta is None else float(rest_delta)
+        #: whether rows at rest are skipped (rest_delta given and the lane layout in use)
+        self.skipping = self.rest_delta is not None and self.lanes is not None
+        self._rest_known = False  # the lane fields' row flags describe this state
+        self._row_updates = self._row_steps = 0
         spacing = params.substrate_spacing
         self.box = tuple(np.array(box_size(nx, ny, spacing)) * (1 + np.diag(strain)))
         self._anchors = reference_positions(nx, ny, spacing)
@@ -283,15 +298,24 @@ class Simulation:
         lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
         threads = backend.config().threads or backend.available_cores()
         most = max(1, LAUNCH_NODE_STEPS // self.nodes)
+        if not self._rest_known or not self.skipping:  # a new state: every row counts as moving
+            lf.changed.fill(1)
+            self._rest_known = True
+        delta = -1.0 if self.rest_delta is None else self.rest_delta  # negative: every row, every step
         done = 0
         try:
             while done < n:
                 chunk = min(self._chunk(n - done), most)
                 bands = min(BANDS.bands(self.ny, threads), lf.bands)  # lf holds gradient rows for lf.bands
+                lf.edges.from_numpy(self._band_edges(bands, lf))
                 lf.barrier[None] = 0
+                lf.work[None] = 0
                 wall, cpu = time.perf_counter(), time.process_time()
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
-                         p.k_s, p.k_b, p.k_nu, p.l0, h, chunk, bands, 0, self._step_terms, implicit)
+                         lf.changed, lf.edges, lf.work, p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, 0,
+                         self._step_terms, implicit)
+                self._row_updates += int(lf.work[None])
+                self._row_steps += chunk * self.ny
                 if self._lanes_warm:  # a first launch may have compiled the kernel, on one core
                     BANDS.record(bands, time.perf_counter() - wall, time.process_time() - cpu)
                 self._lanes_warm = True
@@ -300,6 +324,38 @@ class Simulation:
         finally:
             lk.unpack(lf.u, lf.status, lf.k_h, f.u, f.status, f.k_h)
         return int(self._detached[None])
+
+    #: In balancing the bands, a row at rest costs this fraction of a moving row (its flags' test).
+    REST_ROW_COST = 0.02
+
+    def _band_edges(self, bands: int, lf) -> np.ndarray:
+        """The first row of each band and ny: equal shares of the rows that will move
+        (a row within two of a changed row), each band at least 4 rows."""
+        ny = self.ny
+        edges = np.zeros(lf.bands + 1, dtype=np.int32)
+        edges[bands:] = ny
+        if bands == 1:
+            return edges
+        if self.skipping:
+            changed = lf.changed.to_numpy()[0].astype(bool)
+            moving = np.zeros(ny, dtype=bool)
+            for d in range(-2, 3):
+                moving |= np.roll(changed, d)
+            cost = np.where(moving, 1.0, self.REST_ROW_COST)
+        else:
+            cost = np.ones(ny)
+        total = np.concatenate([[0.0], np.cumsum(cost)])
+        for t in range(1, bands):
+            j = int(np.searchsorted(total, t * total[-1] / bands))
+            edges[t] = min(max(j, edges[t - 1] + 4), ny - 4 * (bands - t))
+        return edges
+
+    def active_fraction(self) -> float:
+        """The share of rows updated per step since the last call (1 without skipping;
+        1 before any step), and a fresh count from now."""
+        fraction = self._row_updates / self._row_steps if self._row_steps else 1.0
+        self._row_updates = self._row_steps = 0
+        return fraction
 
     def relax(self, ftol: float = 1e-6, max_steps: int = 500_000, dt: float = 0.1, dt_max: float = 0.5,
               check_every: int = 1000) -> tuple[int, float]:
@@ -318,6 +374,7 @@ class Simulation:
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
             raise ValueError(f"max_steps={max_steps!r} is out of range: a positive integer")
         f, p = self._fields, self.params
+        self._rest_known = False
         f.velocity.fill(0)
         f.fire.from_numpy(np.array([dt, 0.1, 0.0, np.inf], dtype=self._np_real))
         steps = 0
@@ -404,6 +461,7 @@ class Simulation:
         if not np.all(np.isfinite(u)):
             raise ValueError("displacements must be finite")
         self._u.from_numpy(u.reshape(self.ny, self.nx, 3).astype(self._np_real))
+        self._rest_known = False
 
     def positions(self) -> np.ndarray:
         """Absolute positions in the periodic box, shape (nodes, 3), node j*nx + i.
@@ -468,6 +526,7 @@ class Simulation:
         k_h[newly] = 0
         self._status.from_numpy(status.reshape(self.ny, self.nx))
         self._k_h.from_numpy(k_h.reshape(self.ny, self.nx))
+        self._rest_known = False
         return int(np.count_nonzero(newly))
 
     def clamp(self, mask) -> int:
@@ -482,6 +541,7 @@ class Simulation:
         self._status.from_numpy(status.reshape(self.ny, self.nx))
         self._k_h.from_numpy(k_h.reshape(self.ny, self.nx).astype(self._np_real))
         self._movable = int(np.count_nonzero(status != CLAMPED))
+        self._rest_known = False
         return int(np.count_nonzero(newly))
 
     def k_h(self) -> np.ndarray:
@@ -499,6 +559,7 @@ class Simulation:
         check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
         values = np.where(self.attached(), values, 0.0)
         self._k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
+        self._rest_known = False
 
     def f_max(self) -> np.ndarray:
         """Per-node detachment threshold f_max, shape (nodes,)."""
@@ -515,15 +576,21 @@ class Simulation:
             raise ValueError(f"f_max={_first_bad(value, values, bad)} is out of range: f_max >= 0 (inf allowed)")
         big = float(np.finfo(self._np_real).max)
         self._f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
+        self._rest_known = False
 
     # ----------------------------------------------------------------- checkpoints
     def state_arrays(self) -> dict[str, np.ndarray]:
         """Everything that evolves, in the fields' own precision (for checkpoints):
-        displacements, status, k_h, f_max, and the step counter."""
+        displacements, status, k_h, f_max, the step counter and, when skipping rows at
+        rest, which rows moved in the last step (``moving``)."""
         self._alive()
         f = self._fields
-        return {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
-                "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64)}
+        arrays = {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
+                  "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64)}
+        if self.skipping:
+            moving = f.lanes(self.lanes).changed.to_numpy()[0] if self._rest_known else np.ones(self.ny)
+            arrays["moving"] = moving.astype(np.int8)
+        return arrays
 
     def load_state_arrays(self, arrays: dict) -> None:
         """Restore :meth:`state_arrays` exactly (bitwise)."""
@@ -546,6 +613,14 @@ class Simulation:
         self._steps, self._tau0 = int(steps), float(tau0)
         self._last_good_step = self._steps
         self._movable = int(np.count_nonzero(self.status() != CLAMPED))
+        self._rest_known = False
+        moving = arrays.get("moving")
+        if self.skipping and moving is not None:
+            if moving.shape != (self.ny,) or not np.isin(moving, (0, 1)).all():
+                raise ValueError(f"state moving of shape {moving.shape} must be {self.ny} flags 0 or 1")
+            lf = self._fields.lanes(self.lanes)
+            lf.changed.from_numpy(np.stack([moving, moving]).astype(np.int32))
+            self._rest_known = True
 
     # ----------------------------------------------------------------- energy
     def _bond_gradients(self, mask: int) -> None:
@@ -575,8 +650,9 @@ class Simulation:
 
     def energy(self, terms=None) -> float:
         """The total energy H (eq. 1 summed over nodes, plus the substrate springs),
-        summed in a fixed order in float64 (independent of the thread count)."""
-        return math.fsum(self.node_energies(terms))
+        summed in float64 in a fixed order (NumPy's pairwise sum: independent of the
+        thread count; 0.05 ms at 300^2 where math.fsum took 5)."""
+        return float(np.sum(self.node_energies(terms)))
 
     def energy_terms(self) -> dict[str, float]:
         """The energy split by term: stretching, bending, poisson, substrate."""

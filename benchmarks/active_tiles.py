@@ -1,0 +1,181 @@
+"""Skipping the film at rest: speed against the moving share, and what it changes.
+
+    python benchmarks/active_tiles.py speed                  # speed-up against active fraction
+    python benchmarks/active_tiles.py compare                # Figs. 7, 9, 10 at 200^2, full vs skipping
+    python benchmarks/active_tiles.py compare --deltas 0 1e-6 1e-5 --scenes telephone_cord
+
+``speed``: a 300^2 f32 film, attached and compressed, with a detached band of rows
+across it, buckled and relaxing (f_max = infinity, so nothing detaches): the band's
+width sets how many rows move.  Each case is timed on the full lattice and with
+skipping (rest_delta = 1e-6), after a warm-up in which the attached film comes to
+rest; prints M node-steps/s (all nodes counted, whether updated or not), the measured
+active fraction (rows updated per step) and the speed-up beside its ideal 1/fraction.
+
+``compare``: runs each scene at --size (default 200) to its paper's end time, once on
+the full lattice and once per rest tolerance, through the scene's own command line
+(so what is compared is what a user runs), and prints, for each tolerance: the largest
+relative difference of the delaminated-fraction curve from the full run's over the
+metrics rows (rows where the full fraction is above twice the seed's), the morphology
+classes, the intersection over union of the final detached masks, the mean active
+fraction and the wall times.  The issue's bar: fraction within 1 %, same class,
+IoU >= 98 %.  Runs go to --out (default renders/active_tiles/), are kept, and are
+reused when their folder is complete (delete it to rerun).
+"""
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import taichi_film as tf  # noqa: E402
+
+COMPARED = {"halted_blister": "Fig. 7", "branching": "Fig. 9", "telephone_cord": "Fig. 10"}
+
+
+def band_film(sim, width: int) -> None:
+    """Detach rows [ny/2 - width/2, ny/2 + width/2) and buckle them (one sine across)."""
+    ny, nx = sim.ny, sim.nx
+    rows = np.arange(ny)
+    lo = ny // 2 - width // 2
+    band = (rows >= lo) & (rows < lo + width)
+    mask = np.repeat(band, nx)
+    sim.detach(mask)
+    u = sim.displacements()
+    phase = np.repeat((rows - lo + 0.5) / width, nx)
+    x = sim.anchors()[:, 0]
+    u[:, 2] = np.where(mask, 0.5 * np.sin(np.pi * phase) * (1 + 0.1 * np.sin(2 * np.pi * x / nx)), 0.0)
+    sim.set_displacements(u)
+    sim.set_f_max(math.inf)
+
+
+def speed(args) -> None:
+    tf.init(precision="f32", threads=args.threads)
+    params = tf.Params(eps=0.07, k_h=0.01, k_b=0.05, k_nu=0.0)
+    n = args.size
+    print(f"{n} x {n} f32, {args.threads} threads, rest_delta = {args.delta:g}; "
+          f"{args.steps} steps timed after {args.warmup}")
+    print(f"{'band rows':>9} {'active':>7} {'full M/s':>9} {'skip M/s':>9} {'speed-up':>8} {'1/active':>8}")
+    results = []
+    for width in args.widths:
+        rates = {}
+        for label, delta in (("full", None), ("skip", args.delta)):
+            with tf.Simulation(params, tf.PeriodicBox(n, n), precision="f32", rest_delta=delta) as sim:
+                band_film(sim, width)
+                sim.step(args.warmup)
+                sim.active_fraction()
+                start = time.perf_counter()
+                for _ in range(args.steps // 100):
+                    sim.step(100)
+                wall = time.perf_counter() - start
+                rates[label] = (args.steps // 100 * 100) * sim.nodes / wall / 1e6
+                if label == "skip":
+                    active = sim.active_fraction()
+        gain = rates["skip"] / rates["full"]
+        results.append({"band_rows": width, "active_fraction": active, **rates, "speed_up": gain})
+        print(f"{width:>9} {active:>7.3f} {rates['full']:>9.1f} {rates['skip']:>9.1f} {gain:>8.2f} "
+              f"{1 / active:>8.2f}", flush=True)
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps({"size": n, "threads": args.threads, "rest_delta": args.delta,
+                                               "results": results}, indent=2))
+
+
+def run_scene(name: str, folder: Path, size: int, threads: int, rest: list[str]) -> float:
+    """Run scene ``name`` into ``folder`` (unless it finished there before); its wall time."""
+    import importlib.util
+
+    from taichi_film.scene import main
+
+    done = folder / "final_state.npz"
+    timing = folder / "wall_seconds.txt"
+    if done.exists() and timing.exists():
+        return float(timing.read_text())
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scenes" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    start = time.perf_counter()
+    main(module.SCENE, ["--size", str(size), "--threads", str(threads), "--no-progress", "--overwrite",
+                        "--out", str(folder)] + rest)
+    wall = time.perf_counter() - start
+    timing.write_text(f"{wall:.1f}\n")
+    return wall
+
+
+def read_run(folder: Path) -> dict:
+    from taichi_film.regimes import classify_run
+
+    with open(folder / "metrics.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    with np.load(folder / "final_state.npz") as state:
+        detached = state["detached"].astype(bool)
+    morphology, _ = classify_run(folder)
+    active = [float(r["active_fraction"]) for r in rows if "active_fraction" in r]
+    return {"tau": np.array([float(r["tau"]) for r in rows]),
+            "fraction": np.array([float(r["delaminated_fraction"]) for r in rows]),
+            "detached": detached, "class": morphology,
+            "active": float(np.mean(active[1:])) if len(active) > 1 else 1.0}
+
+
+def compare(args) -> None:
+    out = Path(args.out)
+    report = []
+    for name in args.scenes:
+        full_dir = out / f"{name}_{args.size}_full"
+        full_wall = run_scene(name, full_dir, args.size, args.threads, ["--full-lattice"])
+        full = read_run(full_dir)
+        floor = 2 * full["fraction"][0]  # the seed's fraction: early rows are all seed
+        print(f"\n{COMPARED.get(name, name)} ({name}), {args.size}^2: full lattice {full_wall:.0f} s, "
+              f"class {full['class']}, final fraction {full['fraction'][-1]:.4f}")
+        print(f"{'rest_delta':>10} {'max rel dF':>10} {'class':>18} {'IoU':>7} {'active':>7} {'wall s':>7} "
+              f"{'speed-up':>8}")
+        for delta in args.deltas:
+            folder = out / f"{name}_{args.size}_delta{delta:g}"
+            wall = run_scene(name, folder, args.size, args.threads, ["--rest-delta", repr(delta)])
+            run = read_run(folder)
+            if len(run["tau"]) != len(full["tau"]) or not np.allclose(run["tau"], full["tau"]):
+                raise SystemExit(f"{folder}: its metrics rows are not the full run's")
+            use = full["fraction"] > floor
+            rel = np.abs(run["fraction"] - full["fraction"])[use] / full["fraction"][use]
+            worst = float(rel.max()) if use.any() else 0.0
+            a, b = run["detached"], full["detached"]
+            iou = float((a & b).sum() / max((a | b).sum(), 1))
+            ok = worst <= 0.01 and run["class"] == full["class"] and iou >= 0.98
+            print(f"{delta:>10g} {worst:>10.4f} {run['class']:>18} {iou:>7.4f} {run['active']:>7.3f} "
+                  f"{wall:>7.0f} {full_wall / wall:>8.2f}{'' if ok else '  FAILS the bar'}", flush=True)
+            report.append({"scene": name, "size": args.size, "rest_delta": delta, "max_relative_fraction_diff": worst,
+                           "class": run["class"], "full_class": full["class"], "iou": iou,
+                           "active_fraction": run["active"], "wall_s": wall, "full_wall_s": full_wall,
+                           "passes": ok})
+    (out / "compare.json").write_text(json.dumps(report, indent=2))
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="mode", required=True)
+    s = sub.add_parser("speed", help="speed-up against the active fraction")
+    s.add_argument("--size", type=int, default=300)
+    s.add_argument("--widths", type=int, nargs="+", default=[4, 16, 40, 80, 150, 280])
+    s.add_argument("--delta", type=float, default=1e-6)
+    s.add_argument("--steps", type=int, default=2000)
+    s.add_argument("--warmup", type=int, default=600)
+    s.add_argument("--threads", type=int, default=2)
+    s.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "active_tiles.json"))
+    c = sub.add_parser("compare", help="Figs. 7, 9, 10: skipping against the full lattice")
+    c.add_argument("--scenes", nargs="+", default=list(COMPARED), choices=sorted(COMPARED))
+    c.add_argument("--deltas", type=float, nargs="+", default=[0.0, 1e-6, 1e-5])
+    c.add_argument("--size", type=int, default=200)
+    c.add_argument("--threads", type=int, default=2)
+    c.add_argument("--out", default=str(ROOT / "renders" / "active_tiles"))
+    args = parser.parse_args(argv)
+    speed(args) if args.mode == "speed" else compare(args)
+
+
+if __name__ == "__main__":
+    main()

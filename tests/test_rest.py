@@ -1,0 +1,169 @@
+"""Skipping the film at rest (Simulation(rest_delta=...), taichi_film/lanes.py).
+
+A row is updated only if a row within two of it changed in the step before.  With
+rest_delta = 0 that skips only rows that would come out of the step unchanged, so the
+run is bitwise the full-lattice run; these tests check that on a film with a lifted,
+detaching seed, across calls of odd length, checkpoints and every way of changing the
+state from Python, and that the skipping really skipped (or the equality says nothing).
+"""
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import taichi_film as tf
+from taichi_film.lattice import ATTACHED
+
+# f32 (the scenes' precision: in f64 a disturbance reaches every row of a small lattice
+# above rounding, so no row ever comes to rest bitwise), nx = 24: L = 8 lanes of W = 3
+# cells; 60 rows, two bands.  A stiff substrate (k_h = 1, L2 = 1 l0) keeps the rows far
+# from the seed (row 20) still: rows 45-55 are at rest after 50 steps.
+NX, NY = 24, 60
+FAR = 50 * NX + 5  # a node in row 50
+
+
+def film(make_sim, rest_delta):
+    """A compressed attached film with a lifted seed that detaches nodes as it grows."""
+    params = tf.Params(eps=0.07, k_h=1.0, k_b=0.05, k_nu=0.0, f_max=0.02, dtau=0.3)
+    sim = make_sim(params, tf.PeriodicBox(NX, NY), precision="f32", layout="lanes", rest_delta=rest_delta)
+    x, y = sim.anchors().T
+    xc, yc = sim.anchors()[20 * NX + 12]
+    r = np.hypot(x - xc, y - yc)
+    seed = r < 3.5
+    sim.detach(seed)
+    u = np.zeros((sim.nodes, 3))
+    u[:, 2] = np.where(seed, 0.4 * np.cos(np.pi * r / 7.0) ** 2, 0.0)
+    sim.set_displacements(u)
+    return sim
+
+
+def advance(sim, calls=(100, 37, 163)):
+    """Steps in calls of odd and even length (a launch's flags end in either buffer)."""
+    detached = sum(sim.step(n) for n in calls)
+    return detached, sim.active_fraction()
+
+
+def state(sim):
+    return sim.displacements(), sim.status()
+
+
+def assert_same(a, b):
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_skipping_with_delta_zero_is_bitwise_the_full_lattice(make_sim):
+    full = film(make_sim, None)
+    skip = film(make_sim, 0.0)
+    assert skip.skipping and not full.skipping
+    full_detached, full_fraction = advance(full)
+    skip_detached, skip_fraction = advance(skip)
+    assert full_fraction == 1.0
+    assert skip_fraction < 0.9, "the case must skip rows, or the equality tests nothing"
+    assert skip_detached == full_detached > 0, "the case must detach nodes while rows are skipped"
+    assert_same(state(skip), state(full))
+
+
+@pytest.mark.parametrize("change", ["set_displacements", "set_positions", "detach", "clamp", "set_k_h",
+                                    "set_f_max", "load_state_arrays"])
+def test_a_state_changed_from_python_wakes_the_rows_at_rest(make_sim, change):
+    """A far row, asleep, is changed between calls of step: it must move again (a run
+    that kept its flags would leave the changed row where it was put)."""
+    runs = []
+    for rest_delta in (None, 0.0):
+        sim = film(make_sim, rest_delta)
+        advance(sim, (200,))
+        assert sim.state_arrays()["moving"][50] == 0 if rest_delta == 0.0 else True  # asleep
+        far = np.zeros(sim.nodes, bool)
+        far[FAR] = True
+        if change == "set_displacements":
+            u = sim.displacements()
+            u[far, 0] += 0.05
+            sim.set_displacements(u)
+        elif change == "set_positions":
+            p = sim.positions()
+            p[far, 1] += 0.05
+            sim.set_positions(p)
+        elif change == "detach":
+            sim.detach(far)
+        elif change == "clamp":
+            u = sim.displacements()
+            u[far, 0] += 0.05
+            sim.set_displacements(u)
+            sim.step(1)
+            sim.clamp(far)
+        elif change == "set_k_h":
+            sim.set_k_h(np.where(far, 0.3, sim.params.k_h))
+        elif change == "set_f_max":
+            sim.set_f_max(np.where(far | (sim.status() == ATTACHED), 0.0, 1.0))  # everything attached detaches
+        else:
+            arrays = sim.state_arrays()
+            arrays["u"] = arrays["u"].copy()
+            arrays["u"][50, 5, 0] += 0.05
+            arrays.pop("moving", None)
+            sim.load_state_arrays(arrays)
+        if rest_delta is not None:  # every row counts as moving again
+            assert sim.state_arrays()["moving"].all()
+        advance(sim, (50,))
+        runs.append(state(sim))
+    assert_same(runs[1], runs[0])
+
+
+def test_a_checkpoint_carries_the_rows_at_rest(make_sim):
+    """With delta > 0 what is skipped depends on the flags: a run stopped and resumed
+    from state_arrays is bitwise the straight run, and one resumed without the flags is
+    not (so the flags matter, and the checkpoint must hold them)."""
+    straight = film(make_sim, 1e-4)
+    advance(straight, (150, 150))
+    first = film(make_sim, 1e-4)
+    advance(first, (150,))
+    arrays = first.state_arrays()
+    assert arrays["moving"].shape == (NY,) and 0 < arrays["moving"].sum() < NY
+    resumed = film(make_sim, 1e-4)
+    resumed.load_state_arrays(arrays)
+    advance(resumed, (150,))
+    assert_same(state(resumed), state(straight))
+    forgetful = film(make_sim, 1e-4)
+    forgetful.load_state_arrays({k: v for k, v in arrays.items() if k != "moving"})
+    advance(forgetful, (150,))
+    assert not np.array_equal(forgetful.displacements(), straight.displacements())
+
+
+def test_with_delta_above_zero_the_energy_still_never_rises(make_sim):
+    """Freezing rows is descent on the others: the overdamped energy cannot rise."""
+    sim = film(make_sim, 1e-4)
+    energies = []
+    for _ in range(15):
+        sim.step(20)
+        energies.append(sim.energy())
+    assert sim.active_fraction() < 0.9
+    assert np.all(np.diff(energies) <= 1e-6 * abs(energies[0]))  # f32 rounding of the sum's terms
+
+
+def test_bands_share_the_moving_rows(make_sim):
+    """The band edges split the rows that will move (a changed row and two either side)
+    equally, each band at least 4 rows; a band's share of rows at rest costs little."""
+    sim = film(make_sim, 0.0)
+    changed = np.zeros((2, NY), np.int32)
+    changed[0, 30:34] = 1  # moving rows 28 .. 35
+    lf = SimpleNamespace(bands=2, changed=SimpleNamespace(to_numpy=lambda: changed))
+    edges = sim._band_edges(2, lf)
+    assert edges[0] == 0 and edges[2] == NY and 31 <= edges[1] <= 33
+    changed[0, :] = 0
+    changed[0, 1] = 1  # moving rows 59, 0 .. 3: the first band would be under 4 rows
+    assert sim._band_edges(2, lf)[1] >= 4
+    full = film(make_sim, None)
+    assert list(full._band_edges(2, lf)) == [0, 30, NY]
+
+
+@pytest.mark.parametrize("bad", [-1e-6, float("nan"), float("inf"), True, "0"])
+def test_a_bad_rest_delta_is_refused_by_name(make_sim, bad):
+    with pytest.raises(ValueError, match="rest_delta="):
+        make_sim(tf.Params(), tf.PeriodicBox(NX, NY), layout="lanes", rest_delta=bad)
+
+
+def test_the_per_node_layout_does_not_skip_and_says_so(make_sim):
+    sim = make_sim(tf.Params(), tf.PeriodicBox(8, 8), rest_delta=0.0)
+    assert sim.lanes is None and not sim.skipping
+    sim.step(10)
+    assert sim.active_fraction() == 1.0 and "moving" not in sim.state_arrays()
