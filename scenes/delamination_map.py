@@ -96,6 +96,9 @@ def build_parser():
                              "stage-1 tolerance, the random seed and the lattice size, one at a time")
     parser.add_argument("--thumbnail-step", type=float, default=0.01, help="eps between thumbnails (default 0.01)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--full-lattice", action="store_true",
+                        help="update every row of every point every step (default: skip the rows at rest, "
+                             "as the delamination scenes do; the points are stored apart from the default's)")
     return parser
 
 
@@ -180,13 +183,15 @@ def main(argv=None):
         run_sensitivity(args, parser)
         return args.out
     extra = {"end_tau": args.end_tau} if args.end_tau else {}
+    if args.full_lattice:
+        extra["rest_delta"] = None
     points = [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra}
               for k in args.k_h for e in eps_grid(*args.eps)]
     also = ["0.01:18000"] if args.also is None and not (args.quick or args.end_tau) else (args.also or [])
     for text in also:
         if text != "none":
             k, t = parse_point(text, parser, "--also", "K_H:END_TAU, e.g. 0.01:18000")
-            points += [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, "end_tau": t}
+            points += [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra, "end_tau": t}
                        for e in eps_grid(*args.eps)]
     if args.plot_only:
         done = load_results(args.out / "sweep")

@@ -56,6 +56,9 @@ __all__ = ["LANE_WIDTHS", "lane_width", "band_count", "BandPolicy", "BANDS", "La
 #: Loop indices per band in the step kernel (see ``steps``): at least Taichi's 512.
 BAND_STRIDE = 512
 
+#: What a node that detached reports as its displacement change: more than any tolerance.
+HUGE = 1e30
+
 #: Rows of bond gradients a band keeps: its first and last rows and the rows beyond
 #: them, and a ring of three for the rows in between.
 SLOTS = 7
@@ -302,11 +305,13 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
     @ti.func
     def update_cell(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
                     f_max: ti.template(), detached: ti.template(), j, b, h, implicit: ti.template(),
-                    t, below, here, above, delta):
+                    t, below, here, above, track: ti.template()):
         """Second pass for the L nodes of cell (j, b): integrators.update_node lane by lane.
         The bond gradients of rows j - 1, j, j + 1 are slots ``below``, ``here``, ``above``
-        of band t.  Returns 1 if a node of the cell detached or a displacement component
-        changed by more than ``delta`` (0: changed at all), else 0."""
+        of band t.  Returns, lane by lane, the largest change of a displacement component
+        (a huge value where the node detached): the caller takes the row's maximum, a
+        vector max per cell, and tests it once per row (a test and a reduction across the
+        lanes in every cell cost the step 25 % at 1024^2).  Without ``track``, zeros."""
         f = ml(0)
         for k in ti.static(range(6)):
             slot = here
@@ -331,6 +336,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         attached = s == ATTACHED
         clamped = s == CLAMPED
         un = ml(0)
+        change = vl(0)
         for d in ti.static(range(2)):
             x, fx = comp(uc, d), comp(f, d)
             xa = vl(0)
@@ -339,6 +345,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             else:
                 xa = x + h * (fx - kh * x)
             xn = ti.select(clamped, x, ti.select(attached, xa, x + h * fx))
+            if ti.static(track):
+                change = ti.max(change, ti.abs(xn - x))
             for l in ti.static(range(L)):
                 un[d, l] = xn[l]
         z = comp(uc, 2)
@@ -346,9 +354,9 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         for l in ti.static(range(L)):
             un[2, l] = zn[l]
         u[j, b] = un
-        step = ti.max(ti.max(ti.abs(comp(un, 0) - comp(uc, 0)), ti.abs(comp(un, 1) - comp(uc, 1))),
-                      ti.abs(zn - z))
-        return ti.select(newly > 0 or (step > delta).any(), 1, 0)
+        if ti.static(track):
+            change = ti.select(now == 1, ti.cast(HUGE, real), ti.max(change, ti.abs(zn - z)))
+        return change
 
     @ti.func
     def band_barrier(barrier: ti.template(), target, zero):
@@ -375,7 +383,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
               k_h: ti.template(), f_max: ti.template(), detached: ti.template(), barrier: ti.template(),
               changed: ti.template(), edges: ti.template(), work: ti.template(),
               k_s: real, k_b: real, k_nu: real, l0: real, h: real, delta: real, n: ti.i32, bands: ti.i32,
-              zero: ti.i32, terms: ti.template(), implicit: ti.template()):
+              zero: ti.i32, terms: ti.template(), implicit: ti.template(), track: ti.template()):
         """``n`` overdamped steps in one launch: band t (rows ``edges[t]`` .. ``edges[t+1]-1``)
         runs on its own thread, and the bands meet at a barrier twice a step (``barrier``
         must be 0 at the launch; ``bands`` at most the threads of Taichi's pool and the
@@ -385,9 +393,10 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         (``changed``: a displacement component changed by more than ``delta``, or a node
         detached).  Row j's update reads the displacements of rows j - 2 .. j + 2 alone, so
         a row whose neighbourhood did not change at all would come out of the step as it
-        went in: with ``delta = 0`` skipping it is exact (bitwise the full step).  A
-        negative ``delta`` counts every row as changed: the full lattice, every step (the
-        same compiled kernel; the flags cost ~1 %).  ``work`` counts the row updates.
+        went in: with ``delta = 0`` skipping it is exact (bitwise the full step).
+        Without ``track`` every row is updated every step and nothing is measured (the
+        full lattice: the measurement costs the step ~10 %, see ``update_cell``); the
+        flags are then left as they were.  ``work`` counts the row updates.
 
         One launch for many steps, because waking the pool's threads is slow on virtual
         machines (measured: two 1 ms tasks on 2 vCPUs ran one after the other; a launch per
@@ -430,20 +439,22 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                         elif item >= 4:
                             if any_changed(changed, p, j, 2, ny):
                                 below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
-                                moved = 0
+                                biggest = vl(0)
                                 for b in range(width):
-                                    moved |= update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
-                                                         t, below, here, above, delta)
+                                    biggest = ti.max(biggest, update_cell(u, grad, status, k_h, f_max, detached, j, b,
+                                                                          h, implicit, t, below, here, above, track))
                                 fill_ghosts(u, j, width)
                                 updates += 1
-                                changed[1 - p, j] = moved
-                            else:
+                                if ti.static(track):
+                                    changed[1 - p, j] = ti.select((biggest > delta).any(), 1, 0)
+                            elif ti.static(track):
                                 changed[1 - p, j] = 0
                     arrived += bands
                     band_barrier(barrier, arrived, zero)
-                if n % 2 == 1:  # the last step's flags into buffer 0, for the next launch
-                    for j in range(j0, j1):
-                        changed[0, j] = changed[1, j]
+                if ti.static(track):
+                    if n % 2 == 1:  # the last step's flags into buffer 0, for the next launch
+                        for j in range(j0, j1):
+                            changed[0, j] = changed[1, j]
                 ti.atomic_add(work[None], updates)
 
     @ti.kernel

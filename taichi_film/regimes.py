@@ -102,14 +102,17 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
                        seed_length: float = 24.0, seed_width: float = 8.0, seed_angle: float = 0.35,
                        stage1_tolerance: float = 1e-5, end_tau: float | None = None, random_seed: int = 1,
                        precision: str = "f32", check_every: float = 100.0, min_tau: float = 2000.0,
-                       complete: float = 0.9) -> dict:
-    """Run the protocol at one point and classify the final state (the sweep's task)."""
+                       complete: float = 0.9, rest_delta: float | None = "default") -> dict:
+    """Run the protocol at one point and classify the final state (the sweep's task).
+    ``rest_delta``: skip the film at rest (Simulation's; default simulation.REST_DELTA,
+    None for the full lattice)."""
     from .lattice import PeriodicBox
     from .morphology import MorphologyThresholds, classify_morphology
     from .params import Params
     from .protocol import Seed, Stage1, relax_seed, seed_film, start_stage2
-    from .simulation import Simulation
+    from .simulation import REST_DELTA, Simulation
 
+    rest_delta = REST_DELTA if rest_delta == "default" else rest_delta
     start = time.perf_counter()
     params = Params(eps=eps, k_h=k_h, k_b=k_b, k_nu=0.0, f_max=f_max, dtau=0.3)
     end_tau = float(end_tau if end_tau is not None else end_tau_for(k_h))
@@ -120,7 +123,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     seed = Seed(length=seed_length, width=seed_width, angle=seed_angle)
     if max(seed_length, seed_width) > 0.5 * size:
         raise ValueError(f"size={size} is too small for a {seed_length:g} x {seed_width:g} seed")
-    with Simulation(params, PeriodicBox(size, size), precision=precision) as sim:
+    with Simulation(params, PeriodicBox(size, size), precision=precision, rest_delta=rest_delta) as sim:
         mask = seed_film(sim, seed, np.random.default_rng(random_seed))
         seed_fraction = float(mask.mean())
         stage1_steps, settled1 = relax_seed(sim, Stage1(tolerance=stage1_tolerance))
@@ -153,6 +156,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
         "morphology": morphology, **measures, "seed_fraction": seed_fraction, "energy": energy,
         "tau": tau, "end_tau": end_tau, "stopped": reason, "last_growth_tau": last_change,
         "stage1_steps": stage1_steps, "stage1_settled": settled1,
+        "rest_delta": rest_delta if sim.skipping else None, "active_fraction": sim.active_fraction(),
         "history_tau": taus, "history_fraction": fractions,
         "seconds": time.perf_counter() - start, "_arrays": arrays,
     }

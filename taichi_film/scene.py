@@ -36,15 +36,12 @@ from .lattice import PeriodicBox
 from .params import CALIBRATED_F_MAX, CALIBRATION_REASON, DETACHMENT_CALIBRATION, PAPER_F_MAX, Params
 from .protocol import Seed, Stage1, relax_seed, run_schedule, seed_film, start_stage2
 from .runs import out_folder
+from .simulation import REST_DELTA
 
 __all__ = ["DelaminationScene", "main", "build_parser"]
 
 #: The largest --params file read (a parameter file is a few hundred bytes).
 MAX_PARAM_FILE_BYTES = 1 << 16
-
-#: The default rest tolerance of the delamination scenes (l0 per step; see --rest-delta):
-#: measured by ``python benchmarks/active_tiles.py compare`` (README, "Skipping the film at rest").
-REST_DELTA = 1e-6
 
 OUTPUTS = ("params.json", "frames", "movie.mp4", "metrics.csv", "metrics.png", "panels.png", "final_state.npz")
 #: what a run leaves besides its outputs (removed by --overwrite)

@@ -49,6 +49,11 @@ LAYOUTS = ("auto", "lanes", "nodes")
 #: is heard between launches on a large lattice.
 LAUNCH_NODE_STEPS = 1 << 25
 
+#: The rest tolerance of the delamination runs (scenes, the regime map; l0 per step, see
+#: Simulation's rest_delta): measured by ``python benchmarks/active_tiles.py compare``
+#: (README, "Skipping the film at rest").
+REST_DELTA = 3e-7
+
 
 def _choose_lanes(layout: str, nx: int, ny: int, precision: str, arch: str) -> int | None:
     """The lane count of the step, or None for the per-node step.  ``"auto"`` keeps lattices
@@ -301,7 +306,7 @@ class Simulation:
         if not self._rest_known or not self.skipping:  # a new state: every row counts as moving
             lf.changed.fill(1)
             self._rest_known = True
-        delta = -1.0 if self.rest_delta is None else self.rest_delta  # negative: every row, every step
+        delta = 0.0 if self.rest_delta is None else self.rest_delta
         done = 0
         try:
             while done < n:
@@ -313,7 +318,7 @@ class Simulation:
                 wall, cpu = time.perf_counter(), time.process_time()
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
                          lf.changed, lf.edges, lf.work, p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, 0,
-                         self._step_terms, implicit)
+                         self._step_terms, implicit, self.skipping)
                 self._row_updates += int(lf.work[None])
                 self._row_steps += chunk * self.ny
                 if self._lanes_warm:  # a first launch may have compiled the kernel, on one core

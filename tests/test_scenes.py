@@ -65,7 +65,10 @@ def test_scene_refuses_to_overwrite_and_reports_bad_flags(tmp_path, capsys):
     for flags, message in [(["--size", "23"], "ny=23 is out of range"), (["--eps", "1.5"], "eps=1.5 is out of range"),
                            (["--tau", "-1"], "--tau=-1.0 is out of range"), (["--size", "10"], "too small for the seed"),
                            (["--frame-every", "0"], "--frame-every=0.0 is out of range"),
-                           (["--metrics-every", "inf"], "--metrics-every=inf is out of range")]:
+                           (["--metrics-every", "inf"], "--metrics-every=inf is out of range"),
+                           (["--rest-delta=-1e-6"], "--rest-delta=-1e-06 is out of range"),
+                           (["--rest-delta", "nan"], "--rest-delta=nan is out of range"),
+                           (["--rest-delta", "0", "--full-lattice"], "exclude each other")]:
         with pytest.raises(SystemExit) as exit_:
             main(scene, FLAGS + flags + ["--out", str(tmp_path / "other")])
         assert exit_.value.code == 2 and message in capsys.readouterr().err
@@ -103,3 +106,26 @@ def test_measure_reads_a_final_state(tmp_path, capsys):
     assert "fraction" in line and "tips" in line and "junctions" in line
     (tmp_path / "bad.npz").write_bytes(b"nope")
     assert measure.main([str(tmp_path / "bad.npz")]) == 2
+
+
+def test_skipping_the_film_at_rest_is_recorded_and_can_be_turned_off(tmp_path):
+    """params.json says whether rows at rest were skipped and at what tolerance, and
+    metrics.csv gives the share of rows updated between its rows; a resume with the
+    other setting is refused (its runs differ)."""
+    from taichi_film.simulation import REST_DELTA
+
+    scene = tiny(load("telephone_cord"))
+    runs = {}
+    for name, flags, rest in [("default", [], {"skipping": True, "rest_delta": REST_DELTA}),
+                              ("exact", ["--rest-delta", "0"], {"skipping": True, "rest_delta": 0.0}),
+                              ("full", ["--full-lattice"], {"skipping": False, "rest_delta": None})]:
+        out = main(scene, FLAGS + flags + ["--out", str(tmp_path / name)])
+        assert json.loads((out / "params.json").read_text())["rest"] == rest
+        rows = list(csv.DictReader(open(out / "metrics.csv")))
+        assert all(0 < float(r["active_fraction"]) <= 1 for r in rows)
+        runs[name] = rows
+    # 24^2 is below the lane layout's size: every row is updated, and the runs agree
+    assert [r["delaminated_fraction"] for r in runs["exact"]] == [r["delaminated_fraction"] for r in runs["full"]]
+    with pytest.raises(SystemExit) as exit_:
+        main(scene, FLAGS + ["--resume", "--full-lattice", "--out", str(tmp_path / "default")])
+    assert exit_.value.code == 2

@@ -101,13 +101,16 @@ def panel_figure(images: Sequence[np.ndarray], taus: Sequence[float], z_range, c
 
 
 def metrics_figure(rows: Sequence[dict], path: Path, title: str = "") -> None:
-    """Delaminated fraction, clusters and islands, and energy against tau."""
+    """Delaminated fraction (and the share of rows updated, where the rows give it),
+    clusters and islands, and energy against tau."""
     tau = np.array([r["tau"] for r in rows])
     fig = Figure(figsize=(7, 6.5), dpi=100)
     FigureCanvasAgg(fig)
     axes = fig.subplots(3, 1, sharex=True)
     axes[0].plot(tau, [r["delaminated_fraction"] for r in rows], label="delaminated fraction")
     axes[0].plot(tau, [r["largest_cluster_fraction"] for r in rows], "--", label="largest detached cluster")
+    if rows and "active_fraction" in rows[0]:
+        axes[0].plot(tau, [r["active_fraction"] for r in rows], ":", color="0.4", label="rows updated (not at rest)")
     axes[0].set_ylabel("fraction of nodes")
     axes[0].legend(fontsize=8)
     axes[1].plot(tau, [r["detached_clusters"] for r in rows], label="detached clusters")
