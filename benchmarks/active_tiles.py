@@ -3,13 +3,20 @@
     python benchmarks/active_tiles.py speed                  # speed-up against active fraction
     python benchmarks/active_tiles.py compare                # Figs. 7, 9, 10 at 200^2, full vs skipping
     python benchmarks/active_tiles.py compare --deltas 0 1e-6 1e-5 --scenes telephone_cord
+    python benchmarks/active_tiles.py tracking               # what measuring the change costs
 
 ``speed``: a 300^2 f32 film, attached and compressed, with a detached band of rows
 across it, buckled and relaxing (f_max = infinity, so nothing detaches): the band's
 width sets how many rows move.  Each case is timed on the full lattice and with
-skipping (rest_delta = 1e-6), after a warm-up in which the attached film comes to
+skipping (rest_delta = REST_DELTA by default), after a warm-up in which the attached film comes to
 rest; prints M node-steps/s (all nodes counted, whether updated or not), the measured
 active fraction (rows updated per step) and the speed-up beside its ideal 1/fraction.
+
+``tracking``: the cost of measuring which rows moved, on a delamination state (an
+attached film with a buckled seed): in one process, alternately, the step that tracks
+the change with every row counted as moving (``rest_delta`` < 0 set behind the
+constructor's back, so that nothing is skipped) and the untracked step of
+``--full-lattice``; prints M node-steps/s of each repetition and the ratio of medians.
 
 ``compare``: runs each scene at --size (default 200) to its paper's end time, once on
 the full lattice and once per rest tolerance, through the scene's own command line
@@ -35,6 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import taichi_film as tf  # noqa: E402
+from taichi_film.simulation import REST_DELTA  # noqa: E402
 
 COMPARED = {"halted_blister": "Fig. 7", "branching": "Fig. 9", "telephone_cord": "Fig. 10"}
 
@@ -85,6 +93,31 @@ def speed(args) -> None:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps({"size": n, "threads": args.threads, "rest_delta": args.delta,
                                                "results": results}, indent=2))
+
+
+def tracking(args) -> None:
+    from taichi_film.protocol import Seed, seed_film
+
+    tf.init(precision="f32", threads=args.threads)
+    print(f"f32, {args.threads} threads, {args.seconds:g} s per measurement, M node-steps/s")
+    for n in args.sizes:
+        with tf.Simulation(tf.Params(eps=0.07, k_h=0.01), tf.PeriodicBox(n, n), precision="f32",
+                           rest_delta=0.0) as sim:
+            seed_film(sim, Seed(), np.random.default_rng(1))
+            rates = {True: [], False: []}
+            for _ in range(args.repeats):
+                for track in (True, False):
+                    sim.skipping, sim.rest_delta = track, (-1.0 if track else None)
+                    sim._rest_known = False
+                    sim.step(100)
+                    steps, start = 0, time.perf_counter()
+                    while time.perf_counter() - start < args.seconds:
+                        sim.step(100)
+                        steps += 100
+                    rates[track].append(steps * sim.nodes / (time.perf_counter() - start) / 1e6)
+        ratio = np.median(rates[True]) / np.median(rates[False])
+        print(f"{n}^2: tracking {' '.join(f'{r:.0f}' for r in rates[True])}; untracked "
+              f"{' '.join(f'{r:.0f}' for r in rates[False])}; ratio of medians {ratio:.3f}", flush=True)
 
 
 def run_scene(name: str, folder: Path, size: int, threads: int, rest: list[str]) -> float:
@@ -162,11 +195,16 @@ def main(argv=None) -> None:
     s = sub.add_parser("speed", help="speed-up against the active fraction")
     s.add_argument("--size", type=int, default=300)
     s.add_argument("--widths", type=int, nargs="+", default=[4, 16, 40, 80, 150, 280])
-    s.add_argument("--delta", type=float, default=1e-6)
+    s.add_argument("--delta", type=float, default=REST_DELTA)
     s.add_argument("--steps", type=int, default=2000)
     s.add_argument("--warmup", type=int, default=600)
     s.add_argument("--threads", type=int, default=2)
     s.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "active_tiles.json"))
+    k = sub.add_parser("tracking", help="the cost of tracking which rows moved")
+    k.add_argument("--sizes", type=int, nargs="+", default=[300, 1024])
+    k.add_argument("--repeats", type=int, default=4)
+    k.add_argument("--seconds", type=float, default=3.0)
+    k.add_argument("--threads", type=int, default=2)
     c = sub.add_parser("compare", help="Figs. 7, 9, 10: skipping against the full lattice")
     c.add_argument("--scenes", nargs="+", default=list(COMPARED), choices=sorted(COMPARED))
     c.add_argument("--deltas", type=float, nargs="+", default=[0.0, 1e-6, 1e-5])
@@ -174,7 +212,7 @@ def main(argv=None) -> None:
     c.add_argument("--threads", type=int, default=2)
     c.add_argument("--out", default=str(ROOT / "renders" / "active_tiles"))
     args = parser.parse_args(argv)
-    speed(args) if args.mode == "speed" else compare(args)
+    {"speed": speed, "tracking": tracking, "compare": compare}[args.mode](args)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ SCENE = DelaminationScene(
     params=Params(eps=0.09, k_h=1.0, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
     snapshots=(5e3, 2e4, 3.5e4, 2e5),
     z_max=12.0,
+    skip_rest=False,  # the network covers every row: see taichi_film.scene.FULL_LATTICE_REASON
     quick_tau=12000.0,
 )
 

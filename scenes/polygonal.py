@@ -23,6 +23,7 @@ SCENE = DelaminationScene(
     params=Params(eps=0.09, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
     snapshots=(1.2e3, 3e3, 5.4e3, 1.8e4),
     z_max=9.0,
+    skip_rest=False,  # the network covers every row: see taichi_film.scene.FULL_LATTICE_REASON
     quick_tau=18000.0,
 )
 

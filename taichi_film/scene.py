@@ -70,6 +70,8 @@ class DelaminationScene:
     seed: Seed = field(default_factory=Seed)
     stage1: Stage1 = field(default_factory=Stage1)
     cmap: str = "viridis"
+    #: skip the film at rest by default (--full-lattice / --rest-delta override it)
+    skip_rest: bool = True
 
     @property
     def end_tau(self) -> float:
@@ -128,22 +130,32 @@ def build_parser(scene: DelaminationScene) -> argparse.ArgumentParser:
     parser.add_argument("--checkpoint-every", type=float, default=None,
                         help="also checkpoint every this much tau")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    default = (f"this scene's default: rows at rest are skipped (--rest-delta {REST_DELTA:g})"
+               if scene.skip_rest else "this scene's default: the full lattice (" + FULL_LATTICE_REASON + ")")
     parser.add_argument("--full-lattice", action="store_true",
-                        help="update every row of the lattice every step (default: skip the rows at rest, "
-                             "see --rest-delta)")
+                        help="update every row of the lattice every step; " + default)
     parser.add_argument("--rest-delta", type=float, default=None, metavar="DELTA",
-                        help=f"a row of nodes is at rest, and skipped until a neighbour moves, once no "
-                             f"displacement in it changes by more than DELTA l0 in a step (default "
-                             f"{REST_DELTA:g}; 0: only rows that would not change at all, bitwise the "
-                             f"full lattice)")
+                        help=f"skip the rows at rest: a row is at rest, and skipped until a row within two "
+                             f"moves, once no displacement in it changes by more than DELTA l0 in a step "
+                             f"({REST_DELTA:g} where the scene skips by default; 0: only rows that would not "
+                             f"change at all, bitwise the full lattice)")
     return parser
 
 
-def rest_setting(args) -> dict:
+#: Why Figs. 6 and 8 run the full lattice by default (measured at 300^2, README "Skipping
+#: the film at rest").
+FULL_LATTICE_REASON = ("the network soon covers every row, so skipping saves nothing, and it changes "
+                       "the network's details: at 300^2 the final detached masks had an intersection "
+                       "over union of 0.73-0.81 with the full lattice's")
+
+
+def rest_setting(scene: DelaminationScene, args) -> dict:
     """What params.json records of skipping the film at rest: whether, and the tolerance."""
-    if args.full_lattice:
+    if args.rest_delta is not None:
+        return {"skipping": True, "rest_delta": args.rest_delta}
+    if args.full_lattice or not scene.skip_rest:
         return {"skipping": False, "rest_delta": None}
-    return {"skipping": True, "rest_delta": REST_DELTA if args.rest_delta is None else args.rest_delta}
+    return {"skipping": True, "rest_delta": REST_DELTA}
 
 
 def _fail(parser, message):
@@ -367,7 +379,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
                      "numpy": np.__version__, "python": sys.version.split()[0]},
         "command": " ".join(shlex.quote(a) for a in sys.argv),
         "params_file": None if args.params is None else str(args.params),
-        "rest": rest_setting(args),
+        "rest": rest_setting(scene, args),
     }
     # the backend first: a missing one must not cost the user an existing folder (--overwrite)
     try:

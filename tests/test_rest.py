@@ -167,3 +167,33 @@ def test_the_per_node_layout_does_not_skip_and_says_so(make_sim):
     assert sim.lanes is None and not sim.skipping
     sim.step(10)
     assert sim.active_fraction() == 1.0 and "moving" not in sim.state_arrays()
+
+
+def test_the_default_tolerance_keeps_a_growing_blister_within_the_bar(make_sim):
+    """The comparison of benchmarks/active_tiles.py on a small lattice: the protocol (a
+    lifted seed, stage 1, then detachment) of Fig. 7 on 96^2 in f32 to tau = 3,000 (the
+    blister grows 0.034 -> 0.060; 0.39 of the rows updated), with the default rest_delta
+    against the full lattice, the delaminated fraction within 1 % (relative) at every
+    check and the final detached masks overlapping by >= 98 % (IoU), with rows skipped."""
+    from taichi_film.protocol import Seed, Stage1, relax_seed, seed_film, start_stage2
+    from taichi_film.simulation import REST_DELTA
+
+    runs = []
+    for rest_delta in (None, REST_DELTA):
+        params = tf.Params(eps=0.085, k_h=1.0, k_b=0.05, k_nu=0.0, f_max=0.03 * 3 ** 0.5, dtau=0.3)  # Fig. 7
+        sim = make_sim(params, tf.PeriodicBox(96, 96), precision="f32", rest_delta=rest_delta)
+        assert sim.lanes and sim.skipping == (rest_delta is not None)
+        seed_film(sim, Seed(), np.random.default_rng(1))
+        relax_seed(sim, Stage1(max_steps=3000))
+        start_stage2(sim, params.f_max)
+        sim.active_fraction()
+        fractions = []
+        for _ in range(25):
+            sim.step(400)
+            fractions.append(sim.delaminated_fraction())
+        runs.append((np.array(fractions), sim.detached(), sim.active_fraction()))
+    (full, full_mask, _), (skip, skip_mask, active) = runs
+    assert full[-1] > 1.5 * full[0], "the blister must grow, or the comparison says little"
+    assert active < 0.95, "rows must be skipped"
+    assert np.max(np.abs(skip - full) / full) <= 0.01
+    assert (skip_mask & full_mask).sum() / (skip_mask | full_mask).sum() >= 0.98

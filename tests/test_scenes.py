@@ -124,6 +124,14 @@ def test_skipping_the_film_at_rest_is_recorded_and_can_be_turned_off(tmp_path):
         rows = list(csv.DictReader(open(out / "metrics.csv")))
         assert all(0 < float(r["active_fraction"]) <= 1 for r in rows)
         runs[name] = rows
+    # the network scenes run the full lattice unless told (see scene.FULL_LATTICE_REASON)
+    from taichi_film.scene import build_parser, rest_setting
+
+    for name, skips in [("polygonal", False), ("brain_like", False), ("halted_blister", True), ("branching", True)]:
+        network = load(name)
+        assert rest_setting(network, build_parser(network).parse_args([]))["skipping"] is skips
+        assert rest_setting(network, build_parser(network).parse_args(["--rest-delta", "0"])) == \
+            {"skipping": True, "rest_delta": 0.0}
     # 24^2 is below the lane layout's size: every row is updated, and the runs agree
     assert [r["delaminated_fraction"] for r in runs["exact"]] == [r["delaminated_fraction"] for r in runs["full"]]
     with pytest.raises(SystemExit) as exit_:
