@@ -109,10 +109,14 @@ def metrics_figure(rows: Sequence[dict], path: Path, title: str = "") -> None:
     axes = fig.subplots(3, 1, sharex=True)
     axes[0].plot(tau, [r["delaminated_fraction"] for r in rows], label="delaminated fraction")
     axes[0].plot(tau, [r["largest_cluster_fraction"] for r in rows], "--", label="largest detached cluster")
-    if rows and "active_fraction" in rows[0]:
-        axes[0].plot(tau, [r["active_fraction"] for r in rows], ":", color="0.4", label="rows updated (not at rest)")
     axes[0].set_ylabel("fraction of nodes")
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="upper left")
+    if rows and "active_fraction" in rows[0]:  # on its own scale: it is ~1 where the fraction is ~0.01
+        share = axes[0].twinx()
+        share.plot(tau, [r["active_fraction"] for r in rows], ":", color="0.5", lw=1)
+        share.set_ylim(0, 1.05)
+        share.set_ylabel("rows updated (not at rest)", color="0.4", fontsize=8)
+        share.tick_params(axis="y", colors="0.4", labelsize=8)
     axes[1].plot(tau, [r["detached_clusters"] for r in rows], label="detached clusters")
     axes[1].plot(tau, [r["attached_islands"] for r in rows], label="attached islands")
     axes[1].set_ylabel("count")
