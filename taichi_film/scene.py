@@ -403,6 +403,12 @@ def main(scene: DelaminationScene, argv=None) -> Path:
             _fail(parser, f"cannot resume: {path.name} belongs to another run (lattice {header['nx']} x "
                           f"{header['ny']}, {header['precision']}); start again with --overwrite")
         checkpoint = (path, header, arrays)
+        finished = [name for name in ("final_state.npz", "movie.mp4", "panels.png", "metrics.png")
+                    if (out / name).exists()]
+        if len(finished) == 4:  # written at the run's very end (its checkpoints checked above)
+            print(f"{scene.figure}: the run in {out}/ is complete ({', '.join(finished)} are there); "
+                  "nothing to do", file=sys.stderr)
+            return out
     else:
         _prepare_output(out, args.overwrite, parser)
     if checkpoint is None:

@@ -587,7 +587,8 @@ class Simulation:
     def state_arrays(self) -> dict[str, np.ndarray]:
         """Everything that evolves, in the fields' own precision (for checkpoints):
         displacements, status, k_h, f_max, the step counter and, when skipping rows at
-        rest, which rows moved in the last step (``moving``)."""
+        rest, which rows moved in the last step (``moving``) and the count of
+        :meth:`active_fraction` (``row_updates``)."""
         self._alive()
         f = self._fields
         arrays = {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
@@ -595,6 +596,8 @@ class Simulation:
         if self.skipping:
             moving = f.lanes(self.lanes).changed.to_numpy()[0] if self._rest_known else np.ones(self.ny)
             arrays["moving"] = moving.astype(np.int8)
+            # the count behind active_fraction, so that a resumed run reports what the straight one does
+            arrays["row_updates"] = np.array([self._row_updates, self._row_steps], dtype=np.int64)
         return arrays
 
     def load_state_arrays(self, arrays: dict) -> None:
@@ -626,6 +629,9 @@ class Simulation:
             lf = self._fields.lanes(self.lanes)
             lf.changed.from_numpy(np.stack([moving, moving]).astype(np.int32))
             self._rest_known = True
+        counts = arrays.get("row_updates")
+        if self.skipping and counts is not None and np.shape(counts) == (2,):
+            self._row_updates, self._row_steps = (int(c) for c in counts)
 
     # ----------------------------------------------------------------- energy
     def _bond_gradients(self, mask: int) -> None:

@@ -111,21 +111,24 @@ def test_a_state_changed_from_python_wakes_the_rows_at_rest(make_sim, change):
 
 def test_a_checkpoint_carries_the_rows_at_rest(make_sim):
     """With delta > 0 what is skipped depends on the flags: a run stopped and resumed
-    from state_arrays is bitwise the straight run, and one resumed without the flags is
-    not (so the flags matter, and the checkpoint must hold them)."""
+    from state_arrays is bitwise the straight run (and reports the same active
+    fraction, metrics.csv's column), and one resumed without the flags is not (so the
+    flags matter, and the checkpoint must hold them)."""
     straight = film(make_sim, 1e-4)
-    advance(straight, (150, 150))
+    straight.step(150)
+    straight.step(150)
     first = film(make_sim, 1e-4)
-    advance(first, (150,))
+    first.step(150)
     arrays = first.state_arrays()
     assert arrays["moving"].shape == (NY,) and 0 < arrays["moving"].sum() < NY
     resumed = film(make_sim, 1e-4)
     resumed.load_state_arrays(arrays)
-    advance(resumed, (150,))
+    resumed.step(150)
     assert_same(state(resumed), state(straight))
+    assert resumed.active_fraction() == straight.active_fraction() < 1
     forgetful = film(make_sim, 1e-4)
     forgetful.load_state_arrays({k: v for k, v in arrays.items() if k != "moving"})
-    advance(forgetful, (150,))
+    forgetful.step(150)
     assert not np.array_equal(forgetful.displacements(), straight.displacements())
 
 

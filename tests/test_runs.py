@@ -440,3 +440,13 @@ def test_a_failed_figure_write_keeps_the_run_and_leaves_no_half_figure(tmp_path,
     assert exit_.value.code == 2 and "figures could not be written" in err and "Traceback" not in err, err
     assert (out / "final_state.npz").exists() and (out / "movie.mp4").exists()
     assert not (out / "panels.png").exists() and not (out / "metrics.png").exists()
+
+
+def test_resume_of_a_completed_run_says_so_and_changes_nothing(straight_run):
+    """Defect caught: --resume on a finished run ran it again from its last checkpoint."""
+    before = {p.name: p.stat().st_mtime_ns for p in straight_run.rglob("*") if p.is_file()}
+    proc = scene(straight_run, "--resume")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert "is complete" in err and "nothing to do" in err
+    assert {p.name: p.stat().st_mtime_ns for p in straight_run.rglob("*") if p.is_file()} == before
