@@ -22,7 +22,6 @@ import json
 import math
 import os
 import shlex
-import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -260,16 +259,40 @@ def _prepare_output(out: Path, overwrite: bool, parser) -> None:
         if not overwrite:
             _fail(parser, f"the output folder {str(out)!r} exists and is not empty; "
                           "pass --overwrite to replace it or --out to choose another")
-        for name in OUTPUTS + WORKFILES + tuple(p.name for p in out.glob("checkpoint-*.npz")):
-            target = out / name
-            if target.is_dir():
-                shutil.rmtree(target)
-            elif target.exists():
-                target.unlink()
+        if not _is_our_run(out):
+            _fail(parser, f"--overwrite: {str(out)!r} holds no run of taichi_film (no params.json written by "
+                          "one), so nothing in it is removed; choose another --out, or empty it yourself")
+        _remove_run_files(out)
+        kept = sorted(p.name + ("/" if p.is_dir() else "") for p in out.iterdir())
+        if kept:
+            print(f"--overwrite: kept what the run did not write: {', '.join(kept)}", file=sys.stderr)
     try:
         (out / "frames").mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         _fail(parser, f"cannot create the output folder {str(out)!r}: {exc.strerror}")
+
+
+def _is_our_run(out: Path) -> bool:
+    """Whether ``out/params.json`` was written by a delamination scene of this package."""
+    try:
+        record = json.loads((out / "params.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(record, dict) and "scene" in record and "taichi_film" in record.get("versions", {})
+
+
+def _remove_run_files(out: Path) -> None:
+    """Remove what a run writes (OUTPUTS, WORKFILES, checkpoints; in frames/ and
+    .snapshots/ only the run's own images) and nothing else."""
+    for name in OUTPUTS + WORKFILES + tuple(p.name for p in out.glob("checkpoint-*.npz")):
+        target = out / name
+        if name in ("frames", ".snapshots") and target.is_dir():
+            for image in list(target.glob("frame_*.png")) + list(target.glob("panel_*.png")):
+                image.unlink()
+            if not any(target.iterdir()):
+                target.rmdir()
+        elif target.is_file():
+            target.unlink()
 
 
 def _progress(total: float, disable: bool):

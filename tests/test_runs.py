@@ -411,9 +411,12 @@ def test_overwrite_replaces_the_runs_files_and_spares_the_users(straight_run, tm
     (out / "analysis" / "fit.csv").write_text("1,2\n")
     old_checkpoints = {p.name for p in checkpoint_files(out)}
     (out / "frames" / "frame_99999.png").write_bytes(b"stale")  # a frame of the old run
+    (out / "frames" / "holiday.jpg").write_bytes(b"the user's")  # not the run's
     proc = scene(out, "--overwrite", "--tau", "60")
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err
+    assert "kept what the run did not write: analysis/, " in err and "notes.txt" in err
+    assert (out / "frames" / "holiday.jpg").read_bytes() == b"the user's"
     assert (out / "notes.txt").read_text() == "mine" and (out / "analysis" / "fit.csv").read_text() == "1,2\n"
     assert not (out / "frames" / "frame_99999.png").exists()
     assert len(list((out / "frames").glob("frame_*.png"))) == 3  # tau = 0, 30, 60
@@ -450,3 +453,19 @@ def test_resume_of_a_completed_run_says_so_and_changes_nothing(straight_run):
     assert proc.returncode == 0, err
     assert "is complete" in err and "nothing to do" in err
     assert {p.name: p.stat().st_mtime_ns for p in straight_run.rglob("*") if p.is_file()} == before
+
+
+def test_overwrite_refuses_a_folder_that_holds_no_run_of_ours(tmp_path):
+    """Defect caught: --overwrite on a folder that was not a run deleted the user's
+    frames/holiday.jpg and metrics.csv."""
+    out = tmp_path / "mine"
+    (out / "frames").mkdir(parents=True)
+    (out / "frames" / "holiday.jpg").write_bytes(b"the user's")
+    (out / "metrics.csv").write_text("a,b\n1,2\n")
+    (out / "params.json").write_text('{"something": "else"}')
+    proc = scene(out, "--overwrite")
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "holds no run of taichi_film" in err
+    assert (out / "frames" / "holiday.jpg").read_bytes() == b"the user's"
+    assert (out / "metrics.csv").read_text() == "a,b\n1,2\n"
+    assert sorted(p.name for p in out.rglob("*")) == ["frames", "holiday.jpg", "metrics.csv", "params.json"]
