@@ -108,12 +108,16 @@ def seed_film(sim, seed: Seed, rng: np.random.Generator) -> np.ndarray:
     return mask
 
 
-def relax_seed(sim, stage1: Stage1 = Stage1()) -> tuple[int, bool]:
-    """Stage 1: evolve with f_max = infinity until stationary.  Returns (steps, settled)."""
+def relax_seed(sim, stage1: Stage1 = Stage1(), between: Callable[[], object] | None = None) -> tuple[int, bool]:
+    """Stage 1: evolve with f_max = infinity until stationary.  Returns (steps, settled).
+    ``between()`` is called before each batch of ``check_steps`` steps (a scene raises
+    there when it was told to stop)."""
     sim.set_f_max(math.inf)
     previous = sim.heights()
     steps = 0
     while steps < stage1.max_steps:
+        if between is not None:
+            between()
         n = min(stage1.check_steps, stage1.max_steps - steps)
         sim.step(n)
         steps += n

@@ -447,6 +447,10 @@ def main(scene: DelaminationScene, argv=None) -> Path:
     def request_stop(signum, frame):
         stop.append(signum)
 
+    def stop_in_stage1():
+        if stop:
+            raise _Stop("stage 1")
+
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         with Simulation(params, geometry, precision=precision, rest_delta=record["rest"]["rest_delta"]) as sim:
@@ -454,7 +458,7 @@ def main(scene: DelaminationScene, argv=None) -> Path:
             if checkpoint is None:
                 rng = np.random.default_rng(args.seed)
                 seed_film(sim, scene.seed, rng)
-                stage1_steps, settled = relax_seed(sim, scene.stage1)
+                stage1_steps, settled = relax_seed(sim, scene.stage1, between=stop_in_stage1)
                 if not settled:
                     print(f"warning: stage 1 did not become stationary in {stage1_steps} steps", file=sys.stderr)
                 start_stage2(sim, params.f_max)
@@ -558,10 +562,14 @@ def main(scene: DelaminationScene, argv=None) -> Path:
             fraction = sim.delaminated_fraction()
             _write_final_state(out / "final_state.npz", sim, params)
             os.replace(partial, out / "movie.mp4")
-    except _Stop:
+    except _Stop as exc:
         name = "SIGINT" if stop[0] == signal.SIGINT else "SIGTERM"
-        print(f"\n{name}: stopped at tau = {sim.tau:g} with a checkpoint; resume with: {resume_hint}",
-              file=sys.stderr)
+        if exc.args == ("stage 1",):  # before stage 2's first checkpoint: nothing to resume from
+            print(f"\n{name}: stopped in stage 1 (the seed's relaxation), before the run's first checkpoint; "
+                  f"start it again with --overwrite", file=sys.stderr)
+        else:
+            print(f"\n{name}: stopped at tau = {sim.tau:g} with a checkpoint; resume with: {resume_hint}",
+                  file=sys.stderr)
         raise SystemExit(130 if stop[0] == signal.SIGINT else 143) from None
     except OSError as exc:
         print(f"{parser.prog}: error: cannot write the run's files in {out}: {exc.strerror or exc}"

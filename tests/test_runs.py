@@ -469,3 +469,22 @@ def test_overwrite_refuses_a_folder_that_holds_no_run_of_ours(tmp_path):
     assert (out / "frames" / "holiday.jpg").read_bytes() == b"the user's"
     assert (out / "metrics.csv").read_text() == "a,b\n1,2\n"
     assert sorted(p.name for p in out.rglob("*")) == ["frames", "holiday.jpg", "metrics.csv", "params.json"]
+
+
+def test_ctrl_c_in_stage_1_stops_at_once_and_says_what_to_do(tmp_path):
+    """Defect caught: SIGINT was only heard once stage 1 (the seed's relaxation, minutes at
+    300^2) had ended.  Stage 1 here never settles (a tolerance of 1e-30)."""
+    params = tmp_path / "long_stage1.toml"
+    params.write_text("[stage1]\ntolerance = 1e-30\nmax_steps = 10000000\n")
+    out = tmp_path / "run"
+    proc = scene(out, "--params", str(params))
+    start = time.time()
+    while not (out / "params.json").exists() and time.time() - start < 120 and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(2.0)  # into stage 1 (the handlers are set just after params.json is written)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "stopped in stage 1" in err and "--overwrite" in err
+    assert not checkpoint_files(out)  # the first checkpoint is stage 2's
