@@ -395,8 +395,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         a row whose neighbourhood did not change at all would come out of the step as it
         went in: with ``delta = 0`` skipping it is exact (bitwise the full step).
         Without ``track`` every row is updated every step and nothing is measured (the
-        full lattice: the measurement costs the step ~10 %, see ``update_cell``); the
-        flags are then left as they were.  ``work`` counts the row updates.
+        full lattice: the measurement costs the step about 8 %, see ``update_cell``), no
+        flag is read or written.  ``work`` counts the row updates.
 
         One launch for many steps, because waking the pool's threads is slow on virtual
         machines (measured: two 1 ms tasks on 2 vCPUs ran one after the other; a launch per
@@ -430,19 +430,21 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                             r = j1 - 3 + item
                         if item < 4 or r < j1 - 1:
                             # row r's gradients are read by the updates of rows r - 1 .. r + 1
-                            if any_changed(changed, p, r, 3, ny):
+                            if ti.static(not track) or any_changed(changed, p, r, 3, ny):
                                 gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t,
                                              slot_of(r, j0, j1))
                         if item == 3:
                             arrived += bands
                             band_barrier(barrier, arrived, zero)
                         elif item >= 4:
-                            if any_changed(changed, p, j, 2, ny):
+                            if ti.static(not track) or any_changed(changed, p, j, 2, ny):
                                 below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
                                 biggest = vl(0)
                                 for b in range(width):
-                                    biggest = ti.max(biggest, update_cell(u, grad, status, k_h, f_max, detached, j, b,
-                                                                          h, implicit, t, below, here, above, track))
+                                    change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
+                                                         t, below, here, above, track)
+                                    if ti.static(track):
+                                        biggest = ti.max(biggest, change)
                                 fill_ghosts(u, j, width)
                                 updates += 1
                                 if ti.static(track):

@@ -303,7 +303,7 @@ class Simulation:
         lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
         threads = backend.config().threads or backend.available_cores()
         most = max(1, LAUNCH_NODE_STEPS // self.nodes)
-        if not self._rest_known or not self.skipping:  # a new state: every row counts as moving
+        if self.skipping and not self._rest_known:  # a new state: every row counts as moving
             lf.changed.fill(1)
             self._rest_known = True
         delta = 0.0 if self.rest_delta is None else self.rest_delta
