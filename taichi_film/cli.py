@@ -18,7 +18,7 @@ import sys
 from . import __version__
 from .presets import PRESETS, get
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "command_parsers"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -58,6 +58,18 @@ def build_parser() -> argparse.ArgumentParser:
                           help="the delamination scene whose lattice to show: " + ", ".join(scenes)
                           + " (default telephone_cord)")
     return parser
+
+
+def command_parsers() -> dict[str, argparse.ArgumentParser]:
+    """The parser of every command, by its words after ``taichi-film``: ``"run NAME"`` for
+    each scene (the flags `taichi-film run NAME --help` lists), ``"list"``, ``"measure"``,
+    ``"export"``, ``"material"``.  What tests/test_every_flag.py walks: a new flag or a
+    new scene is covered there without anyone listing it."""
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    found = {f"run {name}": preset.parser() for name, preset in PRESETS.items()}
+    found.update({name: sub for name, sub in commands.choices.items() if name != "run"})
+    return found
 
 
 def show_materials(names, scene_name: str) -> int:

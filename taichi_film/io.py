@@ -13,6 +13,7 @@ state has them.  A run's frames are listed in a ``.pvd`` collection with tau as 
 from __future__ import annotations
 
 import os
+import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -98,12 +99,14 @@ def to_vtk(final_state, out: Path | None = None) -> Path:
     if path.is_dir():
         path = path / "final_state.npz"
     try:
+        if not path.is_file():  # a FIFO or a device would block np.load
+            raise OSError("not a regular file" if path.exists() else "no such file")
         with np.load(path) as d:
             arrays = {k: d[k] for k in d.files}
         nx, ny = int(arrays["nx"]), int(arrays["ny"])
         spacing = json.loads(str(arrays["params"]))
         spacing = spacing["l0"] * (1.0 - spacing["eps"])
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{path}: not a final_state.npz of taichi_film ({exc})") from None
     points = unwrapped_points(arrays["positions"], nx, ny, spacing)
     return write_vtu(out or path.with_suffix(".vtu"), points, lattice_triangles(nx, ny), state_point_data(arrays))

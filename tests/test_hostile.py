@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENE = [
     ("odd --size", "telephone_cord", ["--size", "51"], "--size=51: ny=51 is out of range"),
     ("--size below the seed", "telephone_cord", ["--size", "30"], "--size=30 is too small for the seed"),
-    ("--size 0", "telephone_cord", ["--size", "0"], "--size=0 is too small for the seed (24 x 8 l0): use at least 50"),
+    ("--size 0", "telephone_cord", ["--size", "0"], "--size=0 is too small for the seed (length=24, width=8 l0): use at least 50"),
     ("--size negative", "telephone_cord", ["--size", "-4"], "--size=-4 is too small for the seed"),
     ("--size not a number", "telephone_cord", ["--size", "big"], "invalid int value: 'big'"),
     ("--size beyond memory", "telephone_cord", ["--size", "100000"], "needs about"),

@@ -40,5 +40,5 @@ def test_a_map_too_large_for_the_machine_is_refused(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_:
         delamination_map.main(["--size", "60000", "--workers", "2", "--out", str(tmp_path / "map")])
     err = capsys.readouterr().err
-    assert exit_.value.code == 2 and "--size=60000 with 2 workers needs about" in err
+    assert exit_.value.code == 2 and "--size=60000 with --workers=2 needs about" in err
     assert "fewer --workers" in err and not (tmp_path / "map").exists()

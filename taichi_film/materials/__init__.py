@@ -204,6 +204,10 @@ class Material:
         _positive("substrate_stiffness", self.substrate_stiffness)
         _positive("relaxation_length", self.relaxation_length)
         _positive("lattice_constant", self.lattice_constant)
+        for name, (most, why) in MAXIMA.items():
+            value = getattr(self, name)
+            if value is not None and value > most:
+                raise ValueError(f"{name}={value!r} is out of range: at most {most:g} {SI.get(name, '')} ({why})")
         finest = _lattice_for(self.thickness, self.poisson_ratio)
         if self.lattice_constant is not None and self.lattice_constant < finest * (1 - 1e-9):
             raise ValueError(f"lattice_constant={self.lattice_constant!r} m is out of range: at least {finest:.4g} m "
@@ -360,6 +364,18 @@ class Material:
 
 MEASURED = {"cord_width": "m", "cord_period": "m", "source": None}
 
+#: The largest value of each input (SI) and why: far beyond any thin film, and where the
+#: model's units (l0 ~ h, k_s ~ E h) would overflow a float.
+MAXIMA = {
+    "thickness": (1e-2, "a film of a centimetre is no thin film"),
+    "young_modulus": (1e13, "ten times diamond's 1.2e12 Pa"),
+    "stress": (1e12, "ten times diamond's modulus"),
+    "substrate_stiffness": (1e25, "a rigid substrate long before: E_s of a bulk substrate under a 1 nm layer is ~1e20"),
+    "relaxation_length": (1.0, "a metre"),
+    "adhesion_energy": (1e6, "a hundred thousand times the strongest measured interfaces"),
+    "lattice_constant": (1e-2, "a centimetre"),
+}
+
 
 def _measured(values) -> dict:
     """The ``measured`` table in SI (lengths may carry units); ValueError naming a bad key."""
@@ -374,6 +390,8 @@ def _measured(values) -> dict:
             continue
         out[key] = quantity(f"measured.{key}", value, MEASURED[key])
         _positive(f"measured.{key}", out[key])
+        if out[key] > 1.0:
+            raise ValueError(f"measured.{key}={out[key]!r} is out of range: at most 1 m")
     return out
 
 

@@ -112,7 +112,7 @@ class Params:
         for name in ("k_b", "k_h", "f_max"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}={getattr(self, name)!r} is out of range: {name} >= 0")
-        k_nu_min = -2.0 / 9.0 * self.l0 ** 2 * self.k_s
+        k_nu_min = -2.0 / 9.0 * self.l0 * self.l0 * self.k_s  # (not l0 ** 2: that raises OverflowError)
         if self.k_nu <= k_nu_min:
             raise ValueError(
                 f"k_nu={self.k_nu!r} is out of range: k_nu > -2/9 l0^2 k_s = {k_nu_min:g} "

@@ -42,6 +42,18 @@ class Preset:
             return target(argv, prog=prog)
         return main(target, argv, prog=prog)
 
+    def parser(self, prog: str | None = None):
+        """The scene's argparse parser, as ``run`` builds it (nothing is run or imported
+        beyond the scene's definition)."""
+        prog = prog or f"taichi-film run {self.name}"
+        if self.kind == "delamination":
+            from ..runs.settings import build_parser
+        elif self.kind == "stripe":
+            from ..runs.stripe_scene import build_parser
+        else:
+            return importlib.import_module(f"{__name__}.{self.module}").build_parser(prog)
+        return build_parser(self.load(), prog)
+
 
 def _delamination(name, figure, summary):
     return Preset(name, figure, summary, "delamination", "delamination", name.upper())

@@ -34,6 +34,8 @@ from taichi_film.runs import out_folder
 
 
 K_H = (1.0, 0.1, 0.01)
+#: The most eps of one row of the map (a point is minutes of a core)
+MAX_GRID = 1000
 
 
 def eps_grid(lo, hi, step):
@@ -114,18 +116,40 @@ def check(args, parser):
     lo, hi, step = args.eps
     if not (0 < lo <= hi < 1):
         fail(f"--eps MIN MAX = {lo:g} {hi:g} is out of range: 0 < MIN <= MAX < 1")
-    if not step > 0:
-        fail(f"--eps STEP = {step:g} is out of range: a positive number")
+    if not (step > 0 and math.isfinite(step)):
+        fail(f"--eps STEP = {step:g} is out of range: a finite positive number")
+    if hi > lo and step > hi - lo:
+        fail(f"--eps STEP = {step:g} is out of range: at most MAX - MIN = {hi - lo:g} (a larger one gives MIN alone)")
+    if (hi - lo) / step > MAX_GRID:
+        fail(f"--eps STEP = {step:g} is out of range: {(hi - lo) / step:.3g} points from {lo:g} to {hi:g}; at most "
+             f"{MAX_GRID} (STEP >= {(hi - lo) / MAX_GRID:.3g})")
     for k in args.k_h:
         if not (k > 0 and math.isfinite(k)):
             fail(f"--k-h {k:g} is out of range: a positive number")
     if not (args.f_max > 0 and math.isfinite(args.f_max)):
         fail(f"--f-max={args.f_max:g} is out of range: a positive number")
-    if args.end_tau is not None and not (args.end_tau > 0 and math.isfinite(args.end_tau)):
-        fail(f"--end-tau={args.end_tau:g} is out of range: a positive number")
+    if not (args.thumbnail_step > 0 and math.isfinite(args.thumbnail_step)):
+        fail(f"--thumbnail-step={args.thumbnail_step:g} is out of range: a finite positive number")
+    from taichi_film.runs import checks
     from taichi_film.studies.regimes import check_sweep
     try:
+        for k in args.k_h:
+            checks.k_h("--k-h", k)
+        if args.end_tau is not None:
+            checks.steps_of("--end-tau", args.end_tau, 0.3)
+        checks.at_most("--thumbnail-step", args.thumbnail_step, 1.0, "eps < 1")
+        checks.scheduler("--scheduler", args.scheduler)
         check_sweep(args.size, args.workers)
+        for text in args.sensitivity or []:
+            e, k = parse_point(text, parser)
+            if not e < 1:
+                raise checks.UsageError(f"--sensitivity {text!r}: EPS={e!r} is out of range: 0 < EPS < 1")
+            checks.k_h(f"--sensitivity {text!r}: K_H", k)
+        for text in args.also or []:
+            if text != "none":
+                k, t = parse_point(text, parser, "--also", "K_H:END_TAU, e.g. 0.01:18000")
+                checks.k_h(f"--also {text!r}: K_H", k)
+                checks.steps_of(f"--also {text!r}: END_TAU", t, 0.3)
     except ValueError as exc:
         fail(str(exc))
     if args.out.exists() and not args.out.is_dir():

@@ -82,8 +82,14 @@ def check(args, parser) -> tuple[list, list]:
         value = getattr(args, name)
         if not (value > 0 and math.isfinite(value)):
             fail(f"--{name.replace('_', '-')}={value:g} is out of range: a positive number")
+    from taichi_film.runs import checks
     from taichi_film.studies.regimes import check_sweep
     try:
+        for name in cases:
+            s = SEC3_STATEMENTS[name]
+            checks.k_h(f"--k-h-factor={args.k_h_factor!r}: k_h", s.k_h * args.k_h_factor)
+            checks.steps_of(f"--tau-factor={args.tau_factor!r}: end tau", s.end_tau * args.tau_factor, 0.3)
+        checks.scheduler("--scheduler", args.scheduler)
         check_sweep(args.size, args.workers)
     except ValueError as exc:
         fail(str(exc))

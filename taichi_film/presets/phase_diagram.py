@@ -59,7 +59,7 @@ def plot(rows, path, eps1):
     fig.savefig(path, dpi=120)
 
 
-def main(argv=None, prog: str | None = None):
+def build_parser(prog: str | None = None):
     parser = argparse.ArgumentParser(prog=prog or "python scenes/phase_diagram.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=out_folder, default=Path("renders/phase_diagram"),
@@ -72,12 +72,37 @@ def main(argv=None, prog: str | None = None):
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
     parser.add_argument("--ftol", type=float, default=1e-7)
+    return parser
+
+
+def check(args, parser) -> None:
+    """Every flag, before anything is made: exits 2 with one line naming the bad one."""
+    from taichi_film.runs import checks
+    from taichi_film.runs.stripe_scene import check_stripe_flags
+    from taichi_film.studies.regimes import check_workers
+
+    try:
+        for nu in args.nu:
+            if not -1 < nu < 1:
+                raise checks.UsageError(f"--nu {nu!r} is out of range: -1 < nu < 1")
+        for ratio in args.ratios:
+            checks.positive("--ratios", ratio)
+            checks.at_most("--ratios", ratio, 1000.0, "eps = ratio x eps1 stays below 1 up to there for 24 rows")
+        check_stripe_flags(args)
+        check_workers(args.workers, args.rows * args.length)
+        checks.scheduler("--scheduler", args.scheduler)
+        if args.out.exists() and not args.out.is_dir():
+            raise checks.UsageError(f"--out={str(args.out)!r} is a file, not a folder")
+        if any(p.exists() and not p.is_dir() for p in args.out.parents):
+            raise checks.UsageError(f"--out={str(args.out)!r}: cannot create the output folder under a file")
+    except ValueError as exc:
+        parser.exit(2, f"{parser.prog}: error: {exc}\n")
+
+
+def main(argv=None, prog: str | None = None):
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
-    for nu in args.nu:
-        if not -1 < nu < 1:
-            parser.exit(2, f"error: --nu {nu} is out of range: -1 < nu < 1\n")
-    if any(not r > 0 for r in args.ratios):
-        parser.exit(2, "error: --ratios must be positive\n")
+    check(args, parser)
 
     import taichi_film as tf
     from taichi_film.studies.stripe import resolve_eps1

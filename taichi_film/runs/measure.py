@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -20,10 +21,12 @@ from ..analysis.metrics import cord_stats, skeleton_stats, state_metrics
 def describe(path: Path) -> str:
     """The line :func:`main` prints for one final_state.npz; ValueError if it is not one."""
     try:
+        if not path.is_file():  # a FIFO or a device would block np.load
+            raise OSError("not a regular file" if path.exists() else "no such file")
         with np.load(path) as d:
             nx, ny = int(d["nx"]), int(d["ny"])
             detached, heights, tau = d["detached"], d["heights"], float(d["tau"])
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{path}: not a final_state.npz of taichi_film ({exc})") from None
     m = state_metrics(tau, float("nan"), detached, heights, nx, ny)
     s, c = shape(detached, heights, nx, ny, m.detached_clusters)
@@ -80,11 +83,16 @@ def in_micrometres(folder: Path, width: float, cord) -> str:
     return f"; {material.get('name', 'material')}: " + ", ".join(parts)
 
 
-def main(argv=None, prog: str | None = None) -> int:
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=prog, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("states", nargs="+", metavar="RUN",
                         help="final_state.npz files, or run folders that hold one")
+    return parser
+
+
+def main(argv=None, prog: str | None = None) -> int:
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     for given in args.states:
         path = Path(given)

@@ -20,6 +20,8 @@ from ..model.lattice import PeriodicBox
 from ..model.params import CALIBRATED_F_MAX, CALIBRATION_REASON, PAPER_F_MAX, Params
 from ..model.simulation import REST_DELTA
 from ..studies.protocol import Seed, Stage1
+from . import checks
+from .checks import UsageError
 from .checkpoints import out_folder
 
 __all__ = ["DelaminationScene", "Settings", "UsageError", "build_parser", "read_param_file", "rest_setting",
@@ -33,10 +35,6 @@ SCENE_BASE_BYTES = 260 * 2**20
 MAX_PARAM_FILE_BYTES = 1 << 16
 
 OUTPUTS = ("params.json", "frames", "movie.mp4", "metrics.csv", "metrics.png", "panels.png", "final_state.npz")
-
-
-class UsageError(ValueError):
-    """A flag, file or folder the run cannot use: the command exits 2 with this message."""
 
 
 PARAM_KEYS = tuple(f.name for f in dataclasses.fields(Params))
@@ -323,17 +321,18 @@ def _check_flags(args) -> None:
         raise UsageError(f"--checkpoint-minutes={args.checkpoint_minutes!r} is out of range: a positive number")
     if args.checkpoint_every is not None and not args.checkpoint_every > 0:
         raise UsageError(f"--checkpoint-every={args.checkpoint_every!r} is out of range: a positive number")
-    if args.threads is not None and args.threads < 1:
-        raise UsageError(f"--threads={args.threads!r} is out of range: a positive integer")
+    checks.threads("--threads", args.threads)
     if args.z_max is not None and not (math.isfinite(args.z_max) and args.z_max > 0):
         raise UsageError(f"--z-max={args.z_max!r} is out of range: a positive number (l0)")
-    if args.seed < 0:
-        raise UsageError(f"--seed={args.seed!r} is out of range: an integer >= 0 (the random seed)")
+    checks.seed("--seed", args.seed)
     if args.rest_delta is not None:
         if args.full_lattice:
             raise UsageError("--rest-delta and --full-lattice exclude each other")
         if not (math.isfinite(args.rest_delta) and args.rest_delta >= 0):
             raise UsageError(f"--rest-delta={args.rest_delta!r} is out of range: a finite number >= 0 (l0)")
+        checks.at_most("--rest-delta", args.rest_delta, 1.0, "no step moves a node by a lattice constant: "
+                       "above it every row would count as at rest from the first step")
+    checks.at_most("--fps", args.fps, checks.MAX_FPS, "no player shows more")
 
 
 def _with_param_file(scene: DelaminationScene, args) -> tuple[DelaminationScene, dict, dict]:
@@ -363,6 +362,16 @@ def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | N
     from ..model.lattice import box_size, reference_positions
     from ..studies.substrate import SubstrateMap
 
+    for key, flag in (("f_max", "--map-f-max"), ("k_h", "--map-k-h"), ("resample", "--map-resample")):
+        if key in spec:  # name what gave the value: the flag, or the [substrate_map] table of --params
+            where = flag if given[key] is not None else f"[substrate_map] {key}"
+            try:
+                SubstrateMap(file=spec["file"], **{"f_max": (0.0, 0.0), key: spec[key]})
+            except (ValueError, TypeError) as exc:
+                raise UsageError(f"{where}: {exc}") from None
+            if key == "k_h":
+                for end in SubstrateMap(file="", k_h=spec[key]).k_h:
+                    checks.k_h(where, end, params.k_s)
     try:
         substrate = SubstrateMap(**spec)
         spacing = params.substrate_spacing
@@ -402,8 +411,27 @@ def _params(scene: DelaminationScene, args, file_changes: dict) -> Params:
     changes = dict(file_changes)
     changes.update({k: v for k, v in (("eps", args.eps), ("k_h", args.k_h), ("f_max", args.f_max)) if v is not None})
     params = (scene.literal_params if args.literal else scene.params).replace(**changes)
+    if args.k_h is not None:
+        checks.k_h("--k-h", args.k_h, params.k_s)
+    check_scales(params, "--params " if file_changes else "")
     check_time_step(params)
     return params
+
+
+#: The range of k_s and l0 (the units of force and length) a run accepts: f32 fields hold
+#: forces ~ k_s l0 and energies ~ k_s l0^2, which beyond it overflow or lose their digits.
+UNIT_RANGE = (1e-6, 1e6)
+
+
+def check_scales(params: Params, where: str = "") -> None:
+    """k_s and l0 within :data:`UNIT_RANGE`, k_h at most checks.MAX_K_H k_s."""
+    lo, hi = UNIT_RANGE
+    for name in ("k_s", "l0"):
+        value = getattr(params, name)
+        if not lo <= value <= hi:
+            raise UsageError(f"{where}{name}={value!r} is out of range: {lo:g} to {hi:g} (the unit of "
+                             f"{'force' if name == 'k_s' else 'length'}; f32 fields overflow beyond it)")
+    checks.k_h(f"{where}k_h", params.k_h, params.k_s)
 
 
 #: the most frames and metrics rows a run may ask for (a frame is a PNG of tens to
@@ -415,6 +443,7 @@ MAX_ROWS = 200_000
 def _check_outputs(size: int, end_tau: float, frame_every: float, metrics_every: float) -> None:
     for flag, every, most, what in (("--frame-every", frame_every, MAX_FRAMES, "frames"),
                                     ("--metrics-every", metrics_every, MAX_ROWS, "metrics rows")):
+        checks.at_most(flag, every, end_tau, f"the run's end time: a longer interval gives no {what} after tau = 0")
         count = math.floor(end_tau / every + 1e-9) + 1
         if count > most:
             raise UsageError(f"{flag}={every!r} asks for {count:,} {what} to tau = {end_tau:g}; at most {most:,} "
@@ -459,8 +488,10 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     if not (isinstance(end_tau, float) and math.isfinite(end_tau) and end_tau > 0):
         raise UsageError(f"--tau={end_tau!r} is out of range: a positive number")
     if max(scene.seed.length, scene.seed.width) > 0.5 * size:
-        raise UsageError(f"--size={size} is too small for the seed ({scene.seed.length:g} x {scene.seed.width:g} "
-                         f"l0): use at least {int(2 * max(scene.seed.length, scene.seed.width)) + 2}")
+        need = int(2 * max(scene.seed.length, scene.seed.width)) + 2
+        raise UsageError(f"--size={size} is too small for the seed (length={scene.seed.length:g}, "
+                         f"width={scene.seed.width:g} l0): "
+                         + (f"use at least {need}" if need <= 100_000 else "make the seed smaller"))
     try:
         geometry = PeriodicBox(size, size)
     except ValueError as exc:
@@ -469,6 +500,9 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
         params = params or _params(scene, args, file_changes)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    checks.steps_of("--tau", end_tau, params.dtau)
+    if args.z_max is not None:
+        checks.at_most("--z-max", args.z_max, size, "a film of --size nodes never rises higher than its side")
     _check_memory(size, args.precision)
     _check_seed(scene.seed, params, size)
     substrate, substrate_arrays = _substrate(args, map_table, params, size, scene.substrate_map)

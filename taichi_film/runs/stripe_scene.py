@@ -20,6 +20,7 @@ import numpy as np
 
 from ..model import backend
 from ..studies.stripe import resolve_eps1, stripe_params  # re-exported (old path)
+from . import checks
 from .checkpoints import out_folder
 from .folder import check_target, prepare_output, versions
 from .lock import RunLock
@@ -63,6 +64,32 @@ def build_parser(scene: StripeScene, prog: str | None = None) -> argparse.Argume
     return parser
 
 
+def check_stripe_flags(args) -> None:
+    """The flags a stripe run and the phase diagram share: the stripe's size (and that it
+    fits in memory), --eps1, --ftol, --seed, --threads; UsageError naming the flag."""
+    from ..model.lattice import Stripe
+    from ..model.resources import SIMULATION_BYTES_PER_NODE, check_fits
+
+    try:
+        stripe = Stripe(length=args.length, rows=args.rows)
+        check_fits(f"--rows={args.rows} --length={args.length}", stripe.nx * stripe.ny,
+                   SIMULATION_BYTES_PER_NODE["f64"], hint="choose a smaller stripe")
+    except (ValueError, OverflowError) as exc:
+        raise checks.UsageError(str(exc)) from None
+    checks.positive("--ftol", args.ftol)
+    checks.at_most("--ftol", args.ftol, 1.0, "a force tolerance of the order of k_s l0 relaxes nothing")
+    if args.eps1 not in ("lattice", "paper"):
+        try:
+            resolve_eps1(args.eps1, args.rows)
+        except ValueError:
+            raise checks.UsageError(f"--eps1={args.eps1!r} is out of range: 'lattice', 'paper' or a number in "
+                                    "(0, 1)") from None
+    if hasattr(args, "seed"):
+        checks.seed("--seed", args.seed)
+    if hasattr(args, "threads"):
+        checks.threads("--threads", args.threads)
+
+
 def main(scene: StripeScene, argv=None, prog: str | None = None) -> Path:
     """Relax the scene's stripe at each of its strains; returns the output folder.  The
     folder is locked for the run (one run per folder) and --overwrite removes only what
@@ -71,12 +98,7 @@ def main(scene: StripeScene, argv=None, prog: str | None = None) -> Path:
     args = parser.parse_args(argv)
     lock = None
     try:
-        from ..model.lattice import Stripe
-        Stripe(length=args.length, rows=args.rows)
-        if not args.ftol > 0:
-            raise ValueError(f"--ftol={args.ftol!r} is out of range: a positive number")
-        if args.eps1 not in ("lattice", "paper"):
-            resolve_eps1(args.eps1, args.rows)
+        check_stripe_flags(args)
         out = args.out if args.out is not None else Path("renders") / scene.name
         check_target(out, args.overwrite)
         lock = RunLock(out, "--overwrite" if args.overwrite else "this run").acquire()

@@ -24,10 +24,15 @@ import numpy as np
 __all__ = ["Seed", "Stage1", "seed_film", "relax_seed", "start_stage2", "run_schedule"]
 
 
-def _positive(name, value, allow_zero=False):
+def _positive(name, value, allow_zero=False, most=None):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value < 0 or (value == 0 and not allow_zero):
-        raise ValueError(f"{name}={value!r} is out of range: {name} {'>=' if allow_zero else '>'} 0")
+            or value < 0 or (value == 0 and not allow_zero) or (most is not None and value > most):
+        raise ValueError(f"{name}={value!r} is out of range: {name} {'>=' if allow_zero else '>'} 0"
+                         + (f", at most {most:g}" if most is not None else ""))
+
+
+#: The highest seed bump and noise (l0): a seed is a blister a few l0 high.
+MAX_SEED_HEIGHT = 100.0
 
 
 @dataclass(frozen=True)
@@ -50,12 +55,15 @@ class Seed:
     def __post_init__(self):
         _positive("seed length", self.length)
         _positive("seed width", self.width)
-        _positive("seed height", self.height)
-        _positive("seed noise", self.noise, allow_zero=True)
-        if not isinstance(self.angle, (int, float)) or not math.isfinite(self.angle):
-            raise ValueError(f"seed angle={self.angle!r} must be a finite number (radians)")
-        if len(self.centre) != 2 or not all(0 <= c <= 1 for c in self.centre):
-            raise ValueError(f"seed centre={self.centre!r} is out of range: two fractions of the box in [0, 1]")
+        _positive("seed height", self.height, most=MAX_SEED_HEIGHT)
+        _positive("seed noise", self.noise, allow_zero=True, most=MAX_SEED_HEIGHT)
+        if isinstance(self.angle, bool) or not isinstance(self.angle, (int, float)) or not math.isfinite(self.angle) \
+                or abs(self.angle) > 2 * math.pi:
+            raise ValueError(f"seed angle={self.angle!r} is out of range: a number of radians in [-2 pi, 2 pi]")
+        centre = self.centre
+        if isinstance(centre, (str, bytes)) or not hasattr(centre, "__len__") or len(centre) != 2 \
+                or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and 0 <= c <= 1 for c in centre):
+            raise ValueError(f"seed centre={centre!r} is out of range: two fractions of the box in [0, 1]")
 
     def local_coordinates(self, anchors: np.ndarray, box) -> tuple[np.ndarray, np.ndarray]:
         """Coordinates (s, r) of the anchors along and across the rectangle, from its
@@ -78,6 +86,10 @@ class Seed:
         return bump * (self.height + self.noise * noise)
 
 
+#: The most steps stage 1 may take (as a run's: taichi_film.runs.checks.MAX_STEPS).
+MAX_STAGE1_STEPS = 10 ** 9
+
+
 @dataclass(frozen=True)
 class Stage1:
     """When stage 1 (f_max = infinity) counts as stationary."""
@@ -89,9 +101,12 @@ class Stage1:
     def __post_init__(self):
         for name in ("check_steps", "max_steps"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name}={value!r} is out of range: a positive integer")
-        _positive("tolerance", self.tolerance)
+            if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_STAGE1_STEPS:
+                raise ValueError(f"{name}={value!r} is out of range: a positive integer, at most {MAX_STAGE1_STEPS:.0e}")
+        if self.check_steps > self.max_steps:
+            raise ValueError(f"check_steps={self.check_steps!r} is out of range: at most max_steps={self.max_steps} "
+                             "(stage 1 would end before its first check)")
+        _positive("tolerance", self.tolerance, most=1.0)
 
 
 def seed_film(sim, seed: Seed, rng: np.random.Generator) -> np.ndarray:

@@ -106,10 +106,19 @@ def check_sweep(size: int, workers: int | None) -> None:
 
     if size < 50 or size % 2:
         raise ValueError(f"--size={size} is out of range: an even number >= 50 (the seed is 24 l0 long)")
+    check_workers(workers, size * size, f"--size={size}")
+
+
+def check_workers(workers: int | None, nodes: int, what: str = "a point") -> None:
+    """``workers`` (None: all cores) is a positive integer and that many points of ``nodes``
+    nodes fit in this machine's memory at once; ValueError naming --workers otherwise."""
+    from ..model.backend import available_cores
+    from ..model.resources import check_fits
+
     if workers is not None and workers < 1:
         raise ValueError(f"--workers={workers} is out of range: a positive integer")
     workers = workers or available_cores()
-    check_fits(f"--size={size} with {workers} workers", workers * size * size, POINT_BYTES_PER_NODE,
+    check_fits(f"{what} with --workers={workers}", workers * nodes, POINT_BYTES_PER_NODE,
                workers * POINT_BASE_BYTES, hint="use fewer --workers or a smaller --size")
 
 

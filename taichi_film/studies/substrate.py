@@ -77,6 +77,8 @@ def _range(name: str, pair) -> tuple[float, float] | None:
     if pair is None:
         return None
     try:
+        if isinstance(pair, str) or any(isinstance(x, (bool, str)) for x in pair):
+            raise TypeError
         lo, hi = (float(x) for x in pair)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={pair!r} must be two numbers LO HI") from None
@@ -84,6 +86,14 @@ def _range(name: str, pair) -> tuple[float, float] | None:
         raise ValueError(f"{name}={pair!r} is out of range: two numbers >= 0"
                          + (" (f_max may be inf)" if name == "f_max" else ""))
     return lo, hi
+
+
+def _between(lo: float, hi: float, v: np.ndarray) -> np.ndarray:
+    """lo where the map is 0, hi where it is 1, linear between; an infinite end (f_max = inf,
+    never detaches) is taken wherever the map is above 0 (lo + v (inf - lo)), lo where it is 0 (0 x inf would be nan)."""
+    if math.isinf(hi):
+        return np.where(v > 0, math.inf, lo)  # lo is finite (_range)
+    return lo + v * (hi - lo)
 
 
 @dataclass(frozen=True)
@@ -109,7 +119,7 @@ class SubstrateMap:
     def arrays(self, anchors: np.ndarray, box) -> dict:
         """{"f_max": (nodes,), "k_h": (nodes,)} for the ranges given."""
         v = self.values(anchors, box)
-        return {name: lo + v * (hi - lo) for name, rng in (("f_max", self.f_max), ("k_h", self.k_h))
+        return {name: _between(lo, hi, v) for name, rng in (("f_max", self.f_max), ("k_h", self.k_h))
                 if rng is not None for lo, hi in [rng]}
 
     def record(self) -> dict:
