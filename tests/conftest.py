@@ -4,6 +4,7 @@ factory of simulations that frees every simulation's fields when its test ends.
 ``TAICHI_FILM_TEST_ARCH=cuda python -m pytest tests/test_forces.py ...`` runs the
 physics tests on another backend (benchmarks/gpu_check.sh does; CI is CPU only)."""
 import os
+import sys
 
 import numpy as np
 import pytest
@@ -11,9 +12,26 @@ import pytest
 import taichi_film as tf
 
 
+#: Field sets kept for reuse across the whole session (the package keeps 4): a test that
+#: builds a lattice of a shape an earlier test used takes its fields, and with them its
+#: compiled kernels (Taichi compiles a kernel anew for every new field it is given, 1-15 s
+#: for the step kernels on a cold cache).  The suite uses some 45 shapes.
+TEST_POOL_SIZE = 64
+
+
 @pytest.fixture(scope="session", autouse=True)
 def backend():
+    from taichi_film.model import fields
+
+    fields.POOL_SIZE = TEST_POOL_SIZE
     return tf.init(arch=os.environ.get("TAICHI_FILM_TEST_ARCH", "cpu"), precision="f64", threads=2)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The count of generated hostile inputs, when tests/test_every_flag.py ran."""
+    module = sys.modules.get("test_every_flag")
+    if module is not None:
+        terminalreporter.write_line(module.summary())
 
 
 @pytest.fixture

@@ -34,6 +34,7 @@ def test_the_statements_are_the_papers_cases():
     assert (SEC3_STATEMENTS["below"].eps, SEC3_STATEMENTS["below"].k_h) == (0.06, 0.01)
 
 
+@pytest.mark.slow
 def test_printed_and_calibrated_f_max_are_told_apart_below_the_cord():
     """eps = 0.06, k_h = 0.01 (the paper: "the blister is not able to grow"), 52 x 52 to
     tau = 1000: with f_max = 0.03 the seed grows (measured 2.93x its area), with

@@ -38,9 +38,9 @@ def run(make_sim, layout, nx, ny, precision, scheme, k_nu, steps=30):
 # cases in f64 keep it in
 @pytest.mark.parametrize("precision, nx, ny, scheme, k_nu", [
     ("f64", 4, 6, "semi-implicit", 0.0),    # L = 4, W = 1
-    ("f64", 12, 8, "semi-implicit", 0.1),   # W = 3
-    ("f64", 12, 8, "explicit", 0.1),
-    ("f32", 24, 8, "semi-implicit", 0.0),   # L = 8, W = 3
+    pytest.param("f64", 12, 8, "semi-implicit", 0.1, marks=pytest.mark.slow),   # W = 3
+    pytest.param("f64", 12, 8, "explicit", 0.1, marks=pytest.mark.slow),
+    pytest.param("f32", 24, 8, "semi-implicit", 0.0, marks=pytest.mark.slow),   # L = 8, W = 3
 ], ids=["f64-W1", "f64-W3", "f64-W3-explicit", "f32-W3"])
 def test_the_lane_step_is_the_per_node_step(make_sim, precision, nx, ny, scheme, k_nu):
     """Defects this catches (each put in once): the block-edge rotation the wrong way,
@@ -96,6 +96,7 @@ def packed(sim):
     return f, lf
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(tf.backend.available_cores() < 2, reason="two bands need two cores")
 def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
     """The bands split 10 rows 5 + 5 (the second band starts on an odd row; the wrap across the last row

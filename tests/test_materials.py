@@ -102,6 +102,7 @@ def test_a_coarser_lattice_keeps_the_plate_and_inverts():
         Material(**FILM, lattice_constant=0.9 * fine.units.length)
 
 
+@pytest.mark.slow
 def test_the_calibration_holds_on_a_coarser_lattice():
     """Gamma k_b / f_max^2 of a straight blister hardly depends on k_b/(k_s l0^2): at 0.01
     (a lattice 2.2 times coarser) it is within 6 percent of the table measured at 0.05,
@@ -240,6 +241,7 @@ def test_a_scene_scales_a_real_film_and_compares_it_with_its_measurement(tmp_pat
     assert re.search(r"film: width [0-9.]+ um \(measured 4 um, [+-][0-9]+ %\)", captured.out), captured.out
 
 
+@pytest.mark.slow
 def test_a_blister_with_free_ends_grows_between_its_static_pulls():
     """The edge rule, dynamically (eps = 0.065, stiff substrate, 10 rows): let go at
     f_max = 0.052, below its most loaded node's pull (0.062), the blister stays within a

@@ -29,6 +29,7 @@ def test_end_time_is_the_papers_for_the_substrate():
     assert end_tau_for(1.0) == 2e5 and end_tau_for(0.01) == 1e5
 
 
+@pytest.mark.slow
 def test_a_seed_that_does_not_grow_stops_quietly_and_is_no_growth():
     """eps = 0.03 on a stiff substrate, 50 x 50: the seed's rim detaches (a few tens of
     nodes), then nothing for as long again: the run stops and the class is no growth."""
@@ -39,6 +40,7 @@ def test_a_seed_that_does_not_grow_stops_quietly_and_is_no_growth():
     assert r["_arrays"]["heights"].shape == (50, 50) and r["_arrays"]["attached"].sum() > 0
 
 
+@pytest.mark.slow
 def test_a_strong_mismatch_on_a_soft_substrate_delaminates_almost_completely():
     r = delamination_point(0.10, 0.01, size=50, end_tau=2e4, precision="f64")
     assert r["stopped"] == "complete" and r["morphology"] == "almost_complete" and r["fraction"] >= 0.9, r
@@ -47,6 +49,7 @@ def test_a_strong_mismatch_on_a_soft_substrate_delaminates_almost_completely():
     assert r["tau"] < 2e4
 
 
+@pytest.mark.slow
 def test_map_scene_writes_its_files_resumes_and_refuses_bad_flags(tmp_path):
     out = tmp_path / "map"
     flags = [sys.executable, str(SCENE), "--out", str(out), "--size", "50", "--eps", "0.03", "0.09", "0.06",

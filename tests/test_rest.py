@@ -15,10 +15,12 @@ import taichi_film as tf
 from taichi_film.model.lattice import ATTACHED
 
 # f32 (the scenes' precision: in f64 a disturbance reaches every row of a small lattice
-# above rounding, so no row ever comes to rest bitwise), nx = 24: L = 8 lanes of W = 3
-# cells; 60 rows, two bands.  A stiff substrate (k_h = 1, L2 = 1 l0) keeps the rows far
-# from the seed (row 20) still: rows 45-55 are at rest after 50 steps.
-NX, NY = 24, 60
+# above rounding, so no row ever comes to rest bitwise), nx = 28: L = 4 lanes of W = 7
+# cells (the rows at rest do not depend on the lane count, and L = 4 compiles in a third of
+# the time of L = 8: 4-6 s against 14-16 s per kernel on a cold cache); 60 rows, two bands.
+# A stiff substrate (k_h = 1, L2 = 1 l0) keeps the rows far from the seed (row 20) still:
+# rows 45-55 are at rest after 50 steps.
+NX, NY = 28, 60
 FAR = 50 * NX + 5  # a node in row 50
 
 
@@ -109,6 +111,7 @@ def test_a_state_changed_from_python_wakes_the_rows_at_rest(make_sim, change):
     assert_same(runs[1], runs[0])
 
 
+@pytest.mark.slow
 def test_a_checkpoint_carries_the_rows_at_rest(make_sim):
     """With delta > 0 what is skipped depends on the flags: a run stopped and resumed
     from state_arrays is bitwise the straight run (and reports the same active
@@ -172,6 +175,7 @@ def test_the_per_node_layout_does_not_skip_and_says_so(make_sim):
     assert sim.active_fraction() == 1.0 and "moving" not in sim.state_arrays()
 
 
+@pytest.mark.slow
 def test_the_default_tolerance_keeps_a_growing_blister_within_the_bar(make_sim):
     """The comparison of benchmarks/active_tiles.py on a small lattice: the protocol (a
     lifted seed, stage 1, then detachment) of Fig. 7 on 96^2 in f32 to tau = 3,000 (the

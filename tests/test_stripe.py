@@ -101,6 +101,7 @@ def test_a_stripe_run_locks_its_folder_and_overwrites_only_its_own_files(tmp_pat
     assert (out / "results.csv").exists()
 
 
+@pytest.mark.slow
 def test_phase_diagram_scene_on_a_tiny_grid(tmp_path):
     from taichi_film.presets import phase_diagram as module  # scenes/phase_diagram.py runs its main
 

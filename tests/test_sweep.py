@@ -16,6 +16,7 @@ def test_point_keys_are_unique_file_names():
     assert len(keys) == len(POINTS) and all("/" not in k for k in keys)
 
 
+@pytest.mark.slow
 def test_local_pool_and_dask_agree_and_reruns_skip(tmp_path):
     distributed = pytest.importorskip("distributed")
     local = run_sweep(TASK, POINTS, tmp_path / "local", workers=2, progress=False)
