@@ -83,9 +83,10 @@ def write_pvd(path: Path, entries) -> Path:
 
 
 def state_point_data(arrays: dict) -> dict:
-    """The point data a state has: height, attached, and k_h, f_max, node_energy if present."""
+    """The point data a state has: height, attached, and k_h, f_max, node_energy, damage (the
+    cohesive law's; 1 on detached nodes under the threshold) if present."""
     data = {"height": np.asarray(arrays["heights"]).ravel(), "attached": np.asarray(arrays["attached"]).ravel()}
-    for name in ("k_h", "f_max", "node_energy"):
+    for name in ("k_h", "f_max", "node_energy", "damage"):
         if name in arrays:
             data[name] = np.asarray(arrays[name]).ravel()
     return data

@@ -65,7 +65,10 @@ BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "also": ["0.
         "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": []}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
-         "substrate_map": ["--map-f-max", "0.02", "0.03"]}
+         "substrate_map": ["--map-f-max", "0.02", "0.03"],
+         **{dest: ["--adhesion", "cohesive", "--gamma", "1.0"] for dest in ("gamma", "gamma_ii", "rule", "eta", "k_n",
+                                                                          "shear_ratio")},
+         "lam": ["--adhesion", "cohesive", "--gamma", "1.0", "--rule", "hs"]}
 
 #: Flags put first, so that a value that slipped through would at most run a small case
 #: (and ask for the session's backend, f64 on two threads).
@@ -95,6 +98,8 @@ LEGAL = {
     ("*", "map_f_max", "inf"): "f_max = inf where the map is above 0: never detaches there",
     ("*", "map_f_max", HUGE): "as good as infinite: never detaches there",
     ("*", "map_k_h", "0"): "no substrate spring where the map says so",
+    ("*", "gamma", HUGE): "an interface as good as unbreakable (as f_max = inf under the threshold)",
+    ("*", "gamma_ii", HUGE): "as good as unbreakable in shear",
     ("run detachment_window", "c", HUGE): "f_max = c x 0.03 as good as infinite: never detaches",
     ("run detachment_window", "c", "inf"): "f_max = inf: never detaches",
 }
@@ -111,6 +116,8 @@ LEGAL_VALUES_OF_TABLES = {
     ("seed", "angle", "-1"): "an angle in radians, either sense",
     ("seed", "centre", "[0, 0]"): "a corner of the periodic box is a point like any other",
     ("substrate_map", "f_max", "[0.5, inf]"): LEGAL[("*", "map_f_max", "inf")],
+    ("cohesive", "gamma", "1e300"): LEGAL[("*", "gamma", HUGE)],
+    ("cohesive", "gamma_ii", "1e300"): LEGAL[("*", "gamma_ii", HUGE)],
     ("material", "poisson_ratio", "0"): "nu = 0: a film with no Poisson effect (Fig. 5's)",
     ("material", "name", None): "a label: any string", ("material", "source", None): "a label: any string",
     ("material", "notes", None): "free notes: any table", ("measured", "source", None): "a label: any string",
@@ -242,6 +249,8 @@ TOML_VALUES = {
 def _table_kind(table: str, name: str, default) -> str:
     if table == "substrate_map":
         return {"file": "file", "f_max": "pair", "k_h": "pair", "resample": "choice"}[name]
+    if table == "cohesive":
+        return "choice" if name == "rule" else "float"
     if table in ("material", "measured"):
         if name in ("name", "source"):
             return "string"
@@ -266,8 +275,10 @@ def table_cases():
     from taichi_film.studies.protocol import Seed, Stage1
     from taichi_film.studies.substrate import SubstrateMap
 
+    from taichi_film.model.cohesive import CohesiveLaw
+
     tables = {"params": Params, "seed": Seed, "stage1": Stage1, "substrate_map": SubstrateMap,
-              "material": Material, "measured": None}
+              "cohesive": CohesiveLaw, "material": Material, "measured": None}
     cases = []
     for table, cls in tables.items():
         names = (["cord_width", "cord_period", "source"] if cls is None
@@ -298,10 +309,11 @@ def table_cases():
                     continue
                 if table == "params":
                     text = f"{f_name} = {value}\n"
-                elif table == "substrate_map":
-                    base = {"file": '"grey.png"', "f_max": "[0.02, 0.03]"}
+                elif table in ("substrate_map", "cohesive"):
+                    base = ({"file": '"grey.png"', "f_max": "[0.02, 0.03]"} if table == "substrate_map"
+                            else {"gamma": "1.0", **({"rule": '"hs"'} if f_name == "lam" else {})})
                     base[f_name] = value
-                    text = "[substrate_map]\n" + "".join(f"{k} = {v}\n" for k, v in base.items())
+                    text = f"[{table}]\n" + "".join(f"{k} = {v}\n" for k, v in base.items())
                 else:
                     text = f"[{table}]\n{f_name} = {value}\n"
                 cases.append((table, f_name, text, ["run", "telephone_cord", *SCENE_PREFIX, "--params",

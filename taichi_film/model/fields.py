@@ -37,6 +37,8 @@ class FieldSet:
     velocity (ny, nx) vec3   FIRE's velocities
     fire (4,)                FIRE's time step, mixing, steps with P > 0, largest force
     detached ()  i32         nodes detached since the counter was reset
+    damage, k_h0, dissipated (ny, nx)  the cohesive law's damage, intact k_h, released energy
+    law (8,)                 the cohesive law's constants (integrators.update_cohesive_node)
     """
 
     def __init__(self, ny: int, nx: int, precision: str):
@@ -55,10 +57,16 @@ class FieldSet:
         self.velocity = ti.Vector.field(3, real)
         self.fire = ti.field(real)
         self.detached = ti.field(ti.i32)
+        # the cohesive law's state (taichi_film.model.cohesive; unused under the threshold law)
+        self.damage = ti.field(real)
+        self.k_h0 = ti.field(real)
+        self.dissipated = ti.field(real)
+        self.law = ti.field(real)
         for field in (self.u, self.status, self.k_h, self.f_max, self.anchor, self.scratch,
-                      self.vec_scratch, self.velocity):
+                      self.vec_scratch, self.velocity, self.damage, self.k_h0, self.dissipated):
             fb.dense(ti.ij, (ny, nx)).place(field)
         fb.dense(ti.i, 4).place(self.fire)
+        fb.dense(ti.i, 8).place(self.law)
         fb.dense(ti.ijk, (ny, nx, 6)).place(self.grad)
         fb.dense(ti.i, 6).place(self.ref)
         fb.place(self.detached)

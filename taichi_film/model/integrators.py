@@ -195,8 +195,102 @@ def step_kernels(real) -> SimpleNamespace:
             done += 1
         return done
 
+    @ti.func
+    def toughness(B, law: ti.template(), rule: ti.template()):
+        """Gamma(B) of taichi_film.model.cohesive: BK (rule 0) or Hutchinson-Suo (rule 1)."""
+        g = law[1]
+        if ti.static(rule == 0):
+            g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
+        else:
+            psi = (ti.cast(1, real) - law[4]) * ti.asin(ti.sqrt(B))
+            t = ti.sin(psi) / ti.cos(psi)
+            g = law[1] * (ti.cast(1, real) + t * t)
+        return g
+
+    @ti.func
+    def update_cohesive_node(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
+                             f_max: ti.template(), detached: ti.template(), damage: ti.template(),
+                             k_h0: ti.template(), dissipated: ti.template(), law: ti.template(), j, i, h,
+                             rule: ti.template()):
+        """The step of node (j, i) under the cohesive law (taichi_film.model.cohesive): an
+        attached node moves with its secant springs (1 - d) k_h, (1 - d) k_n taken implicitly,
+        above the wall; then its damage follows the bilinear law from the new state, never
+        decreasing, and the energy it releases (phi dd) is added to ``dissipated``; at d = 1
+        it detaches (counted atomically).  ``k_h`` holds the secant spring (1 - d) k_h0, so
+        that the film kernels' forces and energies see it.  ``law``: k_n, Gamma_I,
+        Gamma_II, eta, lam, f_II / f_max, the node's area."""
+        s = status[j, i]
+        if s != CLAMPED:
+            f = fk.film_force(grad, j, i)
+            un = u[j, i]
+            one = ti.cast(1, real)
+            zero = ti.cast(0, real)
+            half = ti.cast(0.5, real)
+            if s == ATTACHED:
+                d = damage[j, i]
+                kh, kn = k_h0[j, i], law[0]
+                w = one - d
+                un.x = (un.x + h * f.x) / (one + h * w * kh)
+                un.y = (un.y + h * f.y) / (one + h * w * kh)
+                un.z = ti.max((un.z + h * f.z) / (one + h * w * kn), zero)
+                phi_s = half * kh * (un.x * un.x + un.y * un.y)
+                phi = phi_s + half * kn * un.z * un.z
+                if phi > zero:
+                    B = phi_s / phi
+                    fm = f_max[j, i]
+                    inv = (one - B) * (ti.cast(2, real) * kn) / (fm * fm)  # 1 / phi_0 (quadratic onset)
+                    if kh > zero:
+                        f2 = law[5] * fm
+                        inv += B * (ti.cast(2, real) * kh) / (f2 * f2)
+                    e = ti.sqrt(phi)
+                    e0 = ti.sqrt(one / inv)
+                    if e > e0:
+                        ef = toughness(B, law, rule) * law[6] / e0
+                        dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
+                        if dn > d:
+                            dissipated[j, i] += phi * (dn - d)
+                            d = dn
+                if d >= one:
+                    status[j, i] = ti.cast(DETACHED, ti.i8)
+                    k_h[j, i] = zero
+                    damage[j, i] = one
+                    ti.atomic_add(detached[None], 1)
+                else:
+                    damage[j, i] = d
+                    k_h[j, i] = (one - d) * kh
+            else:
+                un += h * f
+                un.z = ti.max(un.z, zero)
+            u[j, i] = un
+
+    @ti.kernel
+    def cohesive_update(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
+                        f_max: ti.template(), detached: ti.template(), damage: ti.template(), k_h0: ti.template(),
+                        dissipated: ti.template(), law: ti.template(), h: real, rule: ti.template()):
+        """The second pass of one step under the cohesive law, in parallel over nodes."""
+        for j, i in u:
+            update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, law, j, i, h,
+                                 rule)
+
+    @ti.kernel
+    def cohesive_steps_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(),
+                              status: ti.template(), k_h: ti.template(), f_max: ti.template(),
+                              detached: ti.template(), damage: ti.template(), k_h0: ti.template(),
+                              dissipated: ti.template(), law: ti.template(), k_s: real, k_b: real, k_nu: real,
+                              l0: real, h: real, rule: ti.template(), terms: ti.template()):
+        """``n`` whole steps under the cohesive law in one launch, on one thread."""
+        ny, nx = u.shape[0], u.shape[1]
+        ti.loop_config(serialize=True)
+        for _ in range(n):
+            for j, i in ti.ndrange(ny, nx):
+                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
+            for j, i in ti.ndrange(ny, nx):
+                update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, law, j, i,
+                                     h, rule)
+
     return SimpleNamespace(overdamped_update=overdamped_update,
-                           overdamped_steps_serial=overdamped_steps_serial, fire_serial=fire_serial)
+                           overdamped_steps_serial=overdamped_steps_serial, fire_serial=fire_serial,
+                           cohesive_update=cohesive_update, cohesive_steps_serial=cohesive_steps_serial)
 
 
 def _check_scheme(scheme: str) -> None:

@@ -24,10 +24,12 @@ from .lanes import BANDS, LANE_WIDTHS, lane_kernels, lane_width
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
 from .params import Params
 
+_RULE_INDEX = {"bk": 0, "hs": 1}
+
 __all__ = ["Simulation", "SimulationDiverged"]
 
 
-def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str) -> None:
+def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive: bool = False) -> None:
     """Refuse state arrays (:meth:`Simulation.state_arrays`) that no run of an nx x ny
     lattice in ``precision`` could have written: a ValueError naming the array and what
     is wrong (shape, type, a non-finite value, a status that is none of DETACHED,
@@ -50,7 +52,17 @@ def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str) -> None:
             raise ValueError(f"state {name} holds {np.count_nonzero(~np.isfinite(a))} non-finite values")
     if (arrays["k_h"] < 0).any() or np.isnan(arrays["f_max"]).any() or (arrays["f_max"] < 0).any():
         raise ValueError("state k_h or f_max holds negative or NaN values")
-    if (u[..., 2][status == ATTACHED] != 0).any():
+    if cohesive:
+        for name in ("damage", "k_h0", "dissipated"):
+            a = arrays.get(name)
+            if a is None or np.shape(a) != (ny, nx) or a.dtype != np_real or not np.isfinite(a).all():
+                raise ValueError(f"state {name} is missing, of another shape or type, or not finite: a run of the "
+                                 "cohesive law keeps it")
+        if ((arrays["damage"] < 0) | (arrays["damage"] > 1)).any():
+            raise ValueError("state damage holds values outside [0, 1]")
+        if (u[..., 2][status == ATTACHED] < 0).any():
+            raise ValueError("state u puts attached nodes below the substrate (z < 0)")
+    elif (u[..., 2][status == ATTACHED] != 0).any():
         raise ValueError("state u lifts attached nodes off the substrate (their z must be 0)")
     if (u[..., 2][status == DETACHED] < 0).any():
         raise ValueError("state u puts detached nodes below the substrate (z < 0)")
@@ -202,10 +214,26 @@ class Simulation:
 
     def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
                  scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
-                 layout: str = "auto", rest_delta: float | None = None):
+                 layout: str = "auto", rest_delta: float | None = None, cohesive=None):
         strain, status = _checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout,
                                             rest_delta)
         check_time_step(params, scheme)
+        if cohesive is not None:
+            from .cohesive import CohesiveLaw
+
+            if not isinstance(cohesive, CohesiveLaw):
+                raise TypeError(f"cohesive must be a taichi_film.model.cohesive.CohesiveLaw, not "
+                                f"{type(cohesive).__name__}")
+            if scheme != "semi-implicit":
+                raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
+            if layout == "lanes" or rest_delta is not None:
+                raise ValueError("the cohesive law runs on the per-node step for now: use layout='nodes' (or "
+                                 "'auto') and rest_delta=None")
+            if math.isfinite(params.f_max):
+                cohesive.check(params.f_max, params.k_h, params.l0)
+            layout = "nodes"
+        #: the cohesive law (taichi_film.model.cohesive.CohesiveLaw), or None: the paper's threshold
+        self.cohesive = cohesive
 
         cfg = backend.ensure_initialized()
         self.params = params
@@ -259,6 +287,15 @@ class Simulation:
         k_h = np.where(status == ATTACHED, params.k_h, 0.0)
         self._k_h.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
         self.set_f_max(params.f_max)
+        if self.cohesive is not None:
+            c = self.cohesive
+            f.damage.fill(0)
+            f.dissipated.fill(0)
+            f.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
+            law = np.zeros(8)
+            law[:7] = (c.k_n, c.gamma, c.gamma if c.gamma_ii is None else c.gamma_ii, c.eta,
+                       0.0 if c.lam is None else c.lam, c.shear_ratio, params.l0 ** 2 * math.sqrt(3.0) / 2.0)
+            f.law.from_numpy(law.astype(self._np_real))
         self._detached[None] = 0
         self._steps = 0
         self._tau0 = 0.0
@@ -315,6 +352,8 @@ class Simulation:
         self._detached[None] = 0
         if self.lanes:
             return self._step_lanes(n, h, implicit)
+        if self.cohesive is not None:
+            return self._step_cohesive(n, h)
         done = 0
         while done < n:
             chunk = self._chunk(n - done)
@@ -331,6 +370,51 @@ class Simulation:
             done += chunk
             self._advance(chunk, done == n, self._u)
         return int(self._detached[None])
+
+    def _step_cohesive(self, n: int, h: float) -> int:
+        """:meth:`step` under the cohesive law (integrators.update_cohesive_node)."""
+        k, s, p, f = self._k, self._s, self.params, self._fields
+        rule = _RULE_INDEX[self.cohesive.rule]
+        done = 0
+        while done < n:
+            chunk = self._chunk(n - done)
+            if self.nodes <= SERIAL_NODES and self._on_cpu:
+                s.cohesive_steps_serial(chunk, f.u, f.ref, f.grad, f.status, f.k_h, f.f_max, f.detached, f.damage,
+                                        f.k_h0, f.dissipated, f.law, p.k_s, p.k_b, p.k_nu, p.l0, h, rule,
+                                        self._step_terms)
+            else:
+                for _ in range(chunk):
+                    k.bond_gradients(f.u, f.ref, f.grad, p.k_s, p.k_b, p.k_nu, p.l0, self._step_terms)
+                    s.cohesive_update(f.u, f.grad, f.status, f.k_h, f.f_max, f.detached, f.damage, f.k_h0,
+                                      f.dissipated, f.law, h, rule)
+            done += chunk
+            self._advance(chunk, done == n, f.u)
+        return int(self._detached[None])
+
+    # ----------------------------------------------------------------- the cohesive law's state
+    def damage(self) -> np.ndarray:
+        """The cohesive law's damage d per node, shape (nodes,): 0 intact, 1 detached (all
+        zeros but the detached under the threshold law)."""
+        self._alive()
+        if self.cohesive is None:
+            return self.detached().astype(np.float64)
+        return self._fields.damage.to_numpy().reshape(-1).astype(np.float64)
+
+    def dissipated(self) -> float:
+        """The energy the cohesive interface has released since the start (phi dd summed over
+        every node's history, float64, fixed order); 0 under the threshold law."""
+        self._alive()
+        if self.cohesive is None:
+            return 0.0
+        return float(np.sum(self._fields.dissipated.to_numpy().astype(np.float64)))
+
+    def _cohesive_opening(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the normal spring's force, its stored energy) per node: -(1 - d) k_n z and
+        (1 - d) k_n z^2 / 2 on attached nodes, 0 elsewhere."""
+        z = np.maximum(self.displacements()[:, 2], 0.0)
+        w = np.where(self.attached(), 1.0 - self.damage(), 0.0)
+        k_n = self.cohesive.k_n
+        return -w * k_n * z, 0.5 * w * k_n * z * z
 
     def _chunk(self, left: int) -> int:
         """Steps until the next finiteness check, at most ``left``."""
@@ -418,6 +502,9 @@ class Simulation:
         one thread, with its sums in a fixed order, so it is deterministic.
         """
         self._alive()
+        if self.cohesive is not None:
+            raise ValueError("relax: FIRE holds attached nodes at z = 0, the threshold law's constraint; under the "
+                             "cohesive law relax with step() (the overdamped dynamics)")
         for name, value in (("ftol", ftol), ("dt", dt), ("dt_max", dt_max)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}={value!r} is out of range: a positive number")
@@ -515,7 +602,7 @@ class Simulation:
             raise ValueError(f"displacements of shape {u.shape} do not fit: expected ({self.nodes}, 3)")
         if not np.all(np.isfinite(u)):
             raise ValueError("displacements must be finite")
-        if not lift_attached:
+        if not lift_attached and self.cohesive is None:
             status = self.status()
             lifted = np.count_nonzero(u[status == ATTACHED, 2])
             if lifted:
@@ -587,6 +674,12 @@ class Simulation:
         k_h[newly] = 0
         self._status.from_numpy(status.reshape(self.ny, self.nx))
         self._k_h.from_numpy(k_h.reshape(self.ny, self.nx))
+        if self.cohesive is not None:
+            f = self._fields
+            for field, value in ((f.damage, 1.0), (f.k_h0, 0.0)):
+                a = field.to_numpy().reshape(-1)
+                a[newly] = value
+                field.from_numpy(a.reshape(self.ny, self.nx))
         self._rest_known = False
         return int(np.count_nonzero(newly))
 
@@ -619,6 +712,9 @@ class Simulation:
             raise ValueError(f"k_h={_first_bad(value, values, bad)} is out of range: finite and >= 0")
         check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
         values = np.where(self.attached(), values, 0.0)
+        if self.cohesive is not None:  # the intact spring; the step's field holds the secant one
+            self._fields.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
+            values = values * (1.0 - self.damage())
         self._k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
         self._rest_known = False
 
@@ -649,6 +745,8 @@ class Simulation:
         f = self._fields
         arrays = {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
                   "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64)}
+        if self.cohesive is not None:
+            arrays.update(damage=f.damage.to_numpy(), k_h0=f.k_h0.to_numpy(), dissipated=f.dissipated.to_numpy())
         if self.skipping:
             moving = f.lanes(self.lanes).changed.to_numpy()[0] if self._rest_known else np.ones(self.ny)
             arrays["moving"] = moving.astype(np.int8)
@@ -660,8 +758,11 @@ class Simulation:
         """Restore :meth:`state_arrays` exactly (bitwise)."""
         self._alive()
         f = self._fields
-        check_state_arrays(arrays, self.nx, self.ny, self.precision)
+        check_state_arrays(arrays, self.nx, self.ny, self.precision, cohesive=self.cohesive is not None)
         f.u.from_numpy(arrays["u"])
+        if self.cohesive is not None:
+            for name in ("damage", "k_h0", "dissipated"):
+                getattr(f, name).from_numpy(arrays[name])
         f.status.from_numpy(arrays["status"])
         f.k_h.from_numpy(arrays["k_h"])
         f.f_max.from_numpy(arrays["f_max"])
@@ -697,15 +798,22 @@ class Simulation:
         mask = _terms_mask(terms)
         self._bond_gradients(mask)
         self._k.total_force(self._u, self._grad, self._status, self._k_h, self._vec_scratch, mask)
-        return self._vec_scratch.to_numpy().reshape(-1, 3).astype(np.float64)
+        forces = self._vec_scratch.to_numpy().reshape(-1, 3).astype(np.float64)
+        if self.cohesive is not None and mask & TERM_NAMES["substrate"]:
+            forces[:, 2] += self._cohesive_opening()[0]  # the normal spring (k_h's in-plane part is the kernel's)
+        return forces
 
     def node_energies(self, terms=None) -> np.ndarray:
         """H_i per node (eq. 1 plus the substrate spring), shape (nodes,), float64."""
         self._alive()
         p = self.params
+        mask = _terms_mask(terms)
         self._k.node_energy(self._u, self._ref, self._status, self._k_h, self._scratch,
-                            p.k_s, p.k_b, p.k_nu, p.l0, _terms_mask(terms))
-        return self._scratch.to_numpy().reshape(-1).astype(np.float64)
+                            p.k_s, p.k_b, p.k_nu, p.l0, mask)
+        energies = self._scratch.to_numpy().reshape(-1).astype(np.float64)
+        if self.cohesive is not None and mask & TERM_NAMES["substrate"]:
+            energies += self._cohesive_opening()[1]  # the cohesive law's stored energy is the substrate term
+        return energies
 
     def energy(self, terms=None) -> float:
         """The total energy H (eq. 1 summed over nodes, plus the substrate springs),

@@ -37,7 +37,7 @@ RUN_FILES = ("params.json", "movie.mp4", "movie.partial.mp4", "metrics.csv", "me
              "final_state.vtu")
 #: the record's entries a resumed run must share with the folder's
 RESUME_KEYS = ("scene", "params", "size", "end_tau", "snapshots", "seed", "stage1", "random_seed", "precision",
-               "frame_every", "metrics_every", "rest", "material", "vtk", "substrate_map")
+               "frame_every", "metrics_every", "rest", "material", "vtk", "substrate_map", "adhesion")
 
 
 def versions() -> dict:
@@ -71,6 +71,8 @@ def make_record(settings: Settings) -> dict:
         "rest": s.rest,
         "material": None if s.material is None else s.material.to_dict(),
         "units": None if s.units is None else s.units.to_dict(),
+        # None: the paper's threshold (as every run before the cohesive law recorded it, by omission)
+        "adhesion": None if s.cohesive is None else s.cohesive.record(),
         "writes": list(RUN_FILES),
     }
 
@@ -263,7 +265,8 @@ def write_final_state(path: Path, sim, params) -> None:
             np.savez_compressed(f, positions=sim.positions(), attached=sim.attached(), detached=sim.detached(),
                                 heights=sim.heights(), tau=sim.tau, nx=sim.nx, ny=sim.ny,
                                 params=json.dumps(dataclasses.asdict(params)), k_h=sim.k_h(), f_max=sim.f_max(),
-                                node_energy=sim.node_energies())
+                                node_energy=sim.node_energies(), damage=sim.damage(),
+                                dissipated=sim.dissipated())
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)

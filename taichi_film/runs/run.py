@@ -181,7 +181,7 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     args = settings.args
     guard = contextlib.nullcontext(stop) if stop is not None else StopOnSignals()
     with guard as stop, Simulation(settings.params, settings.geometry, precision=settings.precision,
-                                   rest_delta=settings.rest["rest_delta"]) as sim:
+                                   rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive) as sim:
         stage1_steps, after, counters = start_film(sim, settings, checkpoint, stop)
         writers = make_writers(settings, sim.nx, sim.ny)
         try:

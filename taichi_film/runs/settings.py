@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ..model import backend
 from ..model.lattice import PeriodicBox
 from ..model.params import CALIBRATED_F_MAX, CALIBRATION_REASON, PAPER_F_MAX, Params
@@ -41,6 +43,11 @@ PARAM_KEYS = tuple(f.name for f in dataclasses.fields(Params))
 SEED_KEYS = ("length", "width", "angle", "centre", "height", "noise")
 STAGE1_KEYS = ("check_steps", "tolerance", "max_steps")
 MAP_KEYS = ("file", "f_max", "k_h", "resample")
+#: the [cohesive] table of --params: the fields of taichi_film.model.cohesive.CohesiveLaw
+COHESIVE_KEYS = ("gamma", "gamma_ii", "rule", "eta", "lam", "k_n", "shear_ratio")
+#: the flags of the cohesive law, by field
+COHESIVE_FLAGS = {"gamma": "--gamma", "gamma_ii": "--gamma-ii", "rule": "--rule", "eta": "--eta", "lam": "--lam",
+                  "k_n": "--k-n", "shear_ratio": "--shear-ratio"}
 
 
 @dataclass(frozen=True)
@@ -144,6 +151,26 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                         help="k_h where the map is 0 and where it is 1")
     parser.add_argument("--map-resample", choices=("nearest", "bilinear"), default=None,
                         help="how the map is read at each node's anchor (default bilinear)")
+    parser.add_argument("--adhesion", choices=("threshold", "cohesive"), default=None,
+                        help="how the film holds to the substrate: 'threshold' (the paper's: a node detaches once "
+                             "pulled up harder than f_max; the default) or 'cohesive' (an energy: springs k_h and "
+                             "k_n that soften with damage so that separating a node takes Gamma times its area; "
+                             "f_max is its peak opening force; taichi_film.model.cohesive); also [cohesive] in "
+                             "--params. Runs the per-node step.")
+    parser.add_argument("--gamma", type=float, default=None, metavar="G",
+                        help="cohesive: Gamma_I, the work of separation per area in pure opening (units of k_s)")
+    parser.add_argument("--gamma-ii", type=float, default=None, metavar="G",
+                        help="cohesive: Gamma_II in pure shear (default --gamma: mode-independent; rule bk)")
+    parser.add_argument("--rule", choices=("bk", "hs"), default=None,
+                        help="cohesive: Gamma of the mode mixity, Benzeggagh-Kenane (bk, default; --eta) or "
+                             "Hutchinson-Suo (hs; --lam)")
+    parser.add_argument("--eta", type=float, default=None, help="cohesive, rule bk: the exponent (default 2)")
+    parser.add_argument("--lam", type=float, default=None,
+                        help="cohesive, rule hs: lambda in (0, 1] of Gamma_I [1 + tan^2((1 - lambda) psi)]")
+    parser.add_argument("--k-n", type=float, default=None, metavar="K",
+                        help="cohesive: the normal spring (default 10 k_s; at least 100 f_max / l0)")
+    parser.add_argument("--shear-ratio", type=float, default=None, metavar="R",
+                        help="cohesive: the shear strength over f_max (default 1)")
     parser.add_argument("--vtk", action="store_true",
                         help="also write each frame as vtk/frame_NNNNN.vtu (the film's triangles in 3D with height, "
                              "attached, k_h, f_max, node energy) and vtk/run.pvd (tau as time) for ParaView, and "
@@ -218,8 +245,8 @@ def read_param_tables(path: Path) -> dict:
         raise ValueError(f"--params {str(path)!r} is not valid {kind}: {exc}") from None
     if not isinstance(data, dict):
         raise ValueError(f"--params {str(path)!r} must hold a table of keys, not {type(data).__name__}")
-    tables = {"seed": SEED_KEYS, "stage1": STAGE1_KEYS, "substrate_map": MAP_KEYS}
-    found = {"params": {}, "seed": {}, "stage1": {}, "substrate_map": {}}
+    tables = {"seed": SEED_KEYS, "stage1": STAGE1_KEYS, "substrate_map": MAP_KEYS, "cohesive": COHESIVE_KEYS}
+    found = {"params": {}, "seed": {}, "stage1": {}, "substrate_map": {}, "cohesive": {}}
     for key, value in data.items():
         if key in tables:
             if not isinstance(value, dict):
@@ -233,7 +260,7 @@ def read_param_tables(path: Path) -> dict:
             found["params"][key] = value
         else:
             raise ValueError(f"--params {str(path)!r}: unknown key {key!r}; allowed: {', '.join(PARAM_KEYS)}, "
-                             "[seed], [stage1], [substrate_map]")
+                             "[seed], [stage1], [substrate_map], [cohesive]")
     if "file" in found["substrate_map"]:
         found["substrate_map"]["file"] = str(path.parent / str(found["substrate_map"]["file"]))
     try:
@@ -265,6 +292,7 @@ class Settings:
     units: object = None              # its taichi_film.materials.Units
     substrate: object = None          # taichi_film.studies.substrate.SubstrateMap of --substrate-map
     substrate_arrays: dict = None     # its per-node f_max and k_h
+    cohesive: object = None           # taichi_film.model.cohesive.CohesiveLaw of --adhesion cohesive, or None
 
     @property
     def scale(self):
@@ -279,6 +307,8 @@ class Settings:
 
     @property
     def rest(self) -> dict:
+        if self.cohesive is not None:  # the per-node step: nothing is skipped
+            return {"skipping": False, "rest_delta": None}
         return rest_setting(self.scene, self.args)
 
     @property
@@ -337,13 +367,15 @@ def _check_flags(args) -> None:
 
 def _with_param_file(scene: DelaminationScene, args) -> tuple[DelaminationScene, dict, dict]:
     """The scene with the seed and stage-1 changes of ``--params``, its parameter changes
-    and its [substrate_map] table."""
+    and its [substrate_map] table (its [cohesive] table: ``args.cohesive_table``)."""
+    args.cohesive_table = {}
     if args.params is None:
         return scene, {}, {}
     try:
         found = read_param_tables(args.params)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    args.cohesive_table = found["cohesive"]
     return (dataclasses.replace(scene, seed=dataclasses.replace(scene.seed, **found["seed"]),
                                 stage1=dataclasses.replace(scene.stage1, **found["stage1"])),
             found["params"], found["substrate_map"])
@@ -380,6 +412,44 @@ def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | N
     except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
     return substrate, arrays  # "map": the map's values, drawn in greys on the attached film
+
+
+def _cohesive(args, params: Params, substrate_arrays: dict):
+    """The cohesive law of --adhesion cohesive, its flags and the [cohesive] table of
+    --params (flags win), checked against the run's f_max and k_h; None for the threshold
+    law (whose flags and table must then be absent)."""
+    from ..model.cohesive import CohesiveLaw
+
+    given = {k: getattr(args, k) for k in COHESIVE_FLAGS if getattr(args, k) is not None}
+    table = getattr(args, "cohesive_table", {})
+    adhesion = args.adhesion or ("cohesive" if table else "threshold")
+    if adhesion == "threshold":
+        if given:
+            name, value = next(iter(given.items()))
+            raise UsageError(f"{COHESIVE_FLAGS[name]}={value!r} is the cohesive law's: give --adhesion cohesive")
+        if table:
+            raise UsageError("--adhesion threshold excludes the [cohesive] table of --params")
+        return None
+    spec = {**table, **given}
+    if "gamma" not in spec:
+        raise UsageError("--adhesion cohesive needs --gamma G (Gamma_I, the work of separation per area, units of "
+                         "k_s), or gamma in the [cohesive] table of --params")
+    if args.rest_delta is not None:
+        raise UsageError("--rest-delta: the cohesive law runs on the per-node step, which skips no rows")
+    try:
+        law = CohesiveLaw(**spec)
+    except (ValueError, TypeError) as exc:
+        where = "--params [cohesive]" if table and not given else "--adhesion cohesive"
+        raise UsageError(f"{where}: {exc}") from None
+    f_max = substrate_arrays.get("f_max")
+    k_h = substrate_arrays.get("k_h")
+    worst_f = params.f_max if f_max is None else float(np.max(f_max[np.isfinite(f_max)], initial=params.f_max))
+    worst_k = params.k_h if k_h is None else float(np.min(k_h[k_h > 0], initial=params.k_h))
+    try:
+        law.check(worst_f, worst_k, params.l0)
+    except ValueError as exc:
+        raise UsageError(f"--adhesion cohesive: {exc}") from None
+    return law
 
 
 def _material(args, file_changes: dict, scene: DelaminationScene):
@@ -506,6 +576,7 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     _check_memory(size, args.precision)
     _check_seed(scene.seed, params, size)
     substrate, substrate_arrays = _substrate(args, map_table, params, size, scene.substrate_map)
+    cohesive = _cohesive(args, params, substrate_arrays)
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
     metrics_every = args.metrics_every if args.metrics_every is not None else end_tau / 300
@@ -518,4 +589,5 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
                     snapshots=tuple(t * scale for t in scene.snapshots), frame_every=frame_every,
                     metrics_every=metrics_every, precision=args.precision,
                     out=args.out if args.out is not None else Path("renders") / scene.name,
-                    material=material, units=units, substrate=substrate, substrate_arrays=substrate_arrays)
+                    material=material, units=units, substrate=substrate, substrate_arrays=substrate_arrays,
+                    cohesive=cohesive)

@@ -1,0 +1,187 @@
+r"""A cohesive interface: adhesion as an energy (issue 28), beside the paper's force threshold.
+
+Under the paper's rule an attached node is pinned at z = 0 until the film pulls it up
+harder than f_max; the energy it takes to detach it depends on the shape of the front.
+Under this law an attached node is held by springs that soften with a damage variable
+``d`` in [0, 1] that only grows, and the work to take a node from intact to detached is
+Gamma times its area A = sqrt(3)/2 l0^2, exactly, for every proportional path.
+
+The law, per attached node, with its displacement from the anchor (u_x, u_y, z):
+
+* springs: k_h in plane (the paper's), k_n normal to the substrate (opening only: the hard
+  wall z >= 0 stays below); the undamaged energy is
+  ``phi = phi_s + phi_n = k_h |u_xy|^2 / 2 + k_n z^2 / 2``, the stored energy
+  ``(1 - d) phi``, the forces ``-(1 - d) (k_h u_xy, k_n z)``.
+* mode mixity: the shear share of the energy, ``B = phi_s / phi`` (0: pure opening,
+  1: pure shear). With k_h = k_n it is ``sin^2 psi`` of the traction phase angle
+  ``tan psi = T_s / T_n``, and this module uses ``psi_B = asin(sqrt(B))`` as that angle.
+* onset (the quadratic traction criterion): damage starts where
+  ``(T_n / f_max)^2 + (T_s / f_II)^2 = 1`` with ``T_n = k_n z``, ``T_s = k_h |u_xy|``;
+  in energies, ``phi_0(B) = 1 / ((1 - B) / phi_0I + B / phi_0II)`` with
+  ``phi_0I = f_max^2 / (2 k_n)``, ``phi_0II = f_II^2 / (2 k_h)``, ``f_II = shear_ratio f_max``.
+  So in pure opening the node holds exactly the paper's f_max before it softens.
+* toughness Gamma(B), one of two stated rules:
+  ``"bk"`` (Benzeggagh-Kenane): ``Gamma_I + (Gamma_II - Gamma_I) B^eta``;
+  ``"hs"`` (Hutchinson-Suo): ``Gamma_I [1 + tan^2((1 - lambda) psi_B)]``, lambda in (0, 1].
+* the bilinear (triangular) law in e = sqrt(phi): with ``e0 = sqrt(phi_0)`` and
+  ``e_f = Gamma(B) A / e0``, ``d = e_f (e - e0) / (e (e_f - e0))`` between them (0 below,
+  1 beyond). The generalised traction ``2 (1 - d) e`` then rises linearly to e0 and falls
+  linearly to zero at e_f, and the work along any proportional path is
+  ``integral 2 (1 - d) e de = e0 e_f = Gamma(B) A``: the law's definition.
+  ``d`` keeps its largest value (``max`` with the last step's): it never heals, and a node
+  unloads and reloads along the secant ``(1 - d) k``.
+* dissipation: at fixed displacement a damage increment dd releases ``phi dd``; summed
+  over a node's history it is what the interface took (``Simulation.dissipated``), so that
+  elastic + cohesive stored energy + dissipated work never rises in an overdamped run.
+
+Why bilinear: its intact stiffness is the attachment itself (k_h as in the paper), its
+strength is f_max (the paper's number keeps its meaning as the peak force), and its area is
+set independently by Gamma, so the process zone (where d is between 0 and 1) can be made
+several nodes long by the choice of f_max for a given Gamma (PHYSICS.md Sec. 9: otherwise a
+cohesive law on a lattice acts as a threshold again). Why these checks on k_n: an attached
+node rises by f_max / k_n before it softens, so k_n >= 100 f_max / l0 keeps that rise under
+0.01 l0 (the film does not visibly float); the secant spring is treated implicitly in the
+step (as k_h is), so no k_n is unstable, and k_n at most 1e4 k_s keeps the f32 update's
+1 + h k_n within its digits. Gamma A must exceed the onset energy phi_0 at every mixity,
+or the law would snap (e_f < e0): that is refused, saying the smallest Gamma that does.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["CohesiveLaw", "RULES", "node_area", "MIN_KN_PER_F_MAX", "MAX_KN"]
+
+#: the rules for Gamma(B) (module docstring)
+RULES = ("bk", "hs")
+#: k_n >= this x f_max / l0: an attached node rises by at most 0.01 l0 before it softens
+MIN_KN_PER_F_MAX = 100.0
+#: k_n <= this x k_s (as k_h: runs.checks.MAX_K_H)
+MAX_KN = 1e4
+
+
+def node_area(l0: float = 1.0) -> float:
+    """The area a node of the triangular lattice stands for, sqrt(3)/2 l0^2."""
+    return math.sqrt(3.0) / 2.0 * l0 * l0
+
+
+def _number(name, value, low=None, high=None, low_open=True, what=""):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name}={value!r} must be a finite number{what}")
+    if low is not None and (value <= low if low_open else value < low):
+        raise ValueError(f"{name}={value!r} is out of range: {name} {'>' if low_open else '>='} {low:g}{what}")
+    if high is not None and value > high:
+        raise ValueError(f"{name}={value!r} is out of range: {name} <= {high:g}{what}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class CohesiveLaw:
+    """The cohesive interface's constants, in the paper's units (k_s, l0 = 1 by default).
+
+    ``gamma`` is Gamma_I, the work per area to separate the interface in pure opening
+    (units of k_s: energy per l0^2); ``gamma_ii`` Gamma_II in pure shear (default
+    ``gamma``: mode-independent); ``rule`` "bk" with exponent ``eta`` or "hs" with
+    ``lam`` (which then sets Gamma_II; ``gamma_ii`` must be left out); ``k_n`` the
+    normal spring; ``shear_ratio`` the shear strength f_II over f_max.
+    """
+
+    gamma: float
+    k_n: float = 10.0
+    gamma_ii: float | None = None
+    rule: str = "bk"
+    eta: float = 2.0
+    lam: float | None = None
+    shear_ratio: float = 1.0
+
+    def __post_init__(self):
+        _number("gamma", self.gamma, 0.0, what=" (Gamma_I, the work of separation per area, units of k_s)")
+        _number("k_n", self.k_n, 0.0, MAX_KN, what=" (the normal spring, units of k_s)")
+        _number("shear_ratio", self.shear_ratio, 0.0, 100.0, what=" (f_II / f_max)")
+        if self.rule not in RULES:
+            raise ValueError(f"rule={self.rule!r} is not known: 'bk' (Benzeggagh-Kenane, with eta) or 'hs' "
+                             "(Hutchinson-Suo, with lam)")
+        if self.rule == "bk":
+            if self.lam is not None:
+                raise ValueError("lam is the Hutchinson-Suo rule's: give rule='hs' with it, or eta for 'bk'")
+            _number("eta", self.eta, 0.0, 20.0, what=" (the Benzeggagh-Kenane exponent)")
+            if self.gamma_ii is not None:
+                _number("gamma_ii", self.gamma_ii, 0.0, what=" (Gamma_II, units of k_s)")
+        else:
+            if self.gamma_ii is not None:
+                raise ValueError("gamma_ii is set by lam under the Hutchinson-Suo rule: give one of them")
+            if self.lam is None:
+                raise ValueError("rule='hs' needs lam in (0, 1]: Gamma(psi) = Gamma_I [1 + tan^2((1 - lam) psi)]")
+            _number("lam", self.lam, 0.0, 1.0, what=" (lam = 1: mode-independent; lam -> 0: no shear separation)")
+
+    # --------------------------------------------------------------- the law
+    @property
+    def gamma_shear(self) -> float:
+        """Gamma_II: the toughness in pure shear (B = 1)."""
+        return float(self.toughness(1.0))
+
+    def toughness(self, B):
+        """Gamma(B) per area: BK or HS (module docstring); B the shear share of the energy."""
+        B = np.clip(np.asarray(B, dtype=float), 0.0, 1.0)
+        if self.rule == "bk":
+            g2 = self.gamma if self.gamma_ii is None else self.gamma_ii
+            return self.gamma + (g2 - self.gamma) * B ** self.eta
+        psi = np.arcsin(np.sqrt(B))
+        return self.gamma * (1.0 + np.tan((1.0 - self.lam) * psi) ** 2)
+
+    def onset(self, B, f_max: float, k_h: float):
+        """phi_0(B): the undamaged energy at which damage starts (quadratic traction criterion)."""
+        B = np.clip(np.asarray(B, dtype=float), 0.0, 1.0)
+        phi_1 = f_max ** 2 / (2.0 * self.k_n)
+        phi_2 = (self.shear_ratio * f_max) ** 2 / (2.0 * k_h) if k_h > 0 else math.inf
+        return 1.0 / ((1.0 - B) / phi_1 + B / phi_2)
+
+    def damage(self, u, f_max: float, k_h: float, l0: float = 1.0):
+        """d of the law at displacement(s) ``u`` (..., 3) from a node's anchor, from intact
+        (the history's max is the caller's: ``max(d_old, damage(u))``)."""
+        u = np.asarray(u, dtype=float)
+        phi_s = 0.5 * k_h * (u[..., 0] ** 2 + u[..., 1] ** 2)
+        phi_n = 0.5 * self.k_n * np.maximum(u[..., 2], 0.0) ** 2
+        phi = phi_s + phi_n
+        with np.errstate(invalid="ignore", divide="ignore"):
+            B = np.where(phi > 0, phi_s / phi, 0.0)
+            e, e0 = np.sqrt(phi), np.sqrt(self.onset(B, f_max, k_h))
+            ef = self.toughness(B) * node_area(l0) / e0
+            d = np.where(e > e0, ef * (e - e0) / (e * (ef - e0)), 0.0)
+        return np.clip(d, 0.0, 1.0)
+
+    def stored(self, u, d, k_h: float):
+        """(1 - d) phi: the energy the damaged interface stores at ``u``."""
+        u = np.asarray(u, dtype=float)
+        return (1.0 - np.asarray(d)) * 0.5 * (k_h * (u[..., 0] ** 2 + u[..., 1] ** 2)
+                                              + self.k_n * np.maximum(u[..., 2], 0.0) ** 2)
+
+    def forces(self, u, d, k_h: float):
+        """-(1 - d) (k_h u_x, k_h u_y, k_n z+): the interface's force on a node at ``u``."""
+        u = np.asarray(u, dtype=float)
+        w = (1.0 - np.asarray(d))[..., None]
+        return -w * np.stack([k_h * u[..., 0], k_h * u[..., 1], self.k_n * np.maximum(u[..., 2], 0.0)], axis=-1)
+
+    # --------------------------------------------------------------- checks
+    def check(self, f_max: float, k_h: float, l0: float = 1.0) -> None:
+        """Refuse constants that would not make the law of the module docstring: a k_n that
+        lets the attached film float, or a Gamma below the onset energy at some mixity."""
+        if not (isinstance(f_max, (int, float)) and math.isfinite(f_max) and f_max > 0):
+            raise ValueError(f"the cohesive law needs a finite f_max > 0 (its peak opening force), not {f_max!r}")
+        if self.k_n < MIN_KN_PER_F_MAX * f_max / l0:
+            raise ValueError(f"k_n={self.k_n!r} is out of range: an attached node would rise by f_max/k_n = "
+                             f"{f_max / self.k_n:.3g} l0 before it softens; use k_n >= "
+                             f"{MIN_KN_PER_F_MAX * f_max / l0:.4g} ({MIN_KN_PER_F_MAX:g} f_max / l0: 0.01 l0)")
+        B = np.linspace(0.0, 1.0, 201)
+        need = self.onset(B, f_max, k_h) / (self.toughness(B) * node_area(l0))
+        worst = int(np.argmax(need))
+        if need[worst] >= 1.0:
+            least = self.gamma * need[worst] * 1.0001
+            raise ValueError(f"gamma={self.gamma!r} is out of range: at mixity B = {B[worst]:.2f} the law would snap "
+                             f"(Gamma A below the energy at onset, f_max^2/(2 k) of a node); use gamma >= "
+                             f"{least:.4g}, a stiffer k_n, or a smaller f_max")
+
+    def record(self) -> dict:
+        return {"adhesion": "cohesive", **asdict(self), "gamma_shear": self.gamma_shear}

@@ -1,0 +1,209 @@
+"""The cohesive interface (taichi_film/model/cohesive.py, issue 28) held to its definition:
+the work to take a node from intact to detached is Gamma(B) times its area, in opening,
+in shear and mixed, under both mixed-mode rules; damage never heals; what the interface
+stores plus what it has released never rises in an overdamped run; a checkpoint carries
+the damage.  The threshold law is untouched (every other test runs it, bitwise as before)."""
+import math
+
+import numpy as np
+import pytest
+
+import taichi_film as tf
+from taichi_film.model.cohesive import CohesiveLaw, node_area
+
+F_MAX = 0.05
+K = 10.0        # k_h = k_n: a uniform pull keeps its mixity through the implicit step
+LAWS = {"bk": CohesiveLaw(gamma=0.01, gamma_ii=0.03, k_n=K, rule="bk", eta=2.0),
+        "hs": CohesiveLaw(gamma=0.01, k_n=K, rule="hs", lam=0.3)}
+#: opening, shear, and a pull at 45 degrees to the substrate (B = 1/2 with k_h = k_n)
+DIRECTIONS = {"opening": (0.0, 0.0, 1.0), "shear": (1.0, 0.0, 0.0), "mixed": (0.6, 0.8, 1.0)}
+
+
+def mixity(direction):
+    d = np.asarray(direction, float)
+    return float((d[0] ** 2 + d[1] ** 2) / (d @ d))  # phi_s / phi with k_h = k_n
+
+
+def separation(law, direction):
+    """The displacement along ``direction`` at which the law's node is fully separated."""
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    B = mixity(direction)
+    e0 = math.sqrt(law.onset(B, F_MAX, K))
+    e_f = law.toughness(B) * node_area() / e0
+    return e_f * math.sqrt(2.0 / K), d   # e = sqrt(k s^2 / 2)
+
+
+@pytest.mark.parametrize("rule", list(LAWS))
+@pytest.mark.parametrize("name", list(DIRECTIONS))
+def test_the_law_integrates_to_gamma_times_the_node_area(rule, name):
+    """The law in NumPy along a proportional pull: the work of the interface's force
+    (trapezoids over 20,000 increments) is Gamma(B) A; measured |error| at most 1.6e-7."""
+    law = LAWS[rule]
+    s_f, d = separation(law, DIRECTIONS[name])
+    s = np.linspace(0.0, 1.1 * s_f, 20_001)
+    u = s[:, None] * d
+    damage = np.maximum.accumulate(law.damage(u, F_MAX, K))
+    pull = -(law.forces(u, damage, K) @ d)          # the force the puller applies, along d
+    work = float(np.sum(0.5 * (pull[1:] + pull[:-1]) * np.diff(s)))
+    B = mixity(DIRECTIONS[name])
+    assert damage[-1] == 1.0 and pull[-1] == 0.0
+    assert work == pytest.approx(float(law.toughness(B)) * node_area(), rel=1e-6)
+    peak = pull.max()
+    if name == "opening":  # the paper's f_max keeps its meaning: the peak opening force
+        assert peak == pytest.approx(F_MAX, rel=1e-3)
+
+
+def test_the_rules_are_the_stated_formulas():
+    bk, hs = LAWS["bk"], LAWS["hs"]
+    assert bk.toughness(0.0) == 0.01 and bk.toughness(1.0) == pytest.approx(0.03)
+    assert bk.toughness(0.5) == pytest.approx(0.01 + 0.02 * 0.25)
+    psi = math.radians(45.0)
+    assert hs.toughness(0.5) == pytest.approx(0.01 * (1 + math.tan(0.7 * psi) ** 2))
+    assert CohesiveLaw(gamma=0.01, rule="hs", lam=1.0).toughness(0.8) == pytest.approx(0.01)  # mode-independent
+
+
+def pull_film(make_sim, law, direction, steps=2500, back=None):
+    """A periodic film pulled off its substrate uniformly (no film force: every bond keeps
+    its length), a small step at a time: (pulled distances, damage, dissipated per node)."""
+    params = tf.Params(eps=0.0, k_h=K, f_max=F_MAX, dtau=0.01)
+    sim = make_sim(params, tf.PeriodicBox(8, 8), cohesive=law)
+    s_f, d = separation(law, direction)
+    path = np.linspace(0.0, 1.05 * s_f, steps)
+    if back is not None:
+        path = np.concatenate([path[:int(back * steps)], path[int(back * steps)::-1]])
+    damage, released = [], []
+    for s in path:
+        sim.set_displacements(np.tile(s * d, (sim.nodes, 1)))
+        sim.step(1)
+        damage.append(sim.damage().copy())
+        released.append(sim.dissipated() / sim.nodes)
+    return sim, path, np.array(damage), np.array(released)
+
+
+@pytest.mark.parametrize("rule, name", [("bk", "opening"), ("bk", "shear"), ("bk", "mixed"), ("hs", "mixed")])
+def test_a_film_pulled_off_through_the_step_releases_gamma_per_node(make_sim, rule, name):
+    """Through the Taichi step (f64): a film pulled off uniformly in 2,500 increments
+    detaches every node, each having released Gamma(B) A to 1 % (measured 0.18-0.23 % over: the
+    last increment's overshoot)."""
+    law = LAWS[rule]
+    sim, _, damage, released = pull_film(make_sim, law, DIRECTIONS[name])
+    assert sim.detached().all() and (damage[-1] == 1.0).all()
+    assert np.all(np.diff(damage, axis=0) >= 0)
+    B = mixity(DIRECTIONS[name])
+    assert released[-1] == pytest.approx(float(law.toughness(B)) * node_area(), rel=1e-2)
+
+
+def test_damage_never_heals_and_a_damaged_node_reloads_along_its_secant(make_sim):
+    law = LAWS["bk"]
+    sim, path, damage, _ = pull_film(make_sim, law, DIRECTIONS["opening"], back=0.3)
+    top = int(np.argmax(path))  # the farthest pull; then back to the substrate
+    assert 0 < damage[top, 0] < 1 and path[-1] == 0
+    np.testing.assert_array_equal(damage[top:], np.broadcast_to(damage[top], damage[top:].shape))  # unloading
+    assert sim.attached().all() and sim.damage()[0] == damage[top, 0]
+    # the pull it takes to hold the node at z is the secant's, (1 - d) k_n z
+    u = np.zeros((sim.nodes, 3))
+    u[:, 2] = 0.01
+    sim.set_displacements(u)
+    assert sim.forces()[0, 2] == pytest.approx(-(1 - damage[top, 0]) * K * 0.01, rel=1e-12)
+
+
+def test_stored_plus_released_energy_never_rises_as_a_blister_grows(make_sim):
+    """A compressed film with a lifted seed, cohesive law, f64: elastic + interface
+    energy + what the interface released never rises (measured: every one of the 400
+    steps lowered it), while the detached fraction grows from 0.19 to 0.43."""
+    from helpers import seed_blister
+
+    law = CohesiveLaw(gamma=1e-3, k_n=10.0)  # the stiff substrate of Figs. 6-7 (k_h = 1)
+    sim = make_sim(tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02), tf.PeriodicBox(24, 24), cohesive=law)
+    seed_blister(sim, radius=5.0, stage1_steps=300)
+    before = sim.delaminated_fraction()
+    total = [sim.energy() + sim.dissipated()]
+    for _ in range(400):
+        sim.step(1)
+        total.append(sim.energy() + sim.dissipated())
+    total = np.array(total)
+    assert sim.delaminated_fraction() > before, "the case must detach nodes"
+    assert sim.dissipated() > 0
+    assert np.diff(total).max() <= 1e-12 * abs(total).max()
+
+
+def test_a_checkpoint_carries_the_damage(make_sim):
+    law = LAWS["bk"]
+    sim, *_ = pull_film(make_sim, law, DIRECTIONS["mixed"], steps=400, back=0.5)
+    arrays = sim.state_arrays()
+    assert {"damage", "k_h0", "dissipated"} <= set(arrays) and 0 < arrays["damage"].max() < 1
+    other = make_sim(sim.params, tf.PeriodicBox(8, 8), cohesive=law)
+    other.load_state_arrays(arrays)
+    for s in (sim, other):
+        u = s.displacements()
+        u[:, 2] += 0.05
+        s.set_displacements(u)
+        s.step(20)
+    np.testing.assert_array_equal(sim.state_arrays()["damage"], other.state_arrays()["damage"])
+    np.testing.assert_array_equal(sim.displacements(), other.displacements())
+    missing = {k: v for k, v in arrays.items() if k != "damage"}
+    with pytest.raises(ValueError, match="state damage is missing"):
+        other.load_state_arrays(missing)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"gamma": 0.0}, "gamma=0.0 is out of range: gamma > 0"),
+    ({"gamma": float("nan")}, "gamma=nan must be a finite number"),
+    ({"gamma": 0.01, "k_n": 1e5}, "k_n=100000.0 is out of range: k_n <= 10000"),
+    ({"gamma": 0.01, "rule": "linear"}, "rule='linear' is not known"),
+    ({"gamma": 0.01, "eta": -1.0}, "eta=-1.0 is out of range"),
+    ({"gamma": 0.01, "rule": "hs"}, "rule='hs' needs lam in"),
+    ({"gamma": 0.01, "rule": "hs", "lam": 0.0}, "lam=0.0 is out of range"),
+    ({"gamma": 0.01, "rule": "hs", "lam": 0.5, "gamma_ii": 0.02}, "gamma_ii is set by lam"),
+    ({"gamma": 0.01, "lam": 0.5}, "lam is the Hutchinson-Suo rule's"),
+    ({"gamma": True}, "gamma=True must be a finite number"),
+])
+def test_bad_constants_are_refused_naming_them(kwargs, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        CohesiveLaw(**kwargs)
+
+
+def test_a_law_that_would_float_or_snap_is_refused_with_what_would_do(make_sim):
+    with pytest.raises(ValueError, match=r"k_n=1.0 is out of range: .* rise by f_max/k_n = 0.05 l0 .* use k_n >= 5"):
+        CohesiveLaw(gamma=0.01, k_n=1.0).check(F_MAX, 1.0)
+    with pytest.raises(ValueError, match=r"gamma=1e-05 is out of range: .* would snap .* use gamma >= 0.000144"):
+        CohesiveLaw(gamma=1e-5, k_n=10.0).check(F_MAX, 10.0)
+    with pytest.raises(ValueError, match="would snap"):
+        make_sim(tf.Params(f_max=F_MAX, k_h=10.0), tf.PeriodicBox(8, 8), cohesive=CohesiveLaw(gamma=1e-5))
+    with pytest.raises(ValueError, match="per-node step for now"):
+        make_sim(tf.Params(f_max=F_MAX), tf.PeriodicBox(8, 8), cohesive=LAWS["bk"], layout="lanes")
+    with pytest.raises(ValueError, match="semi-implicit"):
+        make_sim(tf.Params(f_max=F_MAX), tf.PeriodicBox(8, 8), cohesive=LAWS["bk"], scheme="explicit")
+
+
+def test_a_scene_runs_the_cohesive_law_and_records_it(tmp_path, monkeypatch, capsys):
+    """`--adhesion cohesive` through the command line: params.json
+    records the law, final_state.npz holds the damage (1 on the detached nodes, between 0 and 1 in
+    the process zone around them) and what the interface released, and
+    `measure` reads it.  The [cohesive] table of --params gives the same law."""
+    import json
+
+    from taichi_film.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "tiny.toml").write_text("[seed]\nlength = 8\nwidth = 4\n[stage1]\ncheck_steps = 50\nmax_steps = 100\n")
+    flags = ["--size", "50", "--tau", "30", "--precision", "f64", "--threads", "2", "--no-progress",
+             "--params", "tiny.toml", "--frame-every", "15", "--metrics-every", "15"]
+    assert main(["run", "brain_like", *flags, "--adhesion", "cohesive", "--gamma", "0.005", "--k-n", "20"]) == 0
+    out = tmp_path / "renders" / "brain_like"
+    record = json.loads((out / "params.json").read_text())
+    assert record["adhesion"]["adhesion"] == "cohesive" and record["adhesion"]["gamma"] == 0.005
+    assert record["adhesion"]["k_n"] == 20.0 and record["rest"]["skipping"] is False
+    with np.load(out / "final_state.npz") as d:
+        damage, detached = d["damage"], d["detached"]
+        assert float(d["dissipated"]) > 0
+    assert (damage[detached] == 1).all() and ((damage > 0) & (damage < 1)).any()  # a process zone
+    capsys.readouterr()
+    assert main(["measure", "renders/brain_like"]) == 0
+    (tmp_path / "law.toml").write_text((tmp_path / "tiny.toml").read_text() + "[cohesive]\ngamma = 0.005\nk_n = 20\n")
+    flags[flags.index("tiny.toml")] = "law.toml"
+    assert main(["run", "brain_like", *flags, "--out", "again"]) == 0
+    again = json.loads((tmp_path / "again" / "params.json").read_text())
+    assert again["adhesion"] == record["adhesion"]
+    with np.load(tmp_path / "again" / "final_state.npz") as d:
+        np.testing.assert_array_equal(d["damage"], damage)  # the same law, the same run
