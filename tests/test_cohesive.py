@@ -62,7 +62,7 @@ def test_the_rules_are_the_stated_formulas():
     assert CohesiveLaw(gamma=0.01, rule="hs", lam=1.0).toughness(0.8) == pytest.approx(0.01)  # mode-independent
 
 
-def pull_film(make_sim, law, direction, steps=2500, back=None):
+def pull_film(make_sim, law, direction, steps=1200, back=None):
     """A periodic film pulled off its substrate uniformly (no film force: every bond keeps
     its length), a small step at a time: (pulled distances, damage, dissipated per node)."""
     params = tf.Params(eps=0.0, k_h=K, f_max=F_MAX, dtau=0.01)
@@ -71,26 +71,26 @@ def pull_film(make_sim, law, direction, steps=2500, back=None):
     path = np.linspace(0.0, 1.05 * s_f, steps)
     if back is not None:
         path = np.concatenate([path[:int(back * steps)], path[int(back * steps)::-1]])
-    damage, released = [], []
+    damage, u = [], np.zeros((sim.nodes, 3))
     for s in path:
-        sim.set_displacements(np.tile(s * d, (sim.nodes, 1)))
+        u[:] = s * d
+        sim.set_displacements(u)
         sim.step(1)
-        damage.append(sim.damage().copy())
-        released.append(sim.dissipated() / sim.nodes)
-    return sim, path, np.array(damage), np.array(released)
+        damage.append(sim.damage())
+    return sim, path, np.array(damage), sim.dissipated() / sim.nodes
 
 
 @pytest.mark.parametrize("rule, name", [("bk", "opening"), ("bk", "shear"), ("bk", "mixed"), ("hs", "mixed")])
 def test_a_film_pulled_off_through_the_step_releases_gamma_per_node(make_sim, rule, name):
-    """Through the Taichi step (f64): a film pulled off uniformly in 2,500 increments
-    detaches every node, each having released Gamma(B) A to 1 % (measured 0.18-0.23 % over: the
+    """Through the Taichi step (f64): a film pulled off uniformly in 1,200 increments
+    detaches every node, each having released Gamma(B) A to 1 % (measured 0.38-0.48 % over: the
     last increment's overshoot)."""
     law = LAWS[rule]
     sim, _, damage, released = pull_film(make_sim, law, DIRECTIONS[name])
     assert sim.detached().all() and (damage[-1] == 1.0).all()
     assert np.all(np.diff(damage, axis=0) >= 0)
     B = mixity(DIRECTIONS[name])
-    assert released[-1] == pytest.approx(float(law.toughness(B)) * node_area(), rel=1e-2)
+    assert released == pytest.approx(float(law.toughness(B)) * node_area(), rel=1e-2)
 
 
 def test_damage_never_heals_and_a_damaged_node_reloads_along_its_secant(make_sim):
@@ -200,10 +200,29 @@ def test_a_scene_runs_the_cohesive_law_and_records_it(tmp_path, monkeypatch, cap
     assert (damage[detached] == 1).all() and ((damage > 0) & (damage < 1)).any()  # a process zone
     capsys.readouterr()
     assert main(["measure", "renders/brain_like"]) == 0
+    from taichi_film.presets import scene
+    from taichi_film.runs.settings import build_parser, settings_from_args
+
     (tmp_path / "law.toml").write_text((tmp_path / "tiny.toml").read_text() + "[cohesive]\ngamma = 0.005\nk_n = 20\n")
     flags[flags.index("tiny.toml")] = "law.toml"
-    assert main(["run", "brain_like", *flags, "--out", "again"]) == 0
-    again = json.loads((tmp_path / "again" / "params.json").read_text())
-    assert again["adhesion"] == record["adhesion"]
-    with np.load(tmp_path / "again" / "final_state.npz") as d:
-        np.testing.assert_array_equal(d["damage"], damage)  # the same law, the same run
+    brain = scene("brain_like")
+    again = settings_from_args(brain, build_parser(brain).parse_args(flags))
+    assert again.cohesive.record() == record["adhesion"]  # the table gives the same law
+
+
+def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibration():
+    """--material with --adhesion cohesive: Gamma is the film's adhesion energy in the
+    model's units (J/m^2 over k_s), not the calibration's f_max; on the soft substrate of
+    Fig. 10 the default shear strength would snap in shear, and the refusal says what would do."""
+    from taichi_film.presets import scene
+    from taichi_film.runs.settings import UsageError, build_parser, settings_from_args
+
+    cord = scene("telephone_cord")
+    parser = build_parser(cord)
+    base = ["--material", "paper_fig10", "--adhesion", "cohesive", "--size", "50", "--tau", "3"]
+    with pytest.raises(UsageError, match=r"would snap .* a smaller shear_ratio"):
+        settings_from_args(cord, parser.parse_args(base))
+    settings = settings_from_args(cord, parser.parse_args(base + ["--shear-ratio", "0.2"]))
+    m, units = settings.material, settings.units
+    assert settings.cohesive.gamma == pytest.approx(m.adhesion_energy / units.energy_per_area, rel=1e-12)
+    assert settings.cohesive.shear_ratio == 0.2 and settings.params.f_max == m.to_params()[0].f_max

@@ -179,9 +179,10 @@ class CohesiveLaw:
         worst = int(np.argmax(need))
         if need[worst] >= 1.0:
             least = self.gamma * need[worst] * 1.0001
+            other = "a smaller shear_ratio (f_II / f_max)" if B[worst] > 0.5 else "a stiffer k_n"
             raise ValueError(f"gamma={self.gamma!r} is out of range: at mixity B = {B[worst]:.2f} the law would snap "
-                             f"(Gamma A below the energy at onset, f_max^2/(2 k) of a node); use gamma >= "
-                             f"{least:.4g}, a stiffer k_n, or a smaller f_max")
+                             f"(Gamma A below the energy at onset, f^2/(2 k) of a node); use gamma >= "
+                             f"{least:.4g}, {other}, or a smaller f_max")
 
     def record(self) -> dict:
         return {"adhesion": "cohesive", **asdict(self), "gamma_shear": self.gamma_shear}

@@ -414,13 +414,16 @@ def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | N
     return substrate, arrays  # "map": the map's values, drawn in greys on the attached film
 
 
-def _cohesive(args, params: Params, substrate_arrays: dict):
+def _cohesive(args, params: Params, substrate_arrays: dict, material=None, units=None):
     """The cohesive law of --adhesion cohesive, its flags and the [cohesive] table of
     --params (flags win), checked against the run's f_max and k_h; None for the threshold
-    law (whose flags and table must then be absent)."""
+    law (whose flags and table must then be absent).  With --material and no --gamma,
+    Gamma is the film's measured adhesion energy in the model's units (no calibration)."""
     from ..model.cohesive import CohesiveLaw
 
     given = {k: getattr(args, k) for k in COHESIVE_FLAGS if getattr(args, k) is not None}
+    if material is not None and args.adhesion == "cohesive" and "gamma" not in given:
+        given["gamma"] = material.adhesion_energy / units.energy_per_area
     table = getattr(args, "cohesive_table", {})
     adhesion = args.adhesion or ("cohesive" if table else "threshold")
     if adhesion == "threshold":
@@ -433,7 +436,7 @@ def _cohesive(args, params: Params, substrate_arrays: dict):
     spec = {**table, **given}
     if "gamma" not in spec:
         raise UsageError("--adhesion cohesive needs --gamma G (Gamma_I, the work of separation per area, units of "
-                         "k_s), or gamma in the [cohesive] table of --params")
+                         "k_s), gamma in the [cohesive] table of --params, or a --material")
     if args.rest_delta is not None:
         raise UsageError("--rest-delta: the cohesive law runs on the per-node step, which skips no rows")
     try:
@@ -576,7 +579,7 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     _check_memory(size, args.precision)
     _check_seed(scene.seed, params, size)
     substrate, substrate_arrays = _substrate(args, map_table, params, size, scene.substrate_map)
-    cohesive = _cohesive(args, params, substrate_arrays)
+    cohesive = _cohesive(args, params, substrate_arrays, material, units)
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
     metrics_every = args.metrics_every if args.metrics_every is not None else end_tau / 300
