@@ -80,7 +80,9 @@ def pull_film(make_sim, law, direction, steps=1200, back=None):
     return sim, path, np.array(damage), sim.dissipated() / sim.nodes
 
 
-@pytest.mark.parametrize("rule, name", [("bk", "opening"), ("bk", "shear"), ("bk", "mixed"), ("hs", "mixed")])
+@pytest.mark.parametrize("rule, name", [("bk", "opening"), pytest.param("bk", "shear", marks=pytest.mark.slow),
+                                        pytest.param("bk", "mixed", marks=pytest.mark.slow),
+                                        pytest.param("hs", "mixed", marks=pytest.mark.slow)])
 def test_a_film_pulled_off_through_the_step_releases_gamma_per_node(make_sim, rule, name):
     """Through the Taichi step (f64): a film pulled off uniformly in 1,200 increments
     detaches every node, each having released Gamma(B) A to 1 % (measured 0.38-0.48 % over: the

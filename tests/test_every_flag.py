@@ -452,7 +452,14 @@ FLAG_CASES = flag_cases()
 TABLE_CASES = table_cases()
 
 
-@pytest.mark.parametrize("command", sorted({c[0] for c in FLAG_CASES}))
+#: Delamination scenes whose flags the fast tier leaves to the slow one: they share
+#: telephone_cord's parser and checks (runs/settings.py) and differ only in their defaults
+#: (guided_cords, with its default substrate map, stays in the fast tier).
+SHARED_PARSER = ("run brain_like", "run halted_blister", "run polygonal", "run branching")
+
+
+@pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.slow) if c in SHARED_PARSER else c
+                                     for c in sorted({c[0] for c in FLAG_CASES})])
 def test_every_flag_refuses_every_bad_value_in_one_line(sealed, command, record_property):
     failures = []
     cases = [c for c in FLAG_CASES if c[0] == command]
@@ -504,7 +511,9 @@ def summary() -> str:
     keys = {(c[0], c[1]) for c in TABLE_CASES}
     return (f"generated hostile inputs: {len(flags)} flags of {len(commands())} commands and {len(keys)} keys of "
             f"{len({c[0] for c in TABLE_CASES})} tables, {len(FLAG_CASES) + len(TABLE_CASES)} bad inputs, "
-            f"{len(LEGAL) + len(LEGAL_VALUES_OF_TABLES)} values declared legal")
+            f"{len(LEGAL) + len(LEGAL_VALUES_OF_TABLES)} values declared legal; "
+            f"{sum(c[0] in SHARED_PARSER for c in FLAG_CASES)} of the inputs are the slow tier's "
+            f"({', '.join(c.split()[1] for c in SHARED_PARSER)})")
 
 
 if __name__ == "__main__":

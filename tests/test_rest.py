@@ -135,6 +135,7 @@ def test_a_checkpoint_carries_the_rows_at_rest(make_sim):
     assert not np.array_equal(forgetful.displacements(), straight.displacements())
 
 
+@pytest.mark.slow
 def test_with_delta_above_zero_the_energy_still_never_rises(make_sim):
     """Freezing rows is descent on the others: the overdamped energy cannot rise."""
     sim = film(make_sim, 1e-4)

@@ -109,7 +109,7 @@ def test_energy_never_rises_in_either_precision(make_sim, precision, tolerance, 
 @pytest.mark.parametrize("precision, tolerance", [
     # measured largest difference of u/l0: f64 2.7e-15, f32 2.2e-6 (different rounding
     # of the scaled numbers); tolerances 10x that, and the detached masks equal
-    ("f64", 3e-14), ("f32", 2e-5)])
+    ("f64", 3e-14), pytest.param("f32", 2e-5, marks=pytest.mark.slow)])
 def test_the_run_is_scale_invariant_in_k_s_and_l0(make_sim, precision, tolerance):
     """Paper's parametrisation: the same dimensionless run with k_s = 2.5, l0 = 0.7 (k_b,
     k_nu scaled by k_s l0^2, f_max by k_s l0, k_h by k_s) gives the same positions in
