@@ -4,7 +4,6 @@ factory of simulations that frees every simulation's fields when its test ends.
 ``TAICHI_FILM_TEST_ARCH=cuda python -m pytest tests/test_forces.py ...`` runs the
 physics tests on another backend (benchmarks/gpu_check.sh does; CI is CPU only)."""
 import os
-import sys
 
 import numpy as np
 import pytest
@@ -28,10 +27,14 @@ def backend():
 
 
 def pytest_terminal_summary(terminalreporter):
-    """The count of generated hostile inputs, when tests/test_every_flag.py ran."""
-    module = sys.modules.get("test_every_flag")
-    if module is not None:
-        terminalreporter.write_line(module.summary())
+    """The count of generated hostile inputs, when tests/test_every_flag.py ran (in this
+    process, or in a worker of pytest-xdist: then it is imported here to count them)."""
+    ran = any("test_every_flag.py" in getattr(r, "nodeid", "")
+              for reports in terminalreporter.stats.values() for r in reports if hasattr(r, "nodeid"))
+    if ran:
+        import importlib
+
+        terminalreporter.write_line(importlib.import_module("test_every_flag").summary())
 
 
 @pytest.fixture
