@@ -66,7 +66,7 @@ def agreement(rng):
     with tf.Simulation(params, tf.PeriodicBox(nx, ny), precision="f64") as sim:
         u = rng.normal(0, 0.1, (sim.nodes, 3))
         u[:, 2] = np.abs(u[:, 2])
-        sim.set_displacements(u)
+        sim.set_displacements(u, lift_attached=True)  # a probe of the forces, attached nodes lifted too
         f_taichi = sim.forces(FILM)
         ref = sim._fields.ref.to_numpy().astype(np.float64)
     nbr = neighbour_table(nx, ny)

@@ -37,8 +37,8 @@ class FieldSet:
     velocity (ny, nx) vec3   FIRE's velocities
     fire (4,)                FIRE's time step, mixing, steps with P > 0, largest force
     detached ()  i32         nodes detached since the counter was reset
-    damage, k_h0, dissipated (ny, nx)  the cohesive law's damage, intact k_h, released energy
-    law (8,)                 the cohesive law's constants (integrators.update_cohesive_node)
+    The cohesive law's state is a tree of its own, made on first use (:meth:`cohesion`),
+    so that a threshold run carries none of it.
     """
 
     def __init__(self, ny: int, nx: int, precision: str):
@@ -57,22 +57,17 @@ class FieldSet:
         self.velocity = ti.Vector.field(3, real)
         self.fire = ti.field(real)
         self.detached = ti.field(ti.i32)
-        # the cohesive law's state (taichi_film.model.cohesive; unused under the threshold law)
-        self.damage = ti.field(real)
-        self.k_h0 = ti.field(real)
-        self.dissipated = ti.field(real)
-        self.law = ti.field(real)
         for field in (self.u, self.status, self.k_h, self.f_max, self.anchor, self.scratch,
-                      self.vec_scratch, self.velocity, self.damage, self.k_h0, self.dissipated):
+                      self.vec_scratch, self.velocity):
             fb.dense(ti.ij, (ny, nx)).place(field)
         fb.dense(ti.i, 4).place(self.fire)
-        fb.dense(ti.i, 8).place(self.law)
         fb.dense(ti.ijk, (ny, nx, 6)).place(self.grad)
         fb.dense(ti.i, 6).place(self.ref)
         fb.place(self.detached)
         self._tree = fb.finalize()
         self._real = real
         self._lanes = {}
+        self._cohesion = None
 
     def lanes(self, lanes: int):
         """The lane-packed mirror of the evolving fields (taichi_film.lanes), made once per lane count."""
@@ -83,13 +78,41 @@ class FieldSet:
             self._lanes[lanes] = LaneFields(ny, nx, lanes, self._real)
         return self._lanes[lanes]
 
+    def cohesion(self) -> "CohesiveFields":
+        """The cohesive law's fields of this lattice, made once."""
+        if self._cohesion is None:
+            self._cohesion = CohesiveFields(self.key[0], self.key[1], self._real)
+        return self._cohesion
+
     def destroy(self) -> None:
         if self._tree is not None and self.key[3] == backend.generation:
             self._tree.destroy()
             for lanes in self._lanes.values():
                 lanes.destroy()
+            if self._cohesion is not None:
+                self._cohesion.destroy()
         self._tree = None
         self._lanes = {}
+        self._cohesion = None
+
+
+class CohesiveFields:
+    """The cohesive law's state (taichi_film.model.cohesive), in a tree of its own:
+
+    damage, k_h0, dissipated (ny, nx)  damage d, the intact k_h, the energy released
+    law (8,)                 the law's constants (integrators.update_cohesive_node)
+    """
+
+    def __init__(self, ny: int, nx: int, real):
+        fb = ti.FieldsBuilder()
+        self.damage, self.k_h0, self.dissipated, self.law = (ti.field(real) for _ in range(4))
+        for field in (self.damage, self.k_h0, self.dissipated):
+            fb.dense(ti.ij, (ny, nx)).place(field)
+        fb.dense(ti.i, 8).place(self.law)
+        self._tree = fb.finalize()
+
+    def destroy(self) -> None:
+        self._tree.destroy()
 
 
 _pool: "OrderedDict[int, FieldSet]" = OrderedDict()

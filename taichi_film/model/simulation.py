@@ -289,13 +289,14 @@ class Simulation:
         self.set_f_max(params.f_max)
         if self.cohesive is not None:
             c = self.cohesive
-            f.damage.fill(0)
-            f.dissipated.fill(0)
-            f.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
+            self._c = cf = f.cohesion()
+            cf.damage.fill(0)
+            cf.dissipated.fill(0)
+            cf.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
             law = np.zeros(8)
             law[:7] = (c.k_n, c.gamma, c.gamma if c.gamma_ii is None else c.gamma_ii, c.eta,
                        0.0 if c.lam is None else c.lam, c.shear_ratio, params.l0 ** 2 * math.sqrt(3.0) / 2.0)
-            f.law.from_numpy(law.astype(self._np_real))
+            cf.law.from_numpy(law.astype(self._np_real))
         self._detached[None] = 0
         self._steps = 0
         self._tau0 = 0.0
@@ -373,20 +374,20 @@ class Simulation:
 
     def _step_cohesive(self, n: int, h: float) -> int:
         """:meth:`step` under the cohesive law (integrators.update_cohesive_node)."""
-        k, s, p, f = self._k, self._s, self.params, self._fields
+        k, s, p, f, c = self._k, self._s, self.params, self._fields, self._c
         rule = _RULE_INDEX[self.cohesive.rule]
         done = 0
         while done < n:
             chunk = self._chunk(n - done)
             if self.nodes <= SERIAL_NODES and self._on_cpu:
-                s.cohesive_steps_serial(chunk, f.u, f.ref, f.grad, f.status, f.k_h, f.f_max, f.detached, f.damage,
-                                        f.k_h0, f.dissipated, f.law, p.k_s, p.k_b, p.k_nu, p.l0, h, rule,
+                s.cohesive_steps_serial(chunk, f.u, f.ref, f.grad, f.status, f.k_h, f.f_max, f.detached, c.damage,
+                                        c.k_h0, c.dissipated, c.law, p.k_s, p.k_b, p.k_nu, p.l0, h, rule,
                                         self._step_terms)
             else:
                 for _ in range(chunk):
                     k.bond_gradients(f.u, f.ref, f.grad, p.k_s, p.k_b, p.k_nu, p.l0, self._step_terms)
-                    s.cohesive_update(f.u, f.grad, f.status, f.k_h, f.f_max, f.detached, f.damage, f.k_h0,
-                                      f.dissipated, f.law, h, rule)
+                    s.cohesive_update(f.u, f.grad, f.status, f.k_h, f.f_max, f.detached, c.damage, c.k_h0,
+                                      c.dissipated, c.law, h, rule)
             done += chunk
             self._advance(chunk, done == n, f.u)
         return int(self._detached[None])
@@ -398,7 +399,7 @@ class Simulation:
         self._alive()
         if self.cohesive is None:
             return self.detached().astype(np.float64)
-        return self._fields.damage.to_numpy().reshape(-1).astype(np.float64)
+        return self._c.damage.to_numpy().reshape(-1).astype(np.float64)
 
     def dissipated(self) -> float:
         """The energy the cohesive interface has released since the start (phi dd summed over
@@ -406,7 +407,7 @@ class Simulation:
         self._alive()
         if self.cohesive is None:
             return 0.0
-        return float(np.sum(self._fields.dissipated.to_numpy().astype(np.float64)))
+        return float(np.sum(self._c.dissipated.to_numpy().astype(np.float64)))
 
     def _cohesive_opening(self) -> tuple[np.ndarray, np.ndarray]:
         """(the normal spring's force, its stored energy) per node: -(1 - d) k_n z and
@@ -675,8 +676,7 @@ class Simulation:
         self._status.from_numpy(status.reshape(self.ny, self.nx))
         self._k_h.from_numpy(k_h.reshape(self.ny, self.nx))
         if self.cohesive is not None:
-            f = self._fields
-            for field, value in ((f.damage, 1.0), (f.k_h0, 0.0)):
+            for field, value in ((self._c.damage, 1.0), (self._c.k_h0, 0.0)):
                 a = field.to_numpy().reshape(-1)
                 a[newly] = value
                 field.from_numpy(a.reshape(self.ny, self.nx))
@@ -713,7 +713,7 @@ class Simulation:
         check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
         values = np.where(self.attached(), values, 0.0)
         if self.cohesive is not None:  # the intact spring; the step's field holds the secant one
-            self._fields.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
+            self._c.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
             values = values * (1.0 - self.damage())
         self._k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
         self._rest_known = False
@@ -746,7 +746,8 @@ class Simulation:
         arrays = {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
                   "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64)}
         if self.cohesive is not None:
-            arrays.update(damage=f.damage.to_numpy(), k_h0=f.k_h0.to_numpy(), dissipated=f.dissipated.to_numpy())
+            c = self._c
+            arrays.update(damage=c.damage.to_numpy(), k_h0=c.k_h0.to_numpy(), dissipated=c.dissipated.to_numpy())
         if self.skipping:
             moving = f.lanes(self.lanes).changed.to_numpy()[0] if self._rest_known else np.ones(self.ny)
             arrays["moving"] = moving.astype(np.int8)
@@ -762,7 +763,7 @@ class Simulation:
         f.u.from_numpy(arrays["u"])
         if self.cohesive is not None:
             for name in ("damage", "k_h0", "dissipated"):
-                getattr(f, name).from_numpy(arrays[name])
+                getattr(self._c, name).from_numpy(arrays[name])
         f.status.from_numpy(arrays["status"])
         f.k_h.from_numpy(arrays["k_h"])
         f.f_max.from_numpy(arrays["f_max"])

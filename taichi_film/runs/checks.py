@@ -11,7 +11,7 @@ import math
 import os
 import re
 
-__all__ = ["UsageError", "MAX_STEPS", "MAX_THREADS", "MAX_FPS", "MAX_K_H", "positive", "at_most", "steps_of",
+__all__ = ["UsageError", "MAX_STEPS", "MAX_FPS", "MAX_K_H", "max_threads", "positive", "at_most", "steps_of",
            "threads", "scheduler", "seed", "k_h"]
 
 
@@ -29,7 +29,7 @@ MAX_FPS = 240.0
 MAX_K_H = 1e4
 
 
-def MAX_THREADS() -> int:  # noqa: N802 (a constant of the machine)
+def max_threads() -> int:
     """The CPUs of this machine: more threads than that only take turns."""
     return os.cpu_count() or 1
 
@@ -63,7 +63,7 @@ def steps_of(flag: str, tau: float, dtau: float) -> int:
 def threads(flag: str, value: int | None) -> int | None:
     if value is None:
         return None
-    most = MAX_THREADS()
+    most = max_threads()
     if not 1 <= value <= most:
         raise UsageError(f"{flag}={value!r} is out of range: a positive integer, at most this machine's "
                          f"{most} CPUs")

@@ -338,11 +338,6 @@ class Settings:
         return f"{self.scene.figure}: eps={self.params.eps:g}, k_h={self.params.k_h:g}{grey}"
 
 
-def _positive(name: str, value) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise UsageError(f"{name}={value!r} is out of range: a positive number")
-
-
 def _check_flags(args) -> None:
     """The rules between flags that need no parameters."""
     if args.resume and args.overwrite:
@@ -365,20 +360,18 @@ def _check_flags(args) -> None:
     checks.at_most("--fps", args.fps, checks.MAX_FPS, "no player shows more")
 
 
-def _with_param_file(scene: DelaminationScene, args) -> tuple[DelaminationScene, dict, dict]:
-    """The scene with the seed and stage-1 changes of ``--params``, its parameter changes
-    and its [substrate_map] table (its [cohesive] table: ``args.cohesive_table``)."""
-    args.cohesive_table = {}
+def _with_param_file(scene: DelaminationScene, args) -> tuple[DelaminationScene, dict, dict, dict]:
+    """The scene with the seed and stage-1 changes of ``--params``, its parameter changes,
+    its [substrate_map] and its [cohesive] table."""
     if args.params is None:
-        return scene, {}, {}
+        return scene, {}, {}, {}
     try:
         found = read_param_tables(args.params)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    args.cohesive_table = found["cohesive"]
     return (dataclasses.replace(scene, seed=dataclasses.replace(scene.seed, **found["seed"]),
                                 stage1=dataclasses.replace(scene.stage1, **found["stage1"])),
-            found["params"], found["substrate_map"])
+            found["params"], found["substrate_map"], found["cohesive"])
 
 
 def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | None = None):
@@ -398,11 +391,11 @@ def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | N
         if key in spec:  # name what gave the value: the flag, or the [substrate_map] table of --params
             where = flag if given[key] is not None else f"[substrate_map] {key}"
             try:
-                SubstrateMap(file=spec["file"], **{"f_max": (0.0, 0.0), key: spec[key]})
+                alone = SubstrateMap(file=spec["file"], **{"f_max": (0.0, 0.0), key: spec[key]})
             except (ValueError, TypeError) as exc:
                 raise UsageError(f"{where}: {exc}") from None
             if key == "k_h":
-                for end in SubstrateMap(file="", k_h=spec[key]).k_h:
+                for end in alone.k_h:
                     checks.k_h(where, end, params.k_s)
     try:
         substrate = SubstrateMap(**spec)
@@ -414,7 +407,7 @@ def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | N
     return substrate, arrays  # "map": the map's values, drawn in greys on the attached film
 
 
-def _cohesive(args, params: Params, substrate_arrays: dict, material=None, units=None):
+def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, material=None, units=None):
     """The cohesive law of --adhesion cohesive, its flags and the [cohesive] table of
     --params (flags win), checked against the run's f_max and k_h; None for the threshold
     law (whose flags and table must then be absent).  With --material and no --gamma,
@@ -424,7 +417,6 @@ def _cohesive(args, params: Params, substrate_arrays: dict, material=None, units
     given = {k: getattr(args, k) for k in COHESIVE_FLAGS if getattr(args, k) is not None}
     if material is not None and args.adhesion == "cohesive" and "gamma" not in given:
         given["gamma"] = material.adhesion_energy / units.energy_per_area
-    table = getattr(args, "cohesive_table", {})
     adhesion = args.adhesion or ("cohesive" if table else "threshold")
     if adhesion == "threshold":
         if given:
@@ -552,7 +544,7 @@ def _check_memory(size: int, precision: str) -> None:
 def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None = None) -> Settings:
     """Check the parsed flags of ``scene`` and resolve every default; UsageError if any is bad."""
     _check_flags(args)
-    scene, file_changes, map_table = _with_param_file(scene, args)
+    scene, file_changes, map_table, cohesive_table = _with_param_file(scene, args)
     size = args.size if args.size is not None else (scene.quick_size if args.quick else scene.size)
     material, params, units = _material(args, file_changes, scene)
     # a material's blisters grow material.time_scale times slower than the scene's: its times scale
@@ -579,12 +571,12 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     _check_memory(size, args.precision)
     _check_seed(scene.seed, params, size)
     substrate, substrate_arrays = _substrate(args, map_table, params, size, scene.substrate_map)
-    cohesive = _cohesive(args, params, substrate_arrays, material, units)
+    cohesive = _cohesive(args, cohesive_table, params, substrate_arrays, material, units)
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
     metrics_every = args.metrics_every if args.metrics_every is not None else end_tau / 300
     for name, value in (("--frame-every", frame_every), ("--metrics-every", metrics_every), ("--fps", args.fps)):
-        _positive(name, value)
+        checks.positive(name, value)
     _check_outputs(size, end_tau, frame_every, metrics_every)
     scale = end_tau / scene.end_tau
     return Settings(scene=scene, args=args, argv=tuple(argv), prog=prog or f"python scenes/{scene.name}.py",
