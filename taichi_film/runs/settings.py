@@ -335,7 +335,8 @@ class Settings:
             m = self.material
             return (f"{self.scene.figure}: {m.name}, {m.thickness * 1e9:.3g} nm, "
                     f"{m.biaxial_stress / 1e9:.3g} GPa, {m.adhesion_energy:.3g} J/m2{grey}")
-        return f"{self.scene.figure}: eps={self.params.eps:g}, k_h={self.params.k_h:g}{grey}"
+        law = "" if self.cohesive is None else f", cohesive Gamma={self.cohesive.gamma:g}"
+        return f"{self.scene.figure}: eps={self.params.eps:g}, k_h={self.params.k_h:g}{law}{grey}"
 
 
 def _check_flags(args) -> None:
