@@ -84,9 +84,10 @@ def write_pvd(path: Path, entries) -> Path:
 
 def state_point_data(arrays: dict) -> dict:
     """The point data a state has: height, attached, and k_h, f_max, node_energy, damage (the
-    cohesive law's; 1 on detached nodes under the threshold) if present."""
+    cohesive law's; 1 on detached nodes under the threshold) and gamma (the cohesive law's
+    Gamma_I per node) if present."""
     data = {"height": np.asarray(arrays["heights"]).ravel(), "attached": np.asarray(arrays["attached"]).ravel()}
-    for name in ("k_h", "f_max", "node_energy", "damage"):
+    for name in ("k_h", "f_max", "node_energy", "damage", "gamma"):
         if name in arrays:
             data[name] = np.asarray(arrays[name]).ravel()
     return data

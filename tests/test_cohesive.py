@@ -148,6 +148,47 @@ def test_a_checkpoint_carries_the_damage(make_sim):
         other.load_state_arrays(missing)
 
 
+def test_a_node_given_twice_the_gamma_releases_twice_the_work(make_sim):
+    """Per-node Gamma (Simulation.set_gamma, a substrate map's toughness): a film whose left
+    half has 2 Gamma, pulled open uniformly, releases 2 Gamma A per node there and Gamma A on
+    the right (each to 1 %), and its right half detaches first."""
+    law = LAWS["bk"]
+    params = tf.Params(eps=0.0, k_h=K, f_max=F_MAX, dtau=0.01)
+    sim = make_sim(params, tf.PeriodicBox(8, 8), cohesive=law)
+    left = np.tile(np.arange(8) < 4, 8)
+    sim.set_gamma(np.where(left, 2 * law.gamma, law.gamma))
+    np.testing.assert_allclose(sim.gamma(), np.where(left, 0.02, 0.01))
+    s_f, d = separation(law, DIRECTIONS["opening"])
+    gone = None
+    for s in np.linspace(0.0, 2.1 * s_f, 2400):
+        sim.set_displacements(np.broadcast_to(s * d, (sim.nodes, 3)).copy())
+        sim.step(1)
+        if gone is None and sim.detached().any():
+            gone = sim.detached()
+    assert sim.detached().all() and not gone[left].any() and gone[~left].all()
+    released = sim.state_arrays()["dissipated"].reshape(-1)
+    np.testing.assert_allclose(released[left], 2 * law.gamma * node_area(), rtol=1e-2)
+    np.testing.assert_allclose(released[~left], law.gamma * node_area(), rtol=1e-2)
+    arrays = sim.state_arrays()
+    other = make_sim(params, tf.PeriodicBox(8, 8), cohesive=law)
+    other.load_state_arrays(arrays)
+    np.testing.assert_array_equal(other.gamma(), sim.gamma())
+
+
+def test_a_per_node_gamma_that_would_snap_is_refused_naming_the_node(make_sim):
+    law = CohesiveLaw(gamma=0.01, k_n=10.0)
+    sim = make_sim(tf.Params(eps=0.0, k_h=10.0, f_max=F_MAX, dtau=0.01), tf.PeriodicBox(8, 8), cohesive=law)
+    values = np.full(sim.nodes, 0.01)
+    values[5] = 1e-5
+    with pytest.raises(ValueError, match=r"gamma=1e-05 at node 5 is out of range: .* use gamma >= 0.000144"):
+        sim.set_gamma(values)
+    with pytest.raises(ValueError, match=r"gamma=-1.0 is out of range: finite and > 0"):
+        sim.set_gamma(-1.0)
+    with pytest.raises(ValueError, match="at node 0 is out of range"):  # f_max raised until Gamma snaps
+        sim.set_f_max(np.where(np.arange(sim.nodes) == 0, 0.5, F_MAX))
+    np.testing.assert_array_equal(sim.gamma(), 0.01)  # nothing changed
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"gamma": 0.0}, "gamma=0.0 is out of range: gamma > 0"),
     ({"gamma": float("nan")}, "gamma=nan must be a finite number"),
@@ -210,6 +251,41 @@ def test_a_scene_runs_the_cohesive_law_and_records_it(tmp_path, monkeypatch, cap
     brain = scene("brain_like")
     again = settings_from_args(brain, build_parser(brain).parse_args(flags))
     assert again.cohesive.record() == record["adhesion"]  # the table gives the same law
+
+
+def test_a_substrate_map_gives_each_node_its_gamma(tmp_path, monkeypatch):
+    """--map-gamma: a map half black, half white gives Gamma_I = LO and HI on the two halves
+    (final_state.npz's gamma, recorded in params.json); under the threshold law it is refused."""
+    import json
+
+    import imageio.v2 as imageio
+
+    from taichi_film.cli import main
+    from taichi_film.presets import scene
+    from taichi_film.runs.settings import UsageError, build_parser, settings_from_args
+
+    monkeypatch.chdir(tmp_path)
+    picture = np.zeros((8, 8), np.uint8)
+    picture[:, 4:] = 255
+    imageio.imwrite(tmp_path / "halves.png", picture)
+    (tmp_path / "tiny.toml").write_text("[seed]\nlength = 8\nwidth = 4\n[stage1]\ncheck_steps = 50\nmax_steps = 100\n")
+    flags = ["--size", "50", "--tau", "6", "--precision", "f64", "--threads", "2", "--no-progress",
+             "--params", "tiny.toml", "--substrate-map", "halves.png", "--map-resample", "nearest",
+             "--frame-every", "3", "--metrics-every", "3"]
+    brain = scene("brain_like")
+    with pytest.raises(UsageError, match="--map-gamma .* is the cohesive law's"):
+        settings_from_args(brain, build_parser(brain).parse_args(flags + ["--map-gamma", "0.005", "0.05"]))
+    with pytest.raises(UsageError, match=r"--map-gamma: gamma=\[0.0, 0.05\] is out of range"):
+        settings_from_args(brain, build_parser(brain).parse_args(flags + ["--adhesion", "cohesive", "--gamma", "0.005",
+                                                                          "--map-gamma", "0", "0.05"]))
+    assert main(["run", "brain_like", *flags, "--adhesion", "cohesive", "--gamma", "0.005",
+                 "--map-gamma", "0.005", "0.05"]) == 0
+    out = tmp_path / "renders" / "brain_like"
+    assert json.loads((out / "params.json").read_text())["substrate_map"]["gamma"] == [0.005, 0.05]
+    with np.load(out / "final_state.npz") as d:
+        gamma, column = d["gamma"], np.arange(d["gamma"].size) % int(d["nx"])
+    assert set(np.round(gamma, 6)) == {0.005, 0.05}
+    assert (gamma[column < 20] == 0.005).all() and (gamma[column > 30] == 0.05).all()
 
 
 def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibration():

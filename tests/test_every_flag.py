@@ -61,10 +61,11 @@ VALUES = {
 }
 
 #: Good values for the other places of a list flag, and flags a flag needs beside it.
-BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "also": ["0.01:1000"],
+BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "map_gamma": ["1.0", "2.0"], "also": ["0.01:1000"],
         "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": []}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
+         "map_gamma": ["--substrate-map", "{d}/grey.png", "--adhesion", "cohesive", "--gamma", "1.0"],
          "substrate_map": ["--map-f-max", "0.02", "0.03"],
          **{dest: ["--adhesion", "cohesive", "--gamma", "1.0"] for dest in ("gamma", "gamma_ii", "rule", "eta", "k_n",
                                                                           "shear_ratio")},
@@ -248,7 +249,7 @@ TOML_VALUES = {
 
 def _table_kind(table: str, name: str, default) -> str:
     if table == "substrate_map":
-        return {"file": "file", "f_max": "pair", "k_h": "pair", "resample": "choice"}[name]
+        return {"file": "file", "f_max": "pair", "k_h": "pair", "gamma": "pair", "resample": "choice"}[name]
     if table == "cohesive":
         return "choice" if name == "rule" else "float"
     if table in ("material", "measured"):

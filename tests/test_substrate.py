@@ -54,7 +54,7 @@ def test_bad_maps_are_refused_naming_the_file(tmp_path, make, message):
 def test_ranges_are_checked():
     with pytest.raises(ValueError, match=r"f_max=\(-0.1, 0.03\) is out of range"):
         SubstrateMap("x.png", f_max=(-0.1, 0.03))
-    with pytest.raises(ValueError, match="needs an f_max range, a k_h range, or both"):
+    with pytest.raises(ValueError, match="needs an f_max range, a k_h range or a gamma range"):
         SubstrateMap("x.png")
 
 

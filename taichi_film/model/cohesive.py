@@ -165,6 +165,22 @@ class CohesiveLaw:
         return -w * np.stack([k_h * u[..., 0], k_h * u[..., 1], self.k_n * np.maximum(u[..., 2], 0.0)], axis=-1)
 
     # --------------------------------------------------------------- checks
+    def snap_ratio(self, f_max, k_h, l0: float = 1.0) -> np.ndarray:
+        """max over the mixity B of phi_0(B) / (Gamma(B) A) per node, for arrays of f_max and
+        k_h: the law snaps (e_f < e0) where this is 1 or more (in chunks: nodes x 201 B)."""
+        f_max, k_h = np.broadcast_arrays(np.asarray(f_max, dtype=float), np.asarray(k_h, dtype=float))
+        B = np.linspace(0.0, 1.0, 201)
+        tough = self.toughness(B) * node_area(l0)
+        out = np.empty(f_max.shape)
+        flat_f, flat_k, flat_o = f_max.reshape(-1), k_h.reshape(-1), out.reshape(-1)
+        for a in range(0, flat_f.size, 20_000):
+            f, k = flat_f[a:a + 20_000, None], flat_k[a:a + 20_000, None]
+            with np.errstate(divide="ignore"):
+                inv = (1.0 - B) * 2.0 * self.k_n / f ** 2 + np.where(k > 0, B * 2.0 * k / (self.shear_ratio * f) ** 2,
+                                                                      0.0)
+                flat_o[a:a + 20_000] = np.max(1.0 / (inv * tough), axis=1)
+        return out
+
     def check(self, f_max: float, k_h: float, l0: float = 1.0) -> None:
         """Refuse constants that would not make the law of the module docstring: a k_n that
         lets the attached film float, or a Gamma below the onset energy at some mixity."""

@@ -100,13 +100,14 @@ class CohesiveFields:
     """The cohesive law's state (taichi_film.model.cohesive), in a tree of its own:
 
     damage, k_h0, dissipated (ny, nx)  damage d, the intact k_h, the energy released
+    scale (ny, nx)           the node's Gamma over the law's (per-node toughness)
     law (8,)                 the law's constants (integrators.update_cohesive_node)
     """
 
     def __init__(self, ny: int, nx: int, real):
         fb = ti.FieldsBuilder()
-        self.damage, self.k_h0, self.dissipated, self.law = (ti.field(real) for _ in range(4))
-        for field in (self.damage, self.k_h0, self.dissipated):
+        self.damage, self.k_h0, self.dissipated, self.scale, self.law = (ti.field(real) for _ in range(5))
+        for field in (self.damage, self.k_h0, self.dissipated, self.scale):
             fb.dense(ti.ij, (ny, nx)).place(field)
         fb.dense(ti.i, 8).place(self.law)
         self._tree = fb.finalize()

@@ -210,15 +210,16 @@ def step_kernels(real) -> SimpleNamespace:
     @ti.func
     def update_cohesive_node(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
                              f_max: ti.template(), detached: ti.template(), damage: ti.template(),
-                             k_h0: ti.template(), dissipated: ti.template(), law: ti.template(), j, i, h,
-                             rule: ti.template()):
+                             k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
+                             law: ti.template(), j, i, h, rule: ti.template()):
         """The step of node (j, i) under the cohesive law (taichi_film.model.cohesive): an
         attached node moves with its secant springs (1 - d) k_h, (1 - d) k_n taken implicitly,
         above the wall; then its damage follows the bilinear law from the new state, never
         decreasing, and the energy it releases (phi dd) is added to ``dissipated``; at d = 1
         it detaches (counted atomically).  ``k_h`` holds the secant spring (1 - d) k_h0, so
         that the film kernels' forces and energies see it.  ``law``: k_n, Gamma_I,
-        Gamma_II, eta, lam, f_II / f_max, the node's area."""
+        Gamma_II, eta, lam, f_II / f_max, the node's area; ``scale`` the node's Gamma over
+        the law's (a substrate map's per-node toughness, 1 elsewhere)."""
         s = status[j, i]
         if s != CLAMPED:
             f = fk.film_force(grad, j, i)
@@ -245,7 +246,7 @@ def step_kernels(real) -> SimpleNamespace:
                     e = ti.sqrt(phi)
                     e0 = ti.sqrt(one / inv)
                     if e > e0:
-                        ef = toughness(B, law, rule) * law[6] / e0
+                        ef = scale[j, i] * toughness(B, law, rule) * law[6] / e0
                         dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
                         if dn > d:
                             dissipated[j, i] += phi * (dn - d)
@@ -266,17 +267,19 @@ def step_kernels(real) -> SimpleNamespace:
     @ti.kernel
     def cohesive_update(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
                         f_max: ti.template(), detached: ti.template(), damage: ti.template(), k_h0: ti.template(),
-                        dissipated: ti.template(), law: ti.template(), h: real, rule: ti.template()):
+                        dissipated: ti.template(), scale: ti.template(), law: ti.template(), h: real,
+                        rule: ti.template()):
         """The second pass of one step under the cohesive law, in parallel over nodes."""
         for j, i in u:
-            update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, law, j, i, h,
-                                 rule)
+            update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, scale, law, j, i,
+                                 h, rule)
 
     @ti.kernel
     def cohesive_steps_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(),
                               status: ti.template(), k_h: ti.template(), f_max: ti.template(),
                               detached: ti.template(), damage: ti.template(), k_h0: ti.template(),
-                              dissipated: ti.template(), law: ti.template(), k_s: real, k_b: real, k_nu: real,
+                              dissipated: ti.template(), scale: ti.template(), law: ti.template(), k_s: real,
+                              k_b: real, k_nu: real,
                               l0: real, h: real, rule: ti.template(), terms: ti.template()):
         """``n`` whole steps under the cohesive law in one launch, on one thread."""
         ny, nx = u.shape[0], u.shape[1]
@@ -285,8 +288,8 @@ def step_kernels(real) -> SimpleNamespace:
             for j, i in ti.ndrange(ny, nx):
                 fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
             for j, i in ti.ndrange(ny, nx):
-                update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, law, j, i,
-                                     h, rule)
+                update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, scale, law,
+                                     j, i, h, rule)
 
     return SimpleNamespace(overdamped_update=overdamped_update,
                            overdamped_steps_serial=overdamped_steps_serial, fire_serial=fire_serial,

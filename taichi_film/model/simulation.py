@@ -60,6 +60,11 @@ def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive:
                                  "cohesive law keeps it")
         if ((arrays["damage"] < 0) | (arrays["damage"] > 1)).any():
             raise ValueError("state damage holds values outside [0, 1]")
+        scale = arrays.get("gamma_scale")
+        if scale is not None and (np.shape(scale) != (ny, nx) or scale.dtype != np_real
+                                  or not np.isfinite(scale).all() or (scale <= 0).any()):
+            raise ValueError("state gamma_scale (each node's Gamma over the law's) must be finite and > 0, "
+                             f"{nx} x {ny} in {precision}")
         if (u[..., 2][status == ATTACHED] < 0).any():
             raise ValueError("state u puts attached nodes below the substrate (z < 0)")
     elif (u[..., 2][status == ATTACHED] != 0).any():
@@ -286,17 +291,18 @@ class Simulation:
         self._status.from_numpy(status.reshape(ny, nx))
         k_h = np.where(status == ATTACHED, params.k_h, 0.0)
         self._k_h.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
-        self.set_f_max(params.f_max)
         if self.cohesive is not None:
             c = self.cohesive
             self._c = cf = f.cohesion()
             cf.damage.fill(0)
             cf.dissipated.fill(0)
+            cf.scale.fill(1)
             cf.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
             law = np.zeros(8)
             law[:7] = (c.k_n, c.gamma, c.gamma if c.gamma_ii is None else c.gamma_ii, c.eta,
                        0.0 if c.lam is None else c.lam, c.shear_ratio, params.l0 ** 2 * math.sqrt(3.0) / 2.0)
             cf.law.from_numpy(law.astype(self._np_real))
+        self.set_f_max(params.f_max)
         self._detached[None] = 0
         self._steps = 0
         self._tau0 = 0.0
@@ -381,13 +387,13 @@ class Simulation:
             chunk = self._chunk(n - done)
             if self.nodes <= SERIAL_NODES and self._on_cpu:
                 s.cohesive_steps_serial(chunk, f.u, f.ref, f.grad, f.status, f.k_h, f.f_max, f.detached, c.damage,
-                                        c.k_h0, c.dissipated, c.law, p.k_s, p.k_b, p.k_nu, p.l0, h, rule,
+                                        c.k_h0, c.dissipated, c.scale, c.law, p.k_s, p.k_b, p.k_nu, p.l0, h, rule,
                                         self._step_terms)
             else:
                 for _ in range(chunk):
                     k.bond_gradients(f.u, f.ref, f.grad, p.k_s, p.k_b, p.k_nu, p.l0, self._step_terms)
                     s.cohesive_update(f.u, f.grad, f.status, f.k_h, f.f_max, f.detached, c.damage, c.k_h0,
-                                      c.dissipated, c.law, h, rule)
+                                      c.dissipated, c.scale, c.law, h, rule)
             done += chunk
             self._advance(chunk, done == n, f.u)
         return int(self._detached[None])
@@ -408,6 +414,44 @@ class Simulation:
         if self.cohesive is None:
             return 0.0
         return float(np.sum(self._c.dissipated.to_numpy().astype(np.float64)))
+
+    def gamma(self) -> np.ndarray:
+        """Each node's Gamma_I under the cohesive law, shape (nodes,) (Gamma_II and the mixed
+        modes scale with it); ValueError under the threshold law, which has no Gamma."""
+        self._alive()
+        if self.cohesive is None:
+            raise ValueError("gamma: the threshold law has no Gamma; give cohesive=CohesiveLaw(...)")
+        return self.cohesive.gamma * self._c.scale.to_numpy().reshape(-1).astype(np.float64)
+
+    def set_gamma(self, value) -> None:
+        """Set each node's Gamma_I (a scalar or an array (nodes,), finite and > 0): the work
+        of separation per area in pure opening, the other modes in the law's proportion.  A
+        node whose Gamma would snap at its f_max and k_h is refused, naming the smallest
+        Gamma that does not (CohesiveLaw.check)."""
+        self._alive()
+        if self.cohesive is None:
+            raise ValueError("set_gamma: the threshold law has no Gamma; give cohesive=CohesiveLaw(...)")
+        values = _per_node(value, self.nodes, "gamma")
+        bad = ~np.isfinite(values) | (values <= 0)
+        if bad.any():
+            raise ValueError(f"gamma={_first_bad(value, values, bad)} is out of range: finite and > 0")
+        scale = values / self.cohesive.gamma
+        self._check_snap(scale, self.f_max(), self._c.k_h0.to_numpy().reshape(-1).astype(np.float64))
+        self._c.scale.from_numpy(scale.reshape(self.ny, self.nx).astype(self._np_real))
+
+    def _check_snap(self, scale: np.ndarray, f_max: np.ndarray, k_h: np.ndarray) -> None:
+        """Refuse per-node toughness, f_max and k_h with which an attached node's law would snap."""
+        live = self.attached() & np.isfinite(f_max) & (f_max > 0)
+        if not live.any():
+            return
+        need = self.cohesive.snap_ratio(f_max[live], k_h[live], self.params.l0) / scale[live]
+        worst = int(np.argmax(need))
+        if need[worst] >= 1.0:
+            node = int(np.flatnonzero(live)[worst])
+            raise ValueError(f"gamma={self.cohesive.gamma * scale[node]:.4g} at node {node} is out of range: with "
+                             f"its f_max = {f_max[node]:.4g} and k_h = {k_h[node]:.4g} the law would snap; use gamma "
+                             f">= {self.cohesive.gamma * scale[node] * need[worst] * 1.0001:.4g} there, or a smaller "
+                             "f_max")
 
     def _cohesive_opening(self) -> tuple[np.ndarray, np.ndarray]:
         """(the normal spring's force, its stored energy) per node: -(1 - d) k_n z and
@@ -713,6 +757,7 @@ class Simulation:
         check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
         values = np.where(self.attached(), values, 0.0)
         if self.cohesive is not None:  # the intact spring; the step's field holds the secant one
+            self._check_snap(self._c.scale.to_numpy().reshape(-1).astype(np.float64), self.f_max(), values)
             self._c.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
             values = values * (1.0 - self.damage())
         self._k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
@@ -731,6 +776,9 @@ class Simulation:
         bad = np.isnan(values) | (values < 0)
         if bad.any():
             raise ValueError(f"f_max={_first_bad(value, values, bad)} is out of range: f_max >= 0 (inf allowed)")
+        if self.cohesive is not None:
+            self._check_snap(self._c.scale.to_numpy().reshape(-1).astype(np.float64), values,
+                             self._c.k_h0.to_numpy().reshape(-1).astype(np.float64))
         big = float(np.finfo(self._np_real).max)
         self._f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
         self._rest_known = False
@@ -747,7 +795,8 @@ class Simulation:
                   "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64)}
         if self.cohesive is not None:
             c = self._c
-            arrays.update(damage=c.damage.to_numpy(), k_h0=c.k_h0.to_numpy(), dissipated=c.dissipated.to_numpy())
+            arrays.update(damage=c.damage.to_numpy(), k_h0=c.k_h0.to_numpy(), dissipated=c.dissipated.to_numpy(),
+                          gamma_scale=c.scale.to_numpy())
         if self.skipping:
             moving = f.lanes(self.lanes).changed.to_numpy()[0] if self._rest_known else np.ones(self.ny)
             arrays["moving"] = moving.astype(np.int8)
@@ -764,6 +813,10 @@ class Simulation:
         if self.cohesive is not None:
             for name in ("damage", "k_h0", "dissipated"):
                 getattr(self._c, name).from_numpy(arrays[name])
+            if "gamma_scale" in arrays:
+                self._c.scale.from_numpy(arrays["gamma_scale"])
+            else:  # written before Gamma could vary per node
+                self._c.scale.fill(1)
         f.status.from_numpy(arrays["status"])
         f.k_h.from_numpy(arrays["k_h"])
         f.f_max.from_numpy(arrays["f_max"])

@@ -266,7 +266,8 @@ def write_final_state(path: Path, sim, params) -> None:
                                 heights=sim.heights(), tau=sim.tau, nx=sim.nx, ny=sim.ny,
                                 params=json.dumps(dataclasses.asdict(params)), k_h=sim.k_h(), f_max=sim.f_max(),
                                 node_energy=sim.node_energies(), damage=sim.damage(),
-                                dissipated=sim.dissipated())
+                                dissipated=sim.dissipated(),
+                                **({"gamma": sim.gamma()} if sim.cohesive is not None else {}))
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)

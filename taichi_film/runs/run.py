@@ -102,6 +102,8 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
         patterned = settings.substrate_arrays or {}
         if "k_h" in patterned:
             sim.set_k_h(patterned["k_h"])  # on the attached nodes: the seed's stay at 0
+        if "gamma" in patterned:
+            sim.set_gamma(patterned["gamma"])  # the cohesive law's toughness per node
         steps, settled = relax_seed(sim, settings.scene.stage1, between=lambda: stop.check_stage1(sim))
         if not settled:
             print(f"warning: stage 1 did not become stationary in {steps} steps", file=sys.stderr)

@@ -42,7 +42,7 @@ OUTPUTS = ("params.json", "frames", "movie.mp4", "metrics.csv", "metrics.png", "
 PARAM_KEYS = tuple(f.name for f in dataclasses.fields(Params))
 SEED_KEYS = ("length", "width", "angle", "centre", "height", "noise")
 STAGE1_KEYS = ("check_steps", "tolerance", "max_steps")
-MAP_KEYS = ("file", "f_max", "k_h", "resample")
+MAP_KEYS = ("file", "f_max", "k_h", "resample", "gamma")
 #: the [cohesive] table of --params: the fields of taichi_film.model.cohesive.CohesiveLaw
 COHESIVE_KEYS = ("gamma", "gamma_ii", "rule", "eta", "lam", "k_n", "shear_ratio")
 #: the flags of the cohesive law, by field
@@ -149,6 +149,9 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                         help="f_max where the map is 0 and where it is 1 (set when stage 2 starts)")
     parser.add_argument("--map-k-h", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                         help="k_h where the map is 0 and where it is 1")
+    parser.add_argument("--map-gamma", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                        help="Gamma_I where the map is 0 and where it is 1 (--adhesion cohesive: a toughness per "
+                             "node, units of k_s as --gamma's; the other modes keep the law's proportion)")
     parser.add_argument("--map-resample", choices=("nearest", "bilinear"), default=None,
                         help="how the map is read at each node's anchor (default bilinear)")
     parser.add_argument("--adhesion", choices=("threshold", "cohesive"), default=None,
@@ -379,16 +382,17 @@ def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | N
     """(the substrate map, its per-node arrays) of the flags and the [substrate_map]
     table (flags win), read and resampled here, before anything is written."""
     given = {"file": args.substrate_map, "f_max": args.map_f_max, "k_h": args.map_k_h,
-             "resample": args.map_resample}
+             "resample": args.map_resample, "gamma": args.map_gamma}
     spec = {**(scene_map or {}), **table, **{k: v for k, v in given.items() if v is not None}}
     if not spec:
         return None, {}
     if "file" not in spec:
-        raise UsageError("--map-f-max, --map-k-h and --map-resample need --substrate-map FILE")
+        raise UsageError("--map-f-max, --map-k-h, --map-gamma and --map-resample need --substrate-map FILE")
     from ..model.lattice import box_size, reference_positions
     from ..studies.substrate import SubstrateMap
 
-    for key, flag in (("f_max", "--map-f-max"), ("k_h", "--map-k-h"), ("resample", "--map-resample")):
+    for key, flag in (("f_max", "--map-f-max"), ("k_h", "--map-k-h"), ("gamma", "--map-gamma"),
+                      ("resample", "--map-resample")):
         if key in spec:  # name what gave the value: the flag, or the [substrate_map] table of --params
             where = flag if given[key] is not None else f"[substrate_map] {key}"
             try:
@@ -419,6 +423,8 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
     if material is not None and args.adhesion == "cohesive" and "gamma" not in given:
         given["gamma"] = material.adhesion_energy / units.energy_per_area
     adhesion = args.adhesion or ("cohesive" if table else "threshold")
+    if adhesion == "threshold" and "gamma" in substrate_arrays:
+        raise UsageError("--map-gamma (a substrate map's Gamma) is the cohesive law's: give --adhesion cohesive")
     if adhesion == "threshold":
         if given:
             name, value = next(iter(given.items()))
@@ -445,6 +451,17 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
         law.check(worst_f, worst_k, params.l0)
     except ValueError as exc:
         raise UsageError(f"--adhesion cohesive: {exc}") from None
+    gamma = substrate_arrays.get("gamma")
+    if gamma is not None:  # each node's Gamma against the onset energy at its f_max and k_h
+        f = np.full(gamma.shape, params.f_max) if f_max is None else f_max
+        k = np.full(gamma.shape, params.k_h) if k_h is None else k_h
+        live = np.isfinite(f) & (f > 0)
+        need = law.snap_ratio(f[live], k[live], params.l0) * law.gamma / gamma[live]
+        if need.size and need.max() >= 1.0:
+            worst = int(np.argmax(need))
+            raise UsageError(f"--map-gamma: Gamma = {gamma[live][worst]:.4g} on the map would snap at its f_max = "
+                             f"{f[live][worst]:.4g} and k_h = {k[live][worst]:.4g}; the map's Gamma must be >= "
+                             f"{gamma[live][worst] * need[worst] * 1.0001:.4g} there")
     return law
 
 

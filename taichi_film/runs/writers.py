@@ -192,7 +192,8 @@ class VtkFrames:
             self._triangles = lattice_triangles(sim.nx, sim.ny)
         name = f"frame_{self.count:05d}.vtu"
         arrays = {"heights": sim.heights(), "attached": sim.attached(), "k_h": sim.k_h(), "f_max": sim.f_max(),
-                  "node_energy": sim.node_energies(), "damage": sim.damage()}
+                  "node_energy": sim.node_energies(), "damage": sim.damage(),
+                  **({"gamma": sim.gamma()} if sim.cohesive is not None else {})}
         write_vtu(self.folder / name, unwrapped_points(sim.positions(), sim.nx, sim.ny, self.spacing),
                   self._triangles, state_point_data(arrays))
         self.entries.append((sim.tau, name))

@@ -1,12 +1,13 @@
 """Patterned substrates: a greyscale image or a 2D array drawn onto the lattice as
-per-node f_max and k_h.
+per-node f_max and k_h, and Gamma under the cohesive law.
 
 The map covers the periodic box: pixel (0, 0) is its top-left corner (largest y), and
 each node takes the map's value at its anchor, by ``nearest`` pixel or ``bilinear``
 interpolation between the four pixel centres around it (clamped at the edges).  A value
 v in [0, 1] (a PNG's grey level / 255, or an .npy array's entry) becomes
 ``lo + v (hi - lo)`` of each range given.  f_max is set when stage 2 starts (stage 1
-runs at f_max = infinity, as always); k_h from the start.
+runs at f_max = infinity, as always); k_h and Gamma (``--adhesion cohesive`` only: the
+toughness Gamma_I per node, the other modes in the law's proportion) from the start.
 """
 from __future__ import annotations
 
@@ -20,6 +21,8 @@ import numpy as np
 __all__ = ["SubstrateMap", "read_map", "resample", "RESAMPLING"]
 
 RESAMPLING = ("nearest", "bilinear")
+#: the largest Gamma a map may give, units of k_s (the law's f32 update keeps its digits)
+MAX_GAMMA = 1e6
 #: the largest map read, in pixels
 MAX_PIXELS = 1 << 24
 
@@ -82,6 +85,11 @@ def _range(name: str, pair) -> tuple[float, float] | None:
         lo, hi = (float(x) for x in pair)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={pair!r} must be two numbers LO HI") from None
+    if name == "gamma":
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= MAX_GAMMA and 0 < hi <= MAX_GAMMA):
+            raise ValueError(f"gamma={pair!r} is out of range: two numbers in (0, {MAX_GAMMA:g}] "
+                             "(Gamma_I, units of k_s)")
+        return lo, hi
     if not (math.isfinite(lo) and lo >= 0 and (math.isfinite(hi) or name == "f_max") and hi >= 0):
         raise ValueError(f"{name}={pair!r} is out of range: two numbers >= 0"
                          + (" (f_max may be inf)" if name == "f_max" else ""))
@@ -104,12 +112,13 @@ class SubstrateMap:
     f_max: tuple | None = None
     k_h: tuple | None = None
     resample: str = "bilinear"
+    gamma: tuple | None = None
 
     def __post_init__(self):
-        object.__setattr__(self, "f_max", _range("f_max", self.f_max))
-        object.__setattr__(self, "k_h", _range("k_h", self.k_h))
-        if self.f_max is None and self.k_h is None:
-            raise ValueError("a substrate map needs an f_max range, a k_h range, or both")
+        for name in ("f_max", "k_h", "gamma"):
+            object.__setattr__(self, name, _range(name, getattr(self, name)))
+        if self.f_max is None and self.k_h is None and self.gamma is None:
+            raise ValueError("a substrate map needs an f_max range, a k_h range or a gamma range")
         if self.resample not in RESAMPLING:
             raise ValueError(f"resample={self.resample!r} is not known; allowed: {', '.join(RESAMPLING)}")
 
@@ -117,12 +126,14 @@ class SubstrateMap:
         return resample(read_map(self.file), anchors, box, self.resample)
 
     def arrays(self, anchors: np.ndarray, box) -> dict:
-        """{"f_max": (nodes,), "k_h": (nodes,)} for the ranges given."""
+        """{"f_max": (nodes,), "k_h": (nodes,), "gamma": (nodes,)} for the ranges given."""
         v = self.values(anchors, box)
-        return {name: _between(lo, hi, v) for name, rng in (("f_max", self.f_max), ("k_h", self.k_h))
+        return {name: _between(lo, hi, v) for name, rng in (("f_max", self.f_max), ("k_h", self.k_h),
+                                                            ("gamma", self.gamma))
                 if rng is not None for lo, hi in [rng]}
 
     def record(self) -> dict:
         digest = hashlib.sha256(Path(self.file).read_bytes()).hexdigest()
         return {"file": str(self.file), "sha256": digest, "f_max": self.f_max, "k_h": self.k_h,
-                "resample": self.resample, "shape": list(read_map(self.file).shape)}
+                **({"gamma": self.gamma} if self.gamma is not None else {}), "resample": self.resample,
+                "shape": list(read_map(self.file).shape)}

@@ -1,0 +1,385 @@
+r"""Both adhesion laws against plate fracture mechanics, in the rigid-substrate limit (issue 28).
+
+Hutchinson and Suo (Adv. Appl. Mech. 29, 63 (1992)) give, for a straight blister of
+width 2b clamped at its edges under the equibiaxial mismatch strain eps of a film with
+biaxial stiffness B d = E h / (1 - nu) and Poisson ratio nu (the lattice's own, eq. 2;
+docs/cohesive.md derives them from the plate equations in these constants):
+
+* the energy per area stored in the flat film, ``G0 = (1 + nu) B d eps^2 / 2``;
+* with ``x = eps_c / eps`` (sigma_c / sigma; eps_c the clamped stripe's Euler threshold,
+  measured on the lattice: :func:`taichi_film.studies.stripe.euler_threshold`):
+  the tunnel front's steady-state release rate ``G_ss / G0 = (1 - x)^2`` and the
+  sides' ``G_side / G0 = (1 - x)(1 + 3 x)``.
+
+With a mode-independent toughness Gamma, a tunnel front advances where Gamma < G_ss and
+the sides of a blister grow until ``G_side = Gamma`` on the branch x < 1/3, which exists
+for 1 < Gamma / G0 < 4/3: they arrest at ``x_a = (1 - sqrt(4 - 3 g)) / 3``, g = Gamma/G0.
+
+Two experiments measure these on the lattice, for both adhesion laws:
+
+* :func:`tunnel_front`: a channel of ``rows`` attached rows between clamped rows (a
+  rigid, unbreakable side: the closed form's clamped edges), periodic along x, with a
+  detached seed two widths long relaxed into its Euler buckle (FIRE, f_max = inf).  The
+  front advances, or not, in the overdamped dynamics for ``tau``.  Bisected on Gamma
+  (cohesive law) or on f_max (threshold law): the critical Gamma_c against G_ss; for the
+  threshold law the critical f_c, and the Gamma the f_c stands for on the sides of the
+  same width (:func:`taichi_film.studies.adhesion.straight_blister`: C of docs/units.md).
+* :func:`side_arrest`: a straight blister (periodic box 8 nodes along it: no room to
+  undulate) on attached film (k_h = 4 k_s: L2 = l0/2), grown from ``rows0`` detached rows
+  until it stops; its final width against the closed form's arrest width.  For the
+  threshold law at an f_max, the Gamma_side that its arrest width releases.
+
+The lattice's own G_ss is measured too (:func:`lattice_tunnel_release`: the energy per
+area released between the flat channel and the relaxed buckle), so the table separates
+what plate theory misses on this lattice from what each law does.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..model.params import Params
+
+__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "lattice_tunnel_release", "tunnel_front",
+           "side_arrest", "tunnel_point", "side_point", "EPS", "K_B", "K_H", "F_MAX_COHESIVE"]
+
+#: the validation's film: the paper's k_b, a mismatch with small slopes, a stiff substrate
+EPS, K_B, K_H = 0.02, 0.05, 4.0
+#: the cohesive law's peak opening force: its process zone spans a few nodes (measured)
+F_MAX_COHESIVE = 3e-3
+#: its shear strength over f_max: high, so that the attached film does not slide (the rigid
+#: substrate of the closed forms); at 1 the sides' slip zone spread over 22 rows (measured)
+SHEAR_RATIO = 5.0
+#: clamped rows on each side of the tunnel's channel (the bending stencil reaches two)
+CLAMP_ROWS = 3
+AREA = math.sqrt(3.0) / 2.0
+
+
+def _params(eps=EPS, k_b=K_B, k_h=K_H, f_max=math.inf) -> Params:
+    from ..model.integrators import stable_dtau
+
+    p = Params(k_b=k_b, k_h=k_h, eps=eps, f_max=f_max)
+    return p.replace(dtau=0.8 * stable_dtau(p))
+
+
+def G0(params: Params) -> float:
+    """(1 + nu) B d eps^2 / 2: the energy per area of the flat, compressed film (units of k_s)."""
+    return 0.5 * (1.0 + params.poisson_ratio) * params.biaxial_modulus * params.eps ** 2
+
+
+def tunnel_release(x: float) -> float:
+    """G_ss / G0 of the tunnel front at x = eps_c / eps (0 at and below the threshold)."""
+    return (1.0 - x) ** 2 if x < 1 else 0.0
+
+
+def side_release(x: float) -> float:
+    """G_side / G0 of the straight sides at x = eps_c / eps (0 at and below the threshold)."""
+    return (1.0 - x) * (1.0 + 3.0 * x) if x < 1 else 0.0
+
+
+def arrest_x(g: float) -> float:
+    """x at which the sides arrest for Gamma / G0 = g in (1, 4/3)."""
+    if not 1.0 < g < 4.0 / 3.0:
+        raise ValueError(f"g={g!r} is out of range: the sides arrest only for 1 < Gamma/G0 < 4/3")
+    return (1.0 - math.sqrt(4.0 - 3.0 * g)) / 3.0
+
+
+def _euler(params: Params, rows: int) -> float:
+    from .stripe import euler_threshold
+
+    return euler_threshold(params, rows)
+
+
+def _arrest_rows(params: Params, g: float, rows=range(8, 81)) -> float:
+    """The width (rows, interpolated) at which the closed form's sides arrest, on the lattice's eps_c."""
+    xa = arrest_x(g)
+    xs = np.array([_euler(params, n) / params.eps for n in rows])
+    n = np.array(list(rows), dtype=float)
+    # x falls with the width; the arrest is where x crosses x_a
+    k = int(np.argmax(xs < xa))
+    if k == 0:
+        raise ValueError(f"g={g}: the arrest width lies outside {rows.start}..{rows.stop - 1} rows")
+    # eps_c ~ 1 / w_eff^2: interpolate 1/sqrt(x) linearly in the width
+    a, b = 1.0 / math.sqrt(xs[k - 1]), 1.0 / math.sqrt(xs[k])
+    return float(n[k - 1] + (1.0 / math.sqrt(xa) - a) / (b - a))
+
+
+def _law(gamma: float, f_max: float, k_h: float, shear_ratio: float | None = None):
+    from ..model.cohesive import CohesiveLaw
+
+    law = CohesiveLaw(gamma=gamma, shear_ratio=SHEAR_RATIO if shear_ratio is None else shear_ratio)
+    law.check(f_max, k_h)
+    return law
+
+
+def _buckle(u, mask, row, first, rows, eps, eps_c):
+    amplitude = 2.0 * math.sqrt(max(eps - eps_c, 1e-4)) * rows * AREA / math.pi
+    u[mask, 2] = amplitude * np.sin(math.pi * (row[mask] - first + 1) / (rows + 1))
+    return u
+
+
+def lattice_tunnel_release(params: Params, rows: int, nx: int = 8) -> float:
+    """G_ss / G0 on the lattice: the energy per area released when the channel of ``rows``
+    rows between clamped rows goes from flat and attached to its relaxed buckle."""
+    from ..model.lattice import PeriodicBox
+    from ..model.simulation import Simulation
+
+    ny = rows + 2 * CLAMP_ROWS
+    ny += ny % 2
+    first = CLAMP_ROWS
+    with Simulation(params.replace(f_max=math.inf), PeriodicBox(nx, ny), precision="f64") as sim:
+        row = np.repeat(np.arange(ny), nx)
+        channel = (row >= first) & (row < first + rows)
+        sim.clamp(~channel)
+        flat = sim.energy()
+        sim.detach(channel)
+        sim.set_displacements(_buckle(sim.displacements(), channel, row, first, rows, params.eps,
+                                      _euler(params, rows)))
+        sim.relax(ftol=1e-9, max_steps=2_000_000)
+        buckled = sim.energy()
+    return (flat - buckled) / (rows * nx * AREA) / G0(params)
+
+
+@dataclass(frozen=True)
+class FrontRun:
+    rows: int
+    law: str
+    value: float          # Gamma / G0 (cohesive) or f_max (threshold)
+    tau: float
+    advanced: float       # columns the front moved along the channel's middle row (both fronts, halved)
+    zone: float           # nodes with 0 < d < 1 in the middle row at the end (the process zone, cohesive)
+
+
+def _tunnel_start(params: Params, rows: int, nx: int, seed: int):
+    """The channel with its seed relaxed at f_max = inf (threshold law, FIRE): (u, status, pull)."""
+    from ..model.lattice import PeriodicBox
+    from ..model.simulation import Simulation
+
+    ny = rows + 2 * CLAMP_ROWS
+    ny += ny % 2
+    first = CLAMP_ROWS
+    row, col = np.repeat(np.arange(ny), nx), np.tile(np.arange(nx), ny)
+    channel = (row >= first) & (row < first + rows)
+    with Simulation(params.replace(f_max=math.inf), PeriodicBox(nx, ny), precision="f64") as sim:
+        sim.clamp(~channel)
+        seeded = channel & (col < seed)
+        sim.detach(seeded)
+        sim.set_displacements(_buckle(sim.displacements(), seeded, row, first, rows, params.eps,
+                                      _euler(params, rows)))
+        sim.relax(ftol=1e-7, max_steps=2_000_000)
+        pull = float(sim.forces()[:, 2][sim.attached()].max())
+        return sim.displacements(), seeded, channel, row, first, pull
+
+
+def tunnel_front(rows: int, law: str, value: float, tau: float, *, eps=EPS, k_b=K_B, start=None,
+                 nx: int | None = None) -> FrontRun:
+    """One run: does the tunnel front of a ``rows``-row channel advance in ``tau``?
+    ``value``: Gamma / G0 for ``law="cohesive"``, f_max for ``"threshold"``.  ``advanced``
+    counts the columns each front moved between tau/4 and tau (after the seed's start-up),
+    or the columns left when the two fronts met."""
+    from ..model.lattice import PeriodicBox
+    from ..model.simulation import Simulation
+
+    width = max(1, round(rows * AREA))
+    nx = nx or 6 * width
+    params = _params(eps=eps, k_b=k_b)
+    u, seeded, channel, row, first, _ = start or _tunnel_start(params, rows, nx, 2 * width)
+    ny = row.size // nx
+    middle = row == first + rows // 2
+    if law == "cohesive":
+        p = params.replace(f_max=F_MAX_COHESIVE)
+        sim = Simulation(p, PeriodicBox(nx, ny), precision="f64",
+                         cohesive=_law(value * G0(params), F_MAX_COHESIVE, K_H))
+    else:
+        sim = Simulation(params.replace(f_max=value), PeriodicBox(nx, ny), precision="f64")
+    with sim:
+        sim.clamp(~channel)
+        sim.detach(seeded)
+        sim.set_displacements(u)
+        sim.run(tau / 4)
+        early = int(np.count_nonzero(sim.detached() & middle))
+        sim.run(tau)
+        after = int(np.count_nonzero(sim.detached() & middle))
+        d = sim.damage()
+        zone = float(np.count_nonzero((d > 0) & (d < 1) & middle)) / 2.0
+    met = after == nx
+    return FrontRun(rows=rows, law=law, value=value, tau=tau, advanced=(nx - early if met else after - early) / 2.0,
+                    zone=zone)
+
+
+def tunnel_point(rows: int, law: str, tau: float, steps: int = 5, lo: float | None = None,
+                 hi: float | None = None, advance: float | None = None, eps=EPS, k_b=K_B) -> dict:
+    """Bisect the critical Gamma / G0 (cohesive) or f_max (threshold) of the tunnel front:
+    below it the front is still advancing after the seed's start-up, by at least ``advance``
+    columns (default 2) between tau/4 and tau (:func:`tunnel_front`)."""
+    params = _params(eps=eps, k_b=k_b)
+    width = max(1, round(rows * AREA))
+    nx = 6 * width
+    start = _tunnel_start(params, rows, nx, 2 * width)
+    pull = start[-1]
+    eps_c = _euler(params, rows)
+    x = eps_c / eps
+    target = tunnel_release(x)
+    if law == "cohesive":
+        lo, hi = (lo or 0.7 * target), (hi or 1.3 * target)
+    else:
+        lo, hi = (lo or 0.5 * pull), (hi or 1.5 * pull)
+    advance = advance if advance is not None else 2.0
+    runs = []
+
+    def grows(v):
+        run = tunnel_front(rows, law, v, tau, eps=eps, k_b=k_b, start=start, nx=nx)
+        runs.append(asdict(run))
+        return run.advanced >= advance
+
+    # the front advances at the low end (weak adhesion); widen the bracket until it does / does not
+    for _ in range(3):
+        if grows(lo):
+            break
+        lo *= 0.6
+    for _ in range(3):
+        if not grows(hi):
+            break
+        hi *= 1.5
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if grows(mid) else (lo, mid)
+    out = {"experiment": "tunnel", "rows": rows, "law": law, "eps": eps, "k_b": k_b, "k_h": K_H,
+           "eps_c": eps_c, "x": x, "hs_tunnel": target, "hs_side": side_release(x),
+           "lattice_tunnel": lattice_tunnel_release(params, rows), "static_pull": pull,
+           "lo": lo, "hi": hi, "tau": tau, "advance": advance, "runs": runs,
+           "f_max_cohesive": F_MAX_COHESIVE if law == "cohesive" else None}
+    if law == "threshold":
+        from .adhesion import straight_blister
+
+        side = straight_blister(eps, rows=rows, k_b=k_b, k_h=K_H)
+        out["side_pull"], out["side_gamma"] = side.pull, side.gamma / G0(params)
+    return out
+
+
+@dataclass(frozen=True)
+class SideRun:
+    law: str
+    value: float
+    rows0: int
+    rows: int            # detached rows at the end (d = 1)
+    effective: float     # rows + the partial damage across the middle column (sum of d)
+    zone: int            # partially damaged nodes across the column
+    tau: float
+    last_change: float   # tau of the last detachment
+
+
+def side_arrest(law: str, value: float, tau: float, rows0: int = 14, ny: int = 72, nx: int = 8,
+                eps=EPS, k_b=K_B, every: float = 500.0) -> SideRun:
+    """A straight blister of ``rows0`` rows grown until ``tau``; ``value``: Gamma / G0
+    (cohesive, mode-independent) or f_max (threshold)."""
+    from ..model.lattice import PeriodicBox
+    from ..model.simulation import Simulation
+
+    params = _params(eps=eps, k_b=k_b)
+    first = (ny - rows0) // 2
+    row = np.repeat(np.arange(ny), nx)
+    band = (row >= first) & (row < first + rows0)
+    # the seed relaxed at f_max = inf first (FIRE), as the tunnel's
+    with Simulation(params, PeriodicBox(nx, ny), precision="f64") as sim:
+        sim.detach(band)
+        sim.set_displacements(_buckle(sim.displacements(), band, row, first, rows0, eps, _euler(params, rows0)))
+        sim.relax(ftol=1e-7, max_steps=2_000_000)
+        u = sim.displacements()
+    if law == "cohesive":
+        p = params.replace(f_max=F_MAX_COHESIVE)
+        sim = Simulation(p, PeriodicBox(nx, ny), precision="f64",
+                         cohesive=_law(value * G0(params), F_MAX_COHESIVE, K_H))
+    else:
+        sim = Simulation(params.replace(f_max=value), PeriodicBox(nx, ny), precision="f64")
+    last, count = 0.0, rows0 * nx
+    with sim:
+        sim.detach(band)
+        sim.set_displacements(u)
+        t = 0.0
+        while t < tau:
+            t = min(t + every, tau)
+            sim.run(t)
+            n = int(np.count_nonzero(sim.detached()))
+            if n != count:
+                last, count = t, n
+            if sim.detached().reshape(ny, nx)[[0, -1]].any():
+                raise RuntimeError(f"side_arrest: the blister reached the box's edge (ny = {ny}); a larger box")
+        d = sim.damage().reshape(ny, nx)
+        column = d[:, 0]
+        rows = int(np.count_nonzero(column >= 1.0))
+        zone = int(np.count_nonzero((column > 0) & (column < 1)))
+        effective = float(column.sum())
+    return SideRun(law=law, value=value, rows0=rows0, rows=rows, effective=effective, zone=zone, tau=tau,
+                   last_change=last)
+
+
+def side_point(law: str, value: float, tau: float, rows0: int = 14, ny: int = 72, eps=EPS, k_b=K_B) -> dict:
+    """One side-arrest run with the closed form's prediction beside it."""
+    params = _params(eps=eps, k_b=k_b)
+    run = side_arrest(law, value, tau, rows0=rows0, ny=ny, eps=eps, k_b=k_b)
+    out = {"experiment": "side", **asdict(run), "eps": eps, "k_b": k_b, "k_h": K_H}
+    x = _euler(params, run.rows) / eps
+    out["x_final"], out["hs_side_final"] = x, side_release(x)
+    if law == "cohesive":
+        out["hs_rows"] = _arrest_rows(params, value)
+        out["f_max_cohesive"] = F_MAX_COHESIVE
+    return out
+
+
+# ----------------------------------------------------------------------------- the study
+#: the tunnel's widths (rows) and run lengths: tau grows as the width squared
+TUNNEL_ROWS = (14, 17, 20, 24)
+TUNNEL_TAU14 = 40_000.0
+#: Gamma / G0 of the cohesive sides, f_max of the threshold sides
+SIDE_GAMMAS = (0.3, 0.5, 0.7, 0.9)
+SIDE_F_MAX = (0.007, 0.006, 0.005, 0.004)
+SIDE_TAU = 60_000.0
+
+
+def point(experiment: str, law: str, rows: int = 0, value: float = 0.0, quick: bool = False) -> dict:
+    """One point of :func:`study` (a sweep task)."""
+    if experiment == "tunnel":
+        scale = (rows / 14.0) ** 2
+        return tunnel_point(rows, law, TUNNEL_TAU14 * scale / (4 if quick else 1), steps=2 if quick else 4)
+    return side_point(law, value, SIDE_TAU / (4 if quick else 1), rows0=14, ny=128)
+
+
+def points(quick: bool = False) -> list[dict]:
+    tunnel = [{"experiment": "tunnel", "law": law, "rows": n} for n in TUNNEL_ROWS[:1 if quick else None]
+              for law in ("cohesive", "threshold")]
+    sides = [{"experiment": "side", "law": "cohesive", "value": g} for g in SIDE_GAMMAS[:1 if quick else None]]
+    sides += [{"experiment": "side", "law": "threshold", "value": f} for f in SIDE_F_MAX[:1 if quick else None]]
+    return [{**p, "quick": quick} for p in tunnel + sides]
+
+
+def main(argv=None) -> None:
+    """``python -m taichi_film.studies.plate OUT [--quick] [--workers N]``: run the study
+    (resumable: finished points are kept in OUT/sweep) and write OUT/plate.csv, the table."""
+    import argparse
+    import csv
+    import json
+    from pathlib import Path
+
+    from .sweep import run_sweep
+
+    parser = argparse.ArgumentParser(prog="python -m taichi_film.studies.plate", description=main.__doc__)
+    parser.add_argument("out", type=Path)
+    parser.add_argument("--quick", action="store_true", help="one width and one point of each side experiment")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    results = run_sweep("taichi_film.studies.plate:point", points(args.quick), args.out / "sweep",
+                        workers=args.workers)
+    rows = [{k: v for k, v in r.items() if k != "runs"} for r in results.values()]
+    keys = sorted({k for r in rows for k in r})
+    with open(args.out / "plate.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(rows)
+    print(json.dumps(rows, indent=1, default=float))
+
+
+if __name__ == "__main__":
+    main()
