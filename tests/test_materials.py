@@ -149,7 +149,16 @@ def test_the_plate_estimates_are_hutchinson_and_suo():
     assert sigma_c * ratio == pytest.approx(6e9)
     assert strong["G0"] * (1 - 1 / ratio) ** 2 == pytest.approx(3.0)
     assert est["half_width"] is None and est["stress_ratio"] is None      # 3 J/m^2 > G0 = 0.053 J/m^2
+    assert est["arrest_half_width"] is None and "no straight blister grows" in film.plate_summary()
     assert est["L2"] == pytest.approx(2e-6)
+    # between G0 and 4/3 G0 the sides stop where G0 (1 - x)(1 + 3x) = Gamma, x = sigma_c / sigma < 1/3
+    g0_strong = strong["G0"]
+    mid = Material(**{**FILM, "stress": "6 GPa", "adhesion_energy": 1.2 * g0_strong})
+    b = mid.plate_estimates()["arrest_half_width"]
+    x = math.pi ** 2 * E * h ** 2 / (12 * (1 - nu ** 2) * b ** 2) / 6e9
+    assert x < 1 / 3 and (1 - x) * (1 + 3 * x) == pytest.approx(1.2)
+    assert "sides grow and stop at" in mid.plate_summary() and "tunnel front grows" in \
+        Material(**{**FILM, "stress": "6 GPa"}).plate_summary()
 
 
 def test_the_measured_table_is_read_in_si_and_checked():

@@ -281,6 +281,9 @@ class Material:
           stress ``sigma_c = pi^2 E h^2 / (12 (1 - nu^2) b^2)``; None if Gamma >= G0;
         - ``stress_ratio``: sigma / sigma_c of that blister (above about 6.7, the stripe
           study's secondary threshold at nu = 1/3, a straight blister undulates: a cord);
+        - ``arrest_half_width``: for G0 < Gamma < 4/3 G0, the b at which a straight blister's
+          sides stop, G0 (1 - x)(1 + 3x) = Gamma on the branch x = sigma_c/sigma < 1/3; None
+          otherwise (below G0 the sides never stop, above 4/3 G0 they never move);
         - ``L2``: the substrate's relaxation length sqrt(B d / E_s), which these forms
           leave out (they hold when L2 is small against b).
         """
@@ -288,17 +291,28 @@ class Material:
         g0 = (1.0 - nu ** 2) * h * sigma ** 2 / (2.0 * E)
         out = {"G0": g0, "gamma_over_G0": self.adhesion_energy / g0, "half_width": None, "stress_ratio": None,
                "L2": math.sqrt(self.biaxial_stiffness / self.substrate_E_s)}
-        if self.adhesion_energy < g0:
-            sigma_c = sigma * (1.0 - math.sqrt(self.adhesion_energy / g0))
-            out["half_width"] = math.pi * h * math.sqrt(E / (12.0 * (1.0 - nu ** 2) * sigma_c))
+        half_width = lambda sigma_c: math.pi * h * math.sqrt(E / (12.0 * (1.0 - nu ** 2) * sigma_c))  # noqa: E731
+        g = self.adhesion_energy / g0
+        out["arrest_half_width"] = None
+        if g < 1.0:
+            sigma_c = sigma * (1.0 - math.sqrt(g))
+            out["half_width"] = half_width(sigma_c)
             out["stress_ratio"] = sigma / sigma_c
+        elif g < 4.0 / 3.0:
+            out["arrest_half_width"] = half_width(sigma * (1.0 - math.sqrt(4.0 - 3.0 * g)) / 3.0)
         return out
 
     def plate_summary(self) -> str:
         """:meth:`plate_estimates` in one phrase (for the start of a run and ``taichi-film material``)."""
         est = self.plate_estimates()
-        width = ("no straight blister on a rigid substrate (Gamma > G0)" if est["half_width"] is None else
-                 f"a straight blister {2e6 * est['half_width']:.3g} um wide at sigma/sigma_c = {est['stress_ratio']:.3g}")
+        if est["half_width"] is not None:
+            width = (f"a straight blister's tunnel front grows from {2e6 * est['half_width']:.3g} um wide (sigma/sigma_c = "
+                     f"{est['stress_ratio']:.3g}) and its sides never stop")
+        elif est["arrest_half_width"] is not None:
+            width = (f"no tunnel front grows (Gamma > G0); a straight blister's sides grow and stop at "
+                     f"{2e6 * est['arrest_half_width']:.3g} um wide")
+        else:
+            width = "no straight blister grows on a rigid substrate (Gamma > 4/3 G0, the sides' most)"
         return f"G0 = {est['G0']:.3g} J/m^2 (Gamma/G0 = {est['gamma_over_G0']:.3g}), {width}, L2 = {est['L2'] * 1e6:.3g} um"
 
     # -------------------------------------------------------------- the mapping

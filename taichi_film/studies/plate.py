@@ -42,7 +42,7 @@ import numpy as np
 
 from ..model.params import Params
 
-__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "lattice_tunnel_release", "tunnel_front",
+__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "side_mixity", "table", "lattice_tunnel_release", "tunnel_front",
            "side_arrest", "tunnel_point", "side_point", "EPS", "K_B", "K_H", "F_MAX_COHESIVE"]
 
 #: the validation's film: the paper's k_b, a mismatch with small slopes, a stiff substrate
@@ -324,7 +324,8 @@ def side_point(law: str, value: float, tau: float, rows0: int = 14, ny: int = 72
     x = _euler(params, run.rows) / eps
     out["x_final"], out["hs_side_final"] = x, side_release(x)
     if law == "cohesive":
-        out["hs_rows"] = _arrest_rows(params, value)
+        if 1.0 < value < 4.0 / 3.0:
+            out["hs_rows"] = _arrest_rows(params, value)
         out["f_max_cohesive"] = F_MAX_COHESIVE
     return out
 
@@ -355,6 +356,65 @@ def points(quick: bool = False) -> list[dict]:
     return [{**p, "quick": quick} for p in tunnel + sides]
 
 
+def side_mixity(x: float, omega: float = 52.07) -> float:
+    """Hutchinson and Suo's phase angle psi (degrees) of the straight sides' edge at x =
+    sigma_c / sigma: tan psi = (4 cos w + sqrt(3) xi sin w) / (-4 sin w + sqrt(3) xi cos w),
+    xi = delta / h = sqrt((4/3)(1/x - 1)); omega = 52.07 degrees is the homogeneous
+    bimaterial's (their Sec. 4; it moves by a few degrees with a stiff substrate)."""
+    w = math.radians(omega)
+    xi = math.sqrt(max(4.0 / 3.0 * (1.0 / x - 1.0), 0.0))
+    return math.degrees(math.atan2(4 * math.cos(w) + math.sqrt(3) * xi * math.sin(w),
+                                   -4 * math.sin(w) + math.sqrt(3) * xi * math.cos(w)) - math.pi)
+
+
+def table(results: dict) -> str:
+    """The validation table (Markdown) of the study's results."""
+    tunnel = sorted((r for r in results.values() if r["experiment"] == "tunnel"), key=lambda r: (r["rows"], r["law"]))
+    side = sorted((r for r in results.values() if r["experiment"] == "side"), key=lambda r: (r["law"], r["value"]))
+    lines = ["**Tunnel front** (channel between clamped rows; Gamma_c / G0 bracketed by bisection; the threshold "
+             "law's f_c likewise, and the Gamma that f_c stands for on the sides of the same width, "
+             "Gamma_side (f_c / pull_side)^2 with C of docs/units.md):", "",
+             "| rows | eps/eps_c | G_ss/G0 (HS) | G_ss/G0 (lattice) | cohesive Gamma_c/G0 | vs HS | vs lattice "
+             "| zone (nodes) | threshold f_c | its Gamma/G0 | its Gamma / G_ss |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    by = {}
+    for r in tunnel:
+        by.setdefault(r["rows"], {})[r["law"]] = r
+    for n, laws in sorted(by.items()):
+        c, t = laws.get("cohesive"), laws.get("threshold")
+        r = c or t
+        cells = [str(n), f"{1 / r['x']:.2f}", f"{r['hs_tunnel']:.3f}", f"{r['lattice_tunnel']:.3f}"]
+        if c:
+            mid = 0.5 * (c["lo"] + c["hi"])
+            zone = max((run["zone"] for run in c["runs"] if run["value"] == c["hi"]), default=float("nan"))
+            cells += [f"{c['lo']:.3f}-{c['hi']:.3f}", f"{mid / c['hs_tunnel'] - 1:+.1%}",
+                      f"{mid / c['lattice_tunnel'] - 1:+.1%}", f"{zone:g}"]
+        else:
+            cells += ["", "", "", ""]
+        if t:
+            f_c = 0.5 * (t["lo"] + t["hi"])
+            g = t["side_gamma"] * (f_c / t["side_pull"]) ** 2
+            cells += [f"{t['lo']:.4f}-{t['hi']:.4f}", f"{g:.2f}", f"{g / t['hs_tunnel']:.2f}"]
+        else:
+            cells += ["", "", ""]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "**Straight sides** (a blister of 14 rows in a box 8 nodes long grown until it stops; mode-"
+              "independent Gamma for the cohesive law):", "",
+              "| law | Gamma/G0 or f_max | rows at the end | effective rows (sum of d) | closed form's rows "
+              "| G_side/G0 at the end (HS) | G_side / Gamma | HS psi there |",
+              "|---|---|---|---|---|---|---|---|"]
+    for r in side:
+        g_side = r["hs_side_final"]
+        if r["law"] == "cohesive":
+            value, hs_rows, ratio = f"{r['value']:g}", f"{r.get('hs_rows', float('nan')):.1f}" if "hs_rows" in r \
+                else "none (Gamma < G0)", f"{g_side / r['value']:.2f}"
+        else:
+            value, hs_rows, ratio = f"f_max = {r['value']:g}", "", ""
+        lines.append(f"| {r['law']} | {value} | {r['rows']} | {r['effective']:.1f} | {hs_rows} | {g_side:.3f} | "
+                     f"{ratio} | {side_mixity(r['x_final']):.0f} deg |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> None:
     """``python -m taichi_film.studies.plate OUT [--quick] [--workers N]``: run the study
     (resumable: finished points are kept in OUT/sweep) and write OUT/plate.csv, the table."""
@@ -378,7 +438,10 @@ def main(argv=None) -> None:
         writer = csv.DictWriter(f, fieldnames=keys)
         writer.writeheader()
         writer.writerows(rows)
-    print(json.dumps(rows, indent=1, default=float))
+    text = table(results)
+    (args.out / "plate.md").write_text(text)
+    print(text)
+    print(f"wrote {args.out / 'plate.csv'} and {args.out / 'plate.md'}")
 
 
 if __name__ == "__main__":
