@@ -129,6 +129,35 @@ def test_stored_plus_released_energy_never_rises_as_a_blister_grows(make_sim):
     assert np.diff(total).max() <= 1e-12 * abs(total).max()
 
 
+@pytest.mark.parametrize("precision, n", [("f64", 24), pytest.param("f32", 48, marks=pytest.mark.slow)])
+def test_the_lane_step_is_the_per_node_step_under_the_cohesive_law(make_sim, precision, n):
+    """A growing blister (eps = 0.09, k_h = 1, Gamma_II = 3 Gamma_I) 400 steps on the lane
+    step and on the per-node step: the same nodes detach, displacements, damage and released
+    energy agree to round-off (measured: 5e-16 / 4e-15 in f64, 2e-7 / 2e-6 in f32); skipping
+    rows at rest with rest_delta = 0 is bitwise the full lane step."""
+    from helpers import seed_blister
+
+    law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3, k_n=10.0)
+    params = tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02)
+    runs = {}
+    for name, kw in (("nodes", {"layout": "nodes"}), ("lanes", {"layout": "lanes"}),
+                     ("rest", {"layout": "lanes", "rest_delta": 0.0})):
+        sim = make_sim(params, tf.PeriodicBox(n, n), precision=precision, cohesive=law, **kw)
+        seed_blister(sim, radius=5.0, stage1_steps=300)
+        detached = sim.step(400)
+        runs[name] = (detached, sim.status(), sim.displacements(), sim.damage(), sim.dissipated(), sim.lanes)
+    nodes, lanes, rest = runs["nodes"], runs["lanes"], runs["rest"]
+    assert nodes[5] is None and lanes[5] and rest[5]
+    assert nodes[0] > 0 and lanes[0] == nodes[0]
+    np.testing.assert_array_equal(lanes[1], nodes[1])
+    tol = {"f64": 1e-12, "f32": 1e-5}[precision]
+    assert np.abs(lanes[2] - nodes[2]).max() <= tol * np.abs(nodes[2]).max()
+    assert np.abs(lanes[3] - nodes[3]).max() <= 10 * tol
+    assert lanes[4] == pytest.approx(nodes[4], rel=10 * tol)
+    for a, b in zip(rest[1:5], lanes[1:5]):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_a_checkpoint_carries_the_damage(make_sim):
     law = LAWS["bk"]
     sim, *_ = pull_film(make_sim, law, DIRECTIONS["mixed"], steps=400, back=0.5)
@@ -213,8 +242,6 @@ def test_a_law_that_would_float_or_snap_is_refused_with_what_would_do(make_sim):
         CohesiveLaw(gamma=1e-5, k_n=10.0).check(F_MAX, 10.0)
     with pytest.raises(ValueError, match="would snap"):
         make_sim(tf.Params(f_max=F_MAX, k_h=10.0), tf.PeriodicBox(8, 8), cohesive=CohesiveLaw(gamma=1e-5))
-    with pytest.raises(ValueError, match="per-node step for now"):
-        make_sim(tf.Params(f_max=F_MAX), tf.PeriodicBox(8, 8), cohesive=LAWS["bk"], layout="lanes")
     with pytest.raises(ValueError, match="semi-implicit"):
         make_sim(tf.Params(f_max=F_MAX), tf.PeriodicBox(8, 8), cohesive=LAWS["bk"], scheme="explicit")
 
@@ -236,7 +263,8 @@ def test_a_scene_runs_the_cohesive_law_and_records_it(tmp_path, monkeypatch, cap
     out = tmp_path / "renders" / "brain_like"
     record = json.loads((out / "params.json").read_text())
     assert record["adhesion"]["adhesion"] == "cohesive" and record["adhesion"]["gamma"] == 0.005
-    assert record["adhesion"]["k_n"] == 20.0 and record["rest"]["skipping"] is False
+    from taichi_film.presets import scene as preset
+    assert record["adhesion"]["k_n"] == 20.0 and record["rest"]["skipping"] is preset("brain_like").skip_rest
     with np.load(out / "final_state.npz") as d:
         damage, detached = d["damage"], d["detached"]
         assert float(d["dissipated"]) > 0

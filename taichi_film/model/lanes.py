@@ -162,11 +162,30 @@ class LaneFields:
         fb.dense(ti.ij, (2, ny)).place(self.changed)
         fb.dense(ti.i, self.bands + 1).place(self.edges)
         self._tree = fb.finalize()
+        self._real = real
+
+        self._cohesion = None
+
+    def cohesion(self) -> SimpleNamespace:
+        """The cohesive law's lane fields (damage, k_h0, dissipated, scale: vectors of L), in
+        a tree of their own made on first use, so that a threshold run carries none."""
+        if self._cohesion is None:
+            fb = ti.FieldsBuilder()
+            c = SimpleNamespace(**{name: ti.Vector.field(self.lanes, self._real)
+                                   for name in ("damage", "k_h0", "dissipated", "scale")})
+            for field in vars(c).values():
+                fb.dense(ti.ij, (self.ny, self.width)).place(field)
+            c.tree = fb.finalize()
+            self._cohesion = c
+        return self._cohesion
 
     def destroy(self) -> None:
         if self._tree is not None:
             self._tree.destroy()
+            if self._cohesion is not None:
+                self._cohesion.tree.destroy()
         self._tree = None
+        self._cohesion = None
 
 
 @functools.cache
@@ -359,6 +378,86 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         return change
 
     @ti.func
+    def toughness(B, law: ti.template(), rule: ti.template()):
+        """Gamma(B) lane by lane: integrators' toughness (BK: rule 0, Hutchinson-Suo: rule 1)."""
+        g = vl(0)
+        if ti.static(rule == 0):
+            g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
+        else:
+            psi = (ti.cast(1, real) - law[4]) * ti.asin(ti.sqrt(B))
+            t = ti.sin(psi) / ti.cos(psi)
+            g = law[1] * (ti.cast(1, real) + t * t)
+        return g
+
+    @ti.func
+    def update_cell_cohesive(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
+                             f_max: ti.template(), detached: ti.template(), damage: ti.template(),
+                             k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
+                             law: ti.template(), j, b, h, t, below, here, above, track: ti.template(),
+                             rule: ti.template()):
+        """:func:`update_cell` under the cohesive law: integrators.update_cohesive_node lane
+        by lane, in its order of operations (the secant springs implicitly, then the damage
+        from the new state, never decreasing; detached at d = 1)."""
+        f = ml(0)
+        for k in ti.static(range(6)):
+            slot = here
+            if ti.static(DJ[k] == 1):
+                slot = above
+            elif ti.static(DJ[k] == -1):
+                slot = below
+            f += grad[t, here, b, k] - grad[t, slot, b + column_shift(j, k), (k + 3) % 6]
+        s = status[j, b]
+        uc = u[j, b]
+        zero, one, half, two = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real), ti.cast(2, real)
+        attached = s == ATTACHED
+        clamped = s == CLAMPED
+        d = damage[j, b]
+        kh = k_h0[j, b]
+        kn = law[0]
+        w = one - d
+        x, y, z = comp(uc, 0), comp(uc, 1), comp(uc, 2)
+        fx, fy, fz = comp(f, 0), comp(f, 1), comp(f, 2)
+        xn = ti.select(clamped, x, ti.select(attached, (x + h * fx) / (one + h * w * kh), x + h * fx))
+        yn = ti.select(clamped, y, ti.select(attached, (y + h * fy) / (one + h * w * kh), y + h * fy))
+        zn = ti.select(clamped, z, ti.select(attached, ti.max((z + h * fz) / (one + h * w * kn), zero),
+                                             ti.max(z + h * fz, zero)))
+        phi_s = half * kh * (xn * xn + yn * yn)
+        phi = phi_s + half * kn * zn * zn
+        live = attached & (phi > zero)
+        phi_l = ti.select(live, phi, one)
+        B = phi_s / phi_l
+        fm = f_max[j, b]
+        inv = (one - B) * (two * kn) / (fm * fm)
+        f2 = law[5] * fm
+        inv += ti.select(kh > zero, B * (two * kh) / (f2 * f2), zero)
+        e = ti.sqrt(phi_l)
+        e0 = ti.sqrt(one / inv)
+        grows = live & (e > e0)
+        ef = scale[j, b] * toughness(B, law, rule) * law[6] / e0
+        dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
+        up = grows & (dn > d)
+        dissipated[j, b] += ti.select(up, phi * (dn - d), zero)
+        d = ti.select(up, dn, d)
+        gone = attached & (d >= one)
+        newly = ti.select(gone, 1, 0).sum()
+        if newly > 0:
+            status[j, b] = ti.select(gone, DETACHED, s)
+            ti.atomic_add(detached[None], newly)
+        k_h[j, b] = ti.select(gone, zero, ti.select(attached, (one - d) * kh, k_h[j, b]))
+        damage[j, b] = ti.select(gone, one, d)
+        un = ml(0)
+        for l in ti.static(range(L)):
+            un[0, l] = xn[l]
+            un[1, l] = yn[l]
+            un[2, l] = zn[l]
+        u[j, b] = un
+        change = vl(0)
+        if ti.static(track):
+            change = ti.max(ti.max(ti.abs(xn - x), ti.abs(yn - y)), ti.abs(zn - z))
+            change = ti.select(gone, ti.cast(HUGE, real), change)
+        return change
+
+    @ti.func
     def band_barrier(barrier: ti.template(), target, zero):
         """Wait until every band has arrived ``target`` times in all (a spin barrier).
 
@@ -383,7 +482,9 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
               k_h: ti.template(), f_max: ti.template(), detached: ti.template(), barrier: ti.template(),
               changed: ti.template(), edges: ti.template(), work: ti.template(),
               k_s: real, k_b: real, k_nu: real, l0: real, h: real, delta: real, n: ti.i32, bands: ti.i32,
-              zero: ti.i32, terms: ti.template(), implicit: ti.template(), track: ti.template()):
+              zero: ti.i32, terms: ti.template(), implicit: ti.template(), track: ti.template(),
+              damage: ti.template(), k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
+              law: ti.template(), cohesive: ti.template(), rule: ti.template()):
         """``n`` overdamped steps in one launch: band t (rows ``edges[t]`` .. ``edges[t+1]-1``)
         runs on its own thread, and the bands meet at a barrier twice a step (``barrier``
         must be 0 at the launch; ``bands`` at most the threads of Taichi's pool and the
@@ -402,7 +503,11 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         machines (measured: two 1 ms tasks on 2 vCPUs ran one after the other; a launch per
         pass left the second core idle).  Band t is the index t * BAND_STRIDE, so that it is
         a task of its own however Taichi cuts the range into tasks (block_dim 1, or its
-        make_cpu_multithreaded_range_for pass: chunks of max(N / threads, 512))."""
+        make_cpu_multithreaded_range_for pass: chunks of max(N / threads, 512)).
+
+        With ``cohesive`` the cells move under the cohesive law (:func:`update_cell_cohesive`,
+        its lane fields ``damage`` .. ``law`` and ``rule``); without, those arguments are
+        not read (the threshold's calls pass any fields)."""
         ti.loop_config(block_dim=1)
         for index in range(bands * BAND_STRIDE):
             if index % BAND_STRIDE == 0:
@@ -441,8 +546,14 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                                 below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
                                 biggest = vl(0)
                                 for b in range(width):
-                                    change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
-                                                         t, below, here, above, track)
+                                    change = vl(0)
+                                    if ti.static(cohesive):
+                                        change = update_cell_cohesive(u, grad, status, k_h, f_max, detached, damage,
+                                                                      k_h0, dissipated, scale, law, j, b, h, t,
+                                                                      below, here, above, track, rule)
+                                    else:
+                                        change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h,
+                                                             implicit, t, below, here, above, track)
                                     if ti.static(track):
                                         biggest = ti.max(biggest, change)
                                 fill_ghosts(u, j, width)
@@ -495,6 +606,35 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 status[j, i] = ti.cast(s[l], ti.i8)
                 k_h[j, i] = kh[l]
 
+    @ti.kernel
+    def pack_cohesive(damage: ti.template(), k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
+                      ld: ti.template(), lk: ti.template(), lq: ti.template(), ls: ti.template()):
+        """The cohesive law's per-node fields -> lanes."""
+        width = ld.shape[1]
+        for j, b in ld:
+            d, k, q, c = vl(0), vl(0), vl(0), vl(0)
+            for l in ti.static(range(L)):
+                i = l * width + b
+                d[l] = damage[j, i]
+                k[l] = k_h0[j, i]
+                q[l] = dissipated[j, i]
+                c[l] = scale[j, i]
+            ld[j, b] = d
+            lk[j, b] = k
+            lq[j, b] = q
+            ls[j, b] = c
+
+    @ti.kernel
+    def unpack_cohesive(ld: ti.template(), lq: ti.template(), damage: ti.template(), dissipated: ti.template()):
+        """Lanes -> per-node fields (what a step changes: damage, dissipated)."""
+        width = ld.shape[1]
+        for j, b in ld:
+            d, q = ld[j, b], lq[j, b]
+            for l in ti.static(range(L)):
+                i = l * width + b
+                damage[j, i] = d[l]
+                dissipated[j, i] = q[l]
+
     int_type, exponent = (ti.u32, 0x7F800000) if ti.static(real == ti.f32) else (ti.u64, 0x7FF0000000000000)
 
     @ti.kernel
@@ -512,4 +652,5 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                         bad += 1
         return bad
 
-    return SimpleNamespace(steps=steps, pack=pack, unpack=unpack, unsound=unsound)
+    return SimpleNamespace(steps=steps, pack=pack, unpack=unpack, unsound=unsound, pack_cohesive=pack_cohesive,
+                           unpack_cohesive=unpack_cohesive)

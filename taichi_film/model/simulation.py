@@ -231,12 +231,8 @@ class Simulation:
                                 f"{type(cohesive).__name__}")
             if scheme != "semi-implicit":
                 raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
-            if layout == "lanes" or rest_delta is not None:
-                raise ValueError("the cohesive law runs on the per-node step for now: use layout='nodes' (or "
-                                 "'auto') and rest_delta=None")
             if math.isfinite(params.f_max):
                 cohesive.check(params.f_max, params.k_h, params.l0)
-            layout = "nodes"
         #: the cohesive law (taichi_film.model.cohesive.CohesiveLaw), or None: the paper's threshold
         self.cohesive = cohesive
 
@@ -475,6 +471,12 @@ class Simulation:
         lk, p, f = self._l, self.params, self._fields
         lf = f.lanes(self.lanes)
         lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
+        if self.cohesive is not None:
+            c, lc = self._c, lf.cohesion()
+            lk.pack_cohesive(c.damage, c.k_h0, c.dissipated, c.scale, lc.damage, lc.k_h0, lc.dissipated, lc.scale)
+            law, rule = (lc.damage, lc.k_h0, lc.dissipated, lc.scale, c.law), _RULE_INDEX[self.cohesive.rule]
+        else:  # not read: the threshold's step
+            law, rule = (lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire), 0
         threads = backend.config().threads or backend.available_cores()
         most = max(1, LAUNCH_NODE_STEPS // self.nodes)
         if self.skipping and not self._rest_known:  # a new state: every row counts as moving
@@ -492,7 +494,7 @@ class Simulation:
                 wall, cpu = time.perf_counter(), time.process_time()
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
                          lf.changed, lf.edges, lf.work, p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, 0,
-                         self._step_terms, implicit, self.skipping)
+                         self._step_terms, implicit, self.skipping, *law, self.cohesive is not None, rule)
                 self._row_updates += int(lf.work[None])
                 self._row_steps += chunk * self.ny
                 if self._lanes_warm:  # a first launch may have compiled the kernel, on one core
@@ -502,6 +504,8 @@ class Simulation:
                 self._advance(chunk, done == n, lf.u)
         finally:
             lk.unpack(lf.u, lf.status, lf.k_h, f.u, f.status, f.k_h)
+            if self.cohesive is not None:
+                lk.unpack_cohesive(lc.damage, lc.dissipated, self._c.damage, self._c.dissipated)
         return int(self._detached[None])
 
     #: In balancing the bands, a row at rest costs this fraction of a moving row (its flags' test).

@@ -310,8 +310,6 @@ class Settings:
 
     @property
     def rest(self) -> dict:
-        if self.cohesive is not None:  # the per-node step: nothing is skipped
-            return {"skipping": False, "rest_delta": None}
         return rest_setting(self.scene, self.args)
 
     @property
@@ -436,8 +434,6 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
     if "gamma" not in spec:
         raise UsageError("--adhesion cohesive needs --gamma G (Gamma_I, the work of separation per area, units of "
                          "k_s), gamma in the [cohesive] table of --params, or a --material")
-    if args.rest_delta is not None:
-        raise UsageError("--rest-delta: the cohesive law runs on the per-node step, which skips no rows")
     try:
         law = CohesiveLaw(**spec)
     except (ValueError, TypeError) as exc:
