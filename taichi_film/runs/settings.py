@@ -71,6 +71,9 @@ class DelaminationScene:
     skip_rest: bool = True
     #: a patterned substrate by default ({"file", "f_max", "k_h", "resample"}; --params and flags win)
     substrate_map: dict | None = None
+    #: the cohesive law by default (a [cohesive] table: --params and flags win; --adhesion
+    #: threshold runs the paper's law instead); None: the paper's threshold
+    cohesive: dict | None = None
 
     @property
     def end_tau(self) -> float:
@@ -585,6 +588,8 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     _check_memory(size, args.precision)
     _check_seed(scene.seed, params, size)
     substrate, substrate_arrays = _substrate(args, map_table, params, size, scene.substrate_map)
+    if scene.cohesive and args.adhesion != "threshold":  # the scene's law, under --params' and the flags'
+        cohesive_table = {**scene.cohesive, **cohesive_table}
     cohesive = _cohesive(args, cohesive_table, params, substrate_arrays, material, units)
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150

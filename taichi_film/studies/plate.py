@@ -42,7 +42,7 @@ import numpy as np
 
 from ..model.params import Params
 
-__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "side_mixity", "table", "lattice_tunnel_release", "tunnel_front",
+__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "side_mixity", "table", "extrapolated", "lattice_tunnel_release", "tunnel_front",
            "side_arrest", "tunnel_point", "side_point", "EPS", "K_B", "K_H", "F_MAX_COHESIVE"]
 
 #: the validation's film: the paper's k_b, a mismatch with small slopes, a stiff substrate
@@ -367,16 +367,32 @@ def side_mixity(x: float, omega: float = 52.07) -> float:
                                    -4 * math.sin(w) + math.sqrt(3) * xi * math.cos(w)) - math.pi)
 
 
+def extrapolated(runs: list[dict], most: float = 8.0) -> float:
+    """The Gamma (or f_max) at which the front's speed would vanish: a straight line through
+    the runs' advances against their values, from the runs that moved, but less than
+    ``most`` columns (not run into the other front), extrapolated to zero (nan if fewer
+    than two such runs).  In the overdamped steady state the speed is proportional to
+    G_ss - Gamma, so this removes the bias of a finite run length that the bracket has."""
+    pts = [(r["value"], r["advanced"]) for r in runs if 0 < r["advanced"] < most]
+    if len(pts) < 2 or len({v for v, _ in pts}) < 2:
+        return float("nan")
+    v, a = np.array(pts).T
+    slope, icept = np.polyfit(v, a, 1)
+    return float(-icept / slope) if slope < 0 else float("nan")
+
+
 def table(results: dict) -> str:
     """The validation table (Markdown) of the study's results."""
     tunnel = sorted((r for r in results.values() if r["experiment"] == "tunnel"), key=lambda r: (r["rows"], r["law"]))
     side = sorted((r for r in results.values() if r["experiment"] == "side"), key=lambda r: (r["law"], r["value"]))
-    lines = ["**Tunnel front** (channel between clamped rows; Gamma_c / G0 bracketed by bisection; the threshold "
-             "law's f_c likewise, and the Gamma that f_c stands for on the sides of the same width, "
-             "Gamma_side (f_c / pull_side)^2 with C of docs/units.md):", "",
-             "| rows | eps/eps_c | G_ss/G0 (HS) | G_ss/G0 (lattice) | cohesive Gamma_c/G0 | vs HS | vs lattice "
-             "| zone (nodes) | threshold f_c | its Gamma/G0 | its Gamma / G_ss |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["**Tunnel front** (channel between clamped rows; Gamma_c / G0 bracketed by bisection on 'still "
+             "moving 2 columns', and where the speed extrapolates to zero; the threshold law's f_c likewise, and "
+             "the Gamma that f_c stands for on the sides of the same width, Gamma_side (f_c / pull_side)^2 with C "
+             "of docs/units.md):", "",
+             "| rows | eps/eps_c | G_ss/G0 (HS) | G_ss/G0 (lattice) | cohesive Gamma_c/G0: bracket | speed -> 0 "
+             "| vs HS | vs lattice | zone (nodes) | threshold f_c: bracket | speed -> 0 | its Gamma/G0 "
+             "| its Gamma / G_ss |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     by = {}
     for r in tunnel:
         by.setdefault(r["rows"], {})[r["law"]] = r
@@ -385,18 +401,20 @@ def table(results: dict) -> str:
         r = c or t
         cells = [str(n), f"{1 / r['x']:.2f}", f"{r['hs_tunnel']:.3f}", f"{r['lattice_tunnel']:.3f}"]
         if c:
-            mid = 0.5 * (c["lo"] + c["hi"])
+            g_c = extrapolated(c["runs"])
             zone = max((run["zone"] for run in c["runs"] if run["value"] == c["hi"]), default=float("nan"))
-            cells += [f"{c['lo']:.3f}-{c['hi']:.3f}", f"{mid / c['hs_tunnel'] - 1:+.1%}",
-                      f"{mid / c['lattice_tunnel'] - 1:+.1%}", f"{zone:g}"]
+            cells += [f"{c['lo']:.3f}-{c['hi']:.3f}", f"{g_c:.3f}", f"{g_c / c['hs_tunnel'] - 1:+.1%}",
+                      f"{g_c / c['lattice_tunnel'] - 1:+.1%}", f"{zone:g}"]
+        else:
+            cells += ["", "", "", "", ""]
+        if t:  # a threshold front runs or stops (no slow creep near f_c): then the bracket's middle
+            f_c = extrapolated(t["runs"])
+            shown = f"{f_c:.4f}" if math.isfinite(f_c) else "runs or stops"
+            f_c = f_c if math.isfinite(f_c) else 0.5 * (t["lo"] + t["hi"])
+            g = t["side_gamma"] * (f_c / t["side_pull"]) ** 2
+            cells += [f"{t['lo']:.4f}-{t['hi']:.4f}", shown, f"{g:.2f}", f"{g / t['hs_tunnel']:.2f}"]
         else:
             cells += ["", "", "", ""]
-        if t:
-            f_c = 0.5 * (t["lo"] + t["hi"])
-            g = t["side_gamma"] * (f_c / t["side_pull"]) ** 2
-            cells += [f"{t['lo']:.4f}-{t['hi']:.4f}", f"{g:.2f}", f"{g / t['hs_tunnel']:.2f}"]
-        else:
-            cells += ["", "", ""]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "**Straight sides** (a blister of 14 rows in a box 8 nodes long grown until it stops; mode-"
               "independent Gamma for the cohesive law):", "",
