@@ -226,7 +226,8 @@ def test_a_per_node_gamma_that_would_snap_is_refused_naming_the_node(make_sim):
     ({"gamma": 0.01, "eta": -1.0}, "eta=-1.0 is out of range"),
     ({"gamma": 0.01, "rule": "hs"}, "rule='hs' needs lam in"),
     ({"gamma": 0.01, "rule": "hs", "lam": 0.0}, "lam=0.0 is out of range"),
-    ({"gamma": 0.01, "rule": "hs", "lam": 0.5, "gamma_ii": 0.02}, "gamma_ii is set by lam"),
+    ({"gamma": 0.01, "rule": "hs", "lam": 0.5, "gamma_ii": 0.02}, "gamma_ii=0.02 is set by lam"),
+    ({"gamma": 0.01, "rule": "hs", "lam": 0.5, "eta": 3.0}, "eta=3.0 is the Benzeggagh-Kenane rule's exponent"),
     ({"gamma": 0.01, "lam": 0.5}, "lam is the Hutchinson-Suo rule's"),
     ({"gamma": True}, "gamma=True must be a finite number"),
 ])
@@ -314,6 +315,26 @@ def test_a_substrate_map_gives_each_node_its_gamma(tmp_path, monkeypatch):
         gamma, column = d["gamma"], np.arange(d["gamma"].size) % int(d["nx"])
     assert set(np.round(gamma, 6)) == {0.005, 0.05}
     assert (gamma[column < 20] == 0.005).all() and (gamma[column > 30] == 0.05).all()
+
+
+def test_the_cohesive_cord_scene_carries_its_law_and_the_flags_change_it():
+    """cohesive_cord runs the cohesive law by default (Hutchinson-Suo, lambda = 0.1, Gamma_I =
+    0.6 G0 at its eps); a flag changes one constant and keeps the others; --adhesion threshold
+    runs the paper's law on the same film."""
+    from taichi_film.presets import scene
+    from taichi_film.runs.settings import build_parser, settings_from_args
+    from taichi_film.studies.plate import G0
+
+    cord = scene("cohesive_cord")
+    parse = lambda *flags: settings_from_args(cord, build_parser(cord).parse_args(["--size", "50", *flags]))  # noqa
+    law = parse().cohesive
+    assert (law.rule, law.lam, law.shear_ratio) == ("hs", 0.1, 5.0)
+    assert law.gamma / G0(cord.params) == pytest.approx(0.6, abs=0.01)
+    changed = parse("--lam", "0.3").cohesive
+    assert changed.lam == 0.3 and changed.gamma == law.gamma
+    bk = parse("--rule", "bk", "--gamma-ii", "0.01").cohesive  # another rule: the scene's lam goes
+    assert (bk.rule, bk.lam, bk.gamma_ii, bk.gamma) == ("bk", None, 0.01, law.gamma)
+    assert parse("--adhesion", "threshold").cohesive is None
 
 
 def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibration():

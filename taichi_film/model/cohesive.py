@@ -111,7 +111,11 @@ class CohesiveLaw:
                 _number("gamma_ii", self.gamma_ii, 0.0, what=" (Gamma_II, units of k_s)")
         else:
             if self.gamma_ii is not None:
-                raise ValueError("gamma_ii is set by lam under the Hutchinson-Suo rule: give one of them")
+                raise ValueError(f"gamma_ii={self.gamma_ii!r} is set by lam under the Hutchinson-Suo rule: give one "
+                                 "of them")
+            if not (isinstance(self.eta, (int, float)) and self.eta == 2.0):
+                raise ValueError(f"eta={self.eta!r} is the Benzeggagh-Kenane rule's exponent: give rule='bk' with it "
+                                 "(the Hutchinson-Suo rule takes lam)")
             if self.lam is None:
                 raise ValueError("rule='hs' needs lam in (0, 1]: Gamma(psi) = Gamma_I [1 + tan^2((1 - lam) psi)]")
             _number("lam", self.lam, 0.0, 1.0, what=" (lam = 1: mode-independent; lam -> 0: no shear separation)")

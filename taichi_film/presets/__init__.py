@@ -77,6 +77,8 @@ PRESETS = {p.name: p for p in (
     _delamination("branching", "Fig. 9", "undulated blisters spread with fewer branches"),
     _delamination("telephone_cord", "Fig. 10", "a single undulating telephone cord grows from the seed"),
     _delamination("guided_cords", "beyond", "telephone cords follow weak-adhesion lines of a patterned substrate"),
+    _delamination("cohesive_cord", "beyond",
+                  "a telephone cord on a stiff substrate from a mode-dependent adhesion energy (Faou et al. 2012)"),
     Preset("delamination_map", "Sec. III", "the regime map: which pattern grows, over eps and k_h", "study",
            "delamination_map", "main"),
     Preset("detachment_window", "Sec. III", "the window of f_max in which all six of the paper's statements hold",

@@ -11,7 +11,8 @@ from pathlib import Path
 from ..model.params import CALIBRATED_F_MAX, Params
 from ..runs.settings import DelaminationScene
 
-__all__ = ["BRAIN_LIKE", "HALTED_BLISTER", "POLYGONAL", "BRANCHING", "TELEPHONE_CORD", "GUIDED_CORDS", "SCENES"]
+__all__ = ["BRAIN_LIKE", "HALTED_BLISTER", "POLYGONAL", "BRANCHING", "TELEPHONE_CORD", "GUIDED_CORDS", "COHESIVE_CORD",
+           "SCENES"]
 
 BRAIN_LIKE = DelaminationScene(
     name="brain_like",
@@ -84,5 +85,28 @@ GUIDED_CORDS = DelaminationScene(
                    "resample": "nearest"},
 )
 
+#: Beyond the paper: Faou et al.'s mechanism (PRL 108, 116102, 2012) under the cohesive law.
+#: On a stiff substrate (k_h = 1, where the paper's threshold grows no cord: its cords need
+#: the in-plane sliding of k_h = 0.01), an interface much tougher in shear than in opening
+#: (Hutchinson and Suo's Gamma(psi) = Gamma_I [1 + tan^2((1 - lambda) psi)], lambda = 0.1) lets
+#: the front advance while the sides, loaded mostly in shear, stop: the blister undulates
+#: as it grows.  Gamma_I = 0.6 G0 at eps = 0.05 (G0 = 2.89e-3 k_s); the peak opening force
+#: f_max = 0.009 keeps the process zone two to three nodes long (docs/cohesive.md).
+#: Measured at 150 x 150 to tau = 3e4: one undulating blister, fraction 0.085; with
+#: Gamma_I = 0.5 G0 and lambda = 0.05 it branches, with 0.8 G0 and lambda = 0.1 it barely grows.
+COHESIVE_CORD = DelaminationScene(
+    name="cohesive_cord",
+    figure="beyond",
+    description="a telephone cord on a stiff substrate from a mode-dependent adhesion energy (Faou et al. 2012)",
+    params=Params(eps=0.05, k_h=1.0, k_b=0.05, k_nu=0.0, f_max=0.009, dtau=0.3),
+    snapshots=(1e4, 3e4, 6e4, 1e5),
+    z_max=6.0,
+    size=200,
+    quick_size=120,
+    quick_tau=20000.0,
+    cohesive={"gamma": 0.00174, "rule": "hs", "lam": 0.1, "shear_ratio": 5.0},
+)
+
 #: by name, in the paper's order
-SCENES = {s.name: s for s in (BRAIN_LIKE, HALTED_BLISTER, POLYGONAL, BRANCHING, TELEPHONE_CORD, GUIDED_CORDS)}
+SCENES = {s.name: s for s in (BRAIN_LIKE, HALTED_BLISTER, POLYGONAL, BRANCHING, TELEPHONE_CORD, GUIDED_CORDS,
+                              COHESIVE_CORD)}

@@ -589,7 +589,12 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     _check_seed(scene.seed, params, size)
     substrate, substrate_arrays = _substrate(args, map_table, params, size, scene.substrate_map)
     if scene.cohesive and args.adhesion != "threshold":  # the scene's law, under --params' and the flags'
-        cohesive_table = {**scene.cohesive, **cohesive_table}
+        base = dict(scene.cohesive)
+        rule = args.rule or cohesive_table.get("rule")
+        if rule is not None and rule != base.get("rule", "bk"):  # another rule: the scene's own constants go
+            for key in ("lam", "eta", "gamma_ii"):
+                base.pop(key, None)
+        cohesive_table = {**base, **cohesive_table}
     cohesive = _cohesive(args, cohesive_table, params, substrate_arrays, material, units)
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
