@@ -48,8 +48,8 @@ def test_the_speed_extrapolates_to_where_it_vanishes():
     runs = [{"value": v, "advanced": 3.0 * (0.5 - v) / 0.1} for v in (0.3, 0.35, 0.4, 0.45)]
     assert plate.extrapolated(runs) == pytest.approx(0.5)
     # runs that did not move or ran into the other front are left out
-    assert plate.extrapolated(runs + [{"value": 0.6, "advanced": 0.0}, {"value": 0.1, "advanced": 30.0}]) == \
-        pytest.approx(0.5)
+    assert plate.extrapolated(runs + [{"value": 0.6, "advanced": 0.0}, {"value": 0.1, "advanced": 30.0},
+                                      {"value": 0.8, "advanced": 0.5}]) == pytest.approx(0.5)
     assert math.isnan(plate.extrapolated(runs[:1]))
 
 

@@ -81,7 +81,12 @@ class FieldSet:
     def cohesion(self) -> "CohesiveFields":
         """The cohesive law's fields of this lattice, made once."""
         if self._cohesion is None:
-            self._cohesion = CohesiveFields(self.key[0], self.key[1], self._real)
+            from .resources import COHESIVE_BYTES_PER_NODE, check_fits
+
+            ny, nx, precision = self.key[:3]
+            check_fits(f"the cohesive law's fields of a {nx} x {ny} lattice in {precision}", nx * ny,
+                       COHESIVE_BYTES_PER_NODE[precision], hint="choose a smaller lattice")
+            self._cohesion = CohesiveFields(ny, nx, self._real)
         return self._cohesion
 
     def destroy(self) -> None:

@@ -12,10 +12,13 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["available_memory", "fits", "check_fits", "SIMULATION_BYTES_PER_NODE"]
+__all__ = ["available_memory", "fits", "check_fits", "SIMULATION_BYTES_PER_NODE", "COHESIVE_BYTES_PER_NODE"]
 
 #: a Simulation's fields and the copies its methods make, per node
 SIMULATION_BYTES_PER_NODE = {"f32": 320, "f64": 480}
+#: what the cohesive law adds: damage, intact k_h, released energy and toughness per node,
+#: their lane copies, and the NumPy copies of its accessors (4 x 3 reals, rounded up)
+COHESIVE_BYTES_PER_NODE = {"f32": 64, "f64": 128}
 
 
 def _cgroup_limit() -> int | None:

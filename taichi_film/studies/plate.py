@@ -367,13 +367,14 @@ def side_mixity(x: float, omega: float = 52.07) -> float:
                                    -4 * math.sin(w) + math.sqrt(3) * xi * math.cos(w)) - math.pi)
 
 
-def extrapolated(runs: list[dict], most: float = 8.0) -> float:
+def extrapolated(runs: list[dict], least: float = 1.0, most: float = 8.0) -> float:
     """The Gamma (or f_max) at which the front's speed would vanish: a straight line through
-    the runs' advances against their values, from the runs that moved, but less than
-    ``most`` columns (not run into the other front), extrapolated to zero (nan if fewer
+    the runs' advances against their values, from the runs that moved at least ``least``
+    columns (half a column is one node of the start-up creeping on, seen at 1.3 G_ss) but
+    less than ``most`` (not run into the other front), extrapolated to zero (nan if fewer
     than two such runs).  In the overdamped steady state the speed is proportional to
     G_ss - Gamma, so this removes the bias of a finite run length that the bracket has."""
-    pts = [(r["value"], r["advanced"]) for r in runs if 0 < r["advanced"] < most]
+    pts = [(r["value"], r["advanced"]) for r in runs if least <= r["advanced"] < most]
     if len(pts) < 2 or len({v for v, _ in pts}) < 2:
         return float("nan")
     v, a = np.array(pts).T
