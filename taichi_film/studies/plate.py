@@ -42,7 +42,7 @@ import numpy as np
 
 from ..model.params import Params
 
-__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "side_mixity", "table", "extrapolated", "lattice_tunnel_release", "tunnel_front",
+__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "side_mixity", "table", "extrapolated", "figure", "lattice_tunnel_release", "tunnel_front",
            "side_arrest", "tunnel_point", "side_point", "EPS", "K_B", "K_H", "F_MAX_COHESIVE"]
 
 #: the validation's film: the paper's k_b, a mismatch with small slopes, a stiff substrate
@@ -434,6 +434,45 @@ def table(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def figure(results: dict, path) -> None:
+    """Gamma / G0 against sigma / sigma_c: Hutchinson and Suo's G_ss and G_side, the
+    lattice's G_ss, the cohesive tunnel threshold (bracket and speed -> 0), the Gamma the
+    threshold law's f_c stands for, and the sides' end states."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.0), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    r = np.linspace(1.0, 8.0, 300)
+    ax.plot(r, [tunnel_release(1 / v) for v in r], "k-", lw=1, label="tunnel front $G_{ss}$ (Hutchinson-Suo)")
+    ax.plot(r, [side_release(1 / v) for v in r], "k--", lw=1, label="sides $G_{side}$ (Hutchinson-Suo)")
+    tunnel = [v for v in results.values() if v["experiment"] == "tunnel"]
+    for c in (v for v in tunnel if v["law"] == "cohesive"):
+        x = 1 / c["x"]
+        ax.plot([x, x], [c["lo"], c["hi"]], color="C0", lw=3, alpha=0.5)
+        ax.plot(x, extrapolated(c["runs"]), "o", color="C0", ms=5)
+        ax.plot(x, c["lattice_tunnel"], "s", mfc="none", color="k", ms=6)
+    for t in (v for v in tunnel if v["law"] == "threshold"):
+        f_c = extrapolated(t["runs"])
+        f_c = f_c if math.isfinite(f_c) else 0.5 * (t["lo"] + t["hi"])
+        ax.plot(1 / t["x"], t["side_gamma"] * (f_c / t["side_pull"]) ** 2, "^", color="C3", ms=6)
+    for s_ in (v for v in results.values() if v["experiment"] == "side" and v["law"] == "cohesive"):
+        ax.plot(1 / s_["x_final"], s_["value"], "D", color="C2", ms=5)
+    ax.plot([], [], "s", mfc="none", color="k", label="lattice $G_{ss}$ (relaxed energies)")
+    ax.plot([], [], "o", color="C0", label=r"cohesive: front stops at $\Gamma_c$ (speed $\to$ 0; bar: bracket)")
+    ax.plot([], [], "^", color="C3", label="threshold: the $\\Gamma$ its $f_c$ stands for (sides' C)")
+    ax.plot([], [], "D", color="C2", label=r"cohesive sides: $\Gamma$ at the width they stopped")
+    ax.set_xlabel(r"$\sigma/\sigma_c = \varepsilon/\varepsilon_c$ of the blister")
+    ax.set_ylabel(r"$\Gamma / G_0$")
+    ax.set_ylim(0, 4.5)
+    ax.set_title("Straight blisters on a stiff substrate: both adhesion laws against plate theory", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6.5, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path)
+
+
 def main(argv=None) -> None:
     """``python -m taichi_film.studies.plate OUT [--quick] [--workers N]``: run the study
     (resumable: finished points are kept in OUT/sweep) and write OUT/plate.csv, the table."""
@@ -459,8 +498,9 @@ def main(argv=None) -> None:
         writer.writerows(rows)
     text = table(results)
     (args.out / "plate.md").write_text(text)
+    figure(results, args.out / "plate.png")
     print(text)
-    print(f"wrote {args.out / 'plate.csv'} and {args.out / 'plate.md'}")
+    print(f"wrote {args.out / 'plate.csv'}, {args.out / 'plate.md'} and {args.out / 'plate.png'}")
 
 
 if __name__ == "__main__":
