@@ -44,7 +44,8 @@ sys.path.insert(0, str(ROOT))
 import taichi_film as tf  # noqa: E402
 from taichi_film.model.simulation import REST_DELTA  # noqa: E402
 
-COMPARED = {"halted_blister": "Fig. 7", "branching": "Fig. 9", "telephone_cord": "Fig. 10"}
+COMPARED = {"halted_blister": "Fig. 7", "branching": "Fig. 9", "telephone_cord": "Fig. 10",
+            "cohesive_cord": "the cohesive law"}
 
 
 def band_film(sim, width: int) -> None:

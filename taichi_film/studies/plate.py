@@ -418,7 +418,8 @@ def table(results: dict) -> str:
             cells += ["", "", "", ""]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "**Straight sides** (a blister of 14 rows in a box 8 nodes long grown until it stops; mode-"
-              "independent Gamma for the cohesive law):", "",
+              "independent Gamma for the cohesive law; for the threshold law, C = Gamma k_b / f_max^2 with Gamma "
+              "the G_side where its sides stopped):", "",
               "| law | Gamma/G0 or f_max | rows at the end | effective rows (sum of d) | closed form's rows "
               "| G_side/G0 at the end (HS) | G_side / Gamma | HS psi there |",
               "|---|---|---|---|---|---|---|---|"]
@@ -427,8 +428,9 @@ def table(results: dict) -> str:
         if r["law"] == "cohesive":
             value, hs_rows, ratio = f"{r['value']:g}", f"{r.get('hs_rows', float('nan')):.1f}" if "hs_rows" in r \
                 else "none (Gamma < G0)", f"{g_side / r['value']:.2f}"
-        else:
-            value, hs_rows, ratio = f"f_max = {r['value']:g}", "", ""
+        else:  # the Gamma the threshold's f_max stands for at the sides: G_side where they stopped
+            c = g_side * G0(_params(eps=r["eps"], k_b=r["k_b"])) * r["k_b"] / r["value"] ** 2
+            value, hs_rows, ratio = f"f_max = {r['value']:g}", "", f"(C = {c:.2f})"
         lines.append(f"| {r['law']} | {value} | {r['rows']} | {r['effective']:.1f} | {hs_rows} | {g_side:.3f} | "
                      f"{ratio} | {side_mixity(r['x_final']):.0f} deg |")
     return "\n".join(lines) + "\n"
