@@ -269,6 +269,7 @@ class SideRun:
     zone: int            # partially damaged nodes across the column
     tau: float
     last_change: float   # tau of the last detachment
+    reached_edge: bool = False  # the sides ran to within 4 rows of the box's edge: they do not arrest
 
 
 def side_arrest(law: str, value: float, tau: float, rows0: int = 14, ny: int = 72, nx: int = 8,
@@ -294,26 +295,25 @@ def side_arrest(law: str, value: float, tau: float, rows0: int = 14, ny: int = 7
                          cohesive=_law(value * G0(params), F_MAX_COHESIVE, K_H))
     else:
         sim = Simulation(params.replace(f_max=value), PeriodicBox(nx, ny), precision="f64")
-    last, count = 0.0, rows0 * nx
+    last, count, edge = 0.0, rows0 * nx, False
     with sim:
         sim.detach(band)
         sim.set_displacements(u)
         t = 0.0
-        while t < tau:
+        while t < tau and not edge:
             t = min(t + every, tau)
             sim.run(t)
             n = int(np.count_nonzero(sim.detached()))
             if n != count:
                 last, count = t, n
-            if sim.detached().reshape(ny, nx)[[0, -1]].any():
-                raise RuntimeError(f"side_arrest: the blister reached the box's edge (ny = {ny}); a larger box")
+            edge = bool(sim.detached().reshape(ny, nx)[list(range(4)) + list(range(ny - 4, ny))].any())
         d = sim.damage().reshape(ny, nx)
         column = d[:, 0]
         rows = int(np.count_nonzero(column >= 1.0))
         zone = int(np.count_nonzero((column > 0) & (column < 1)))
         effective = float(column.sum())
-    return SideRun(law=law, value=value, rows0=rows0, rows=rows, effective=effective, zone=zone, tau=tau,
-                   last_change=last)
+    return SideRun(law=law, value=value, rows0=rows0, rows=rows, effective=effective, zone=zone, tau=t,
+                   last_change=last, reached_edge=edge)
 
 
 def side_point(law: str, value: float, tau: float, rows0: int = 14, ny: int = 72, eps=EPS, k_b=K_B) -> dict:
@@ -426,11 +426,16 @@ def table(results: dict) -> str:
     for r in side:
         g_side = r["hs_side_final"]
         if r["law"] == "cohesive":
-            value, hs_rows, ratio = f"{r['value']:g}", f"{r.get('hs_rows', float('nan')):.1f}" if "hs_rows" in r \
-                else "none (Gamma < G0)", f"{g_side / r['value']:.2f}"
+            value, ratio = f"{r['value']:g}", f"{g_side / r['value']:.2f}"
+            hs_rows = (f"{r['hs_rows']:.1f}" if "hs_rows" in r else
+                       "none: they never stop (Gamma < G0)" if r["value"] < 1 else "none: they never move")
         else:  # the Gamma the threshold's f_max stands for at the sides: G_side where they stopped
             c = g_side * G0(_params(eps=r["eps"], k_b=r["k_b"])) * r["k_b"] / r["value"] ** 2
             value, hs_rows, ratio = f"f_max = {r['value']:g}", "", f"(C = {c:.2f})"
+        if r.get("reached_edge"):
+            lines.append(f"| {r['law']} | {value} | ran to the box's edge ({r['rows']} rows at tau = {r['tau']:g}) | "
+                         f"| {hs_rows} | | no arrest | |")
+            continue
         lines.append(f"| {r['law']} | {value} | {r['rows']} | {r['effective']:.1f} | {hs_rows} | {g_side:.3f} | "
                      f"{ratio} | {side_mixity(r['x_final']):.0f} deg |")
     return "\n".join(lines) + "\n"
