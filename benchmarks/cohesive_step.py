@@ -5,8 +5,8 @@
 
 Each case times, on the same delamination state (an attached film with a buckled seed,
 benchmarks/throughput.py's), the paper's threshold step in the layout a scene picks
-(``auto``: the lane step where it pays), the threshold step in the per-node layout,
-and the cohesive step (per node: ``--adhesion cohesive`` runs there).  Prints M
+(``auto``: the lane step where it pays) and the cohesive step in the same layout, then
+both in the per-node layout (small lattices and GPUs run there).  Prints M
 node-steps/s and the ratios of times per node-step; issue 28's target is cohesive /
 threshold <= 1.3.  Interleaved repeats (``--repeats``) give the spread that two-thread
 timings have between processes (docs/speed.md).
@@ -40,10 +40,10 @@ def main(argv=None):
     tf.init(arch=args.arch, precision="f64", threads=args.threads)
     # the stiff substrate of Figs. 6-7: k_h = 1, f_max at the calibrated scenes' 0.05, Gamma
     # well above the onset energy (no snap)
-    params = tf.Params(eps=0.09, k_h=1.0, f_max=0.05)
+    params = tf.Params(eps=0.09, k_h=1.0, f_max=0.05, dtau=0.3)
     law = CohesiveLaw(gamma=0.01, k_n=10.0)
-    kinds = {"threshold (auto layout)": dict(layout="auto"), "threshold (per node)": dict(layout="nodes"),
-             "cohesive (per node)": dict(layout="nodes", cohesive=law)}
+    kinds = {"threshold (auto layout)": dict(layout="auto"), "cohesive (auto layout)": dict(layout="auto", cohesive=law),
+             "threshold (per node)": dict(layout="nodes"), "cohesive (per node)": dict(layout="nodes", cohesive=law)}
     rows = []
     print(f"{'lattice':>9} {'prec':>5} {'step':>24} {'M node-steps/s (repeats)':>34}")
     for n in args.sizes:
@@ -63,13 +63,13 @@ def main(argv=None):
                 rows.append({"lattice": f"{n}^2", "precision": precision, "step": kind, "lanes": lanes,
                              "mnodesteps": rates[kind], "best": best})
                 print(f"{n:>7}^2 {precision:>5} {kind:>24} {best:>10.1f} ({', '.join(f'{r:.1f}' for r in rates[kind])})")
-            by = {r["step"]: r["best"] for r in rows[-3:]}
+            by = {r["step"]: r["best"] for r in rows[-4:]}
             ratio_nodes = by["threshold (per node)"] / by["cohesive (per node)"]
-            ratio_auto = by["threshold (auto layout)"] / by["cohesive (per node)"]
-            rows[-1]["time_ratio_to_per_node"] = ratio_nodes
-            rows[-1]["time_ratio_to_auto"] = ratio_auto
-            print(f"{'':>15} cohesive / threshold, time per node-step: {ratio_nodes:.2f} x the per-node step, "
-                  f"{ratio_auto:.2f} x the auto layout's")
+            ratio_auto = by["threshold (auto layout)"] / by["cohesive (auto layout)"]
+            rows[-1]["time_ratio_per_node"] = ratio_nodes
+            rows[-1]["time_ratio_auto"] = ratio_auto
+            print(f"{'':>15} cohesive / threshold, time per node-step: {ratio_auto:.2f} in the auto layout "
+                  f"(lanes {rows[-3]['lanes']}), {ratio_nodes:.2f} per node")
     result = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
                           "cores": tf.backend.available_cores(),
                           "threads": args.threads or tf.backend.available_cores(), "arch": args.arch},

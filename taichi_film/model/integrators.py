@@ -201,6 +201,8 @@ def step_kernels(real) -> SimpleNamespace:
         g = law[1]
         if ti.static(rule == 0):
             g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
+        elif ti.static(rule == 2):  # BK with eta = 2
+            g = law[1] + (law[2] - law[1]) * (B * B)
         else:
             psi = (ti.cast(1, real) - law[4]) * ti.asin(ti.sqrt(B))
             t = ti.sin(psi) / ti.cos(psi)
@@ -234,23 +236,23 @@ def step_kernels(real) -> SimpleNamespace:
                 un.x = (un.x + h * f.x) / (one + h * w * kh)
                 un.y = (un.y + h * f.y) / (one + h * w * kh)
                 un.z = ti.max((un.z + h * f.z) / (one + h * w * kn), zero)
-                phi_s = half * kh * (un.x * un.x + un.y * un.y)
+                s2 = un.x * un.x + un.y * un.y
+                phi_s = half * kh * s2
                 phi = phi_s + half * kn * un.z * un.z
-                if phi > zero:
+                # the quadratic traction criterion, q = (T_n / f_max)^2 + (T_s / f_II)^2 = phi / phi_0:
+                # past the onset where q > 1 (no square root or B needed to know)
+                fm = f_max[j, i]
+                sr = law[5]
+                q = (kn * kn * un.z * un.z + kh * kh * s2 / (sr * sr)) / (fm * fm)
+                if q > one:
                     B = phi_s / phi
-                    fm = f_max[j, i]
-                    inv = (one - B) * (ti.cast(2, real) * kn) / (fm * fm)  # 1 / phi_0 (quadratic onset)
-                    if kh > zero:
-                        f2 = law[5] * fm
-                        inv += B * (ti.cast(2, real) * kh) / (f2 * f2)
                     e = ti.sqrt(phi)
-                    e0 = ti.sqrt(one / inv)
-                    if e > e0:
-                        ef = scale[j, i] * toughness(B, law, rule) * law[6] / e0
-                        dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
-                        if dn > d:
-                            dissipated[j, i] += phi * (dn - d)
-                            d = dn
+                    e0 = ti.sqrt(phi / q)
+                    ef = scale[j, i] * toughness(B, law, rule) * law[6] / e0
+                    dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
+                    if dn > d:
+                        dissipated[j, i] += phi * (dn - d)
+                        d = dn
                 if d >= one:
                     status[j, i] = ti.cast(DETACHED, ti.i8)
                     k_h[j, i] = zero

@@ -383,6 +383,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         g = vl(0)
         if ti.static(rule == 0):
             g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
+        elif ti.static(rule == 2):  # BK with eta = 2
+            g = law[1] + (law[2] - law[1]) * (B * B)
         else:
             psi = (ti.cast(1, real) - law[4]) * ti.asin(ti.sqrt(B))
             t = ti.sin(psi) / ti.cos(psi)
@@ -421,30 +423,34 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         yn = ti.select(clamped, y, ti.select(attached, (y + h * fy) / (one + h * w * kh), y + h * fy))
         zn = ti.select(clamped, z, ti.select(attached, ti.max((z + h * fz) / (one + h * w * kn), zero),
                                              ti.max(z + h * fz, zero)))
-        phi_s = half * kh * (xn * xn + yn * yn)
+        s2 = xn * xn + yn * yn
+        phi_s = half * kh * s2
         phi = phi_s + half * kn * zn * zn
-        live = attached & (phi > zero)
-        phi_l = ti.select(live, phi, one)
-        B = phi_s / phi_l
+        # the quadratic traction criterion q = phi / phi_0 (integrators.update_cohesive_node): a
+        # cell none of whose lanes is past its onset changes no damage, and skips the rest
         fm = f_max[j, b]
-        inv = (one - B) * (two * kn) / (fm * fm)
-        f2 = law[5] * fm
-        inv += ti.select(kh > zero, B * (two * kh) / (f2 * f2), zero)
-        e = ti.sqrt(phi_l)
-        e0 = ti.sqrt(one / inv)
-        grows = live & (e > e0)
-        ef = scale[j, b] * toughness(B, law, rule) * law[6] / e0
-        dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
-        up = grows & (dn > d)
-        dissipated[j, b] += ti.select(up, phi * (dn - d), zero)
-        d = ti.select(up, dn, d)
-        gone = attached & (d >= one)
-        newly = ti.select(gone, 1, 0).sum()
-        if newly > 0:
-            status[j, b] = ti.select(gone, DETACHED, s)
-            ti.atomic_add(detached[None], newly)
-        k_h[j, b] = ti.select(gone, zero, ti.select(attached, (one - d) * kh, k_h[j, b]))
-        damage[j, b] = ti.select(gone, one, d)
+        sr = law[5]
+        q = (kn * kn * zn * zn + kh * kh * s2 / (sr * sr)) / (fm * fm)
+        grows = attached & (q > one)
+        gone = attached & (d >= one)  # (only set below)
+        if ti.select(grows, 1, 0).sum() > 0:
+            phi_l = ti.select(grows, phi, one)
+            q_l = ti.select(grows, q, two)
+            B = phi_s / phi_l
+            e = ti.sqrt(phi_l)
+            e0 = ti.sqrt(phi_l / q_l)
+            ef = scale[j, b] * toughness(B, law, rule) * law[6] / e0
+            dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
+            up = grows & (dn > d)
+            dissipated[j, b] += ti.select(up, phi * (dn - d), zero)
+            d = ti.select(up, dn, d)
+            gone = attached & (d >= one)
+            newly = ti.select(gone, 1, 0).sum()
+            if newly > 0:
+                status[j, b] = ti.select(gone, DETACHED, s)
+                ti.atomic_add(detached[None], newly)
+            k_h[j, b] = ti.select(gone, zero, ti.select(attached, (one - d) * kh, k_h[j, b]))
+            damage[j, b] = ti.select(gone, one, d)
         un = ml(0)
         for l in ti.static(range(L)):
             un[0, l] = xn[l]

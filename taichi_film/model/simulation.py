@@ -26,6 +26,12 @@ from .params import Params
 
 _RULE_INDEX = {"bk": 0, "hs": 1}
 
+
+def _rule_code(law) -> int:
+    """The compiled variant of the law's toughness: 0 BK, 1 Hutchinson-Suo, 2 BK with eta = 2
+    (B * B instead of pow: a call per lane that took most of the cohesive lane step's time)."""
+    return 2 if law.rule == "bk" and law.eta == 2.0 else _RULE_INDEX[law.rule]
+
 __all__ = ["Simulation", "SimulationDiverged"]
 
 
@@ -377,7 +383,7 @@ class Simulation:
     def _step_cohesive(self, n: int, h: float) -> int:
         """:meth:`step` under the cohesive law (integrators.update_cohesive_node)."""
         k, s, p, f, c = self._k, self._s, self.params, self._fields, self._c
-        rule = _RULE_INDEX[self.cohesive.rule]
+        rule = _rule_code(self.cohesive)
         done = 0
         while done < n:
             chunk = self._chunk(n - done)
@@ -474,7 +480,7 @@ class Simulation:
         if self.cohesive is not None:
             c, lc = self._c, lf.cohesion()
             lk.pack_cohesive(c.damage, c.k_h0, c.dissipated, c.scale, lc.damage, lc.k_h0, lc.dissipated, lc.scale)
-            law, rule = (lc.damage, lc.k_h0, lc.dissipated, lc.scale, c.law), _RULE_INDEX[self.cohesive.rule]
+            law, rule = (lc.damage, lc.k_h0, lc.dissipated, lc.scale, c.law), _rule_code(self.cohesive)
         else:  # not read: the threshold's step
             law, rule = (lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire), 0
         threads = backend.config().threads or backend.available_cores()
