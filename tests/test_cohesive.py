@@ -337,6 +337,23 @@ def test_the_cohesive_cord_scene_carries_its_law_and_the_flags_change_it():
     assert parse("--adhesion", "threshold").cohesive is None
 
 
+def test_a_map_point_runs_the_cohesive_law_at_a_fixed_gamma_over_g0():
+    """delamination_map --adhesion cohesive: each point's Gamma_I is gamma_over_g0 x G0 of its
+    own eps, recorded with the point; a law that would snap is refused before anything runs."""
+    from taichi_film.presets.delamination_map import main as map_main
+    from taichi_film.studies.plate import G0
+    from taichi_film.studies.regimes import delamination_point
+
+    r = delamination_point(eps=0.06, k_h=1.0, f_max=0.02, size=50, end_tau=50.0, min_tau=10.0,
+                           gamma_over_g0=0.5)
+    assert r["adhesion"]["adhesion"] == "cohesive"
+    assert r["adhesion"]["gamma"] == pytest.approx(0.5 * G0(tf.Params(eps=0.06)), rel=1e-12)
+    assert delamination_point(eps=0.06, k_h=1.0, f_max=0.02, size=50, end_tau=50.0, min_tau=10.0)["adhesion"] is None
+    with pytest.raises(SystemExit) as exit_:
+        map_main(["--adhesion", "cohesive", "--k-h", "0.01", "--eps", "0.05", "0.07", "0.01", "--f-max", "0.05"])
+    assert exit_.value.code == 2
+
+
 def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibration():
     """--material with --adhesion cohesive: Gamma is the film's adhesion energy in the
     model's units (J/m^2 over k_s), not the calibration's f_max; on the soft substrate of

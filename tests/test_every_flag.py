@@ -69,7 +69,8 @@ NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substr
          "substrate_map": ["--map-f-max", "0.02", "0.03"],
          **{dest: ["--adhesion", "cohesive", "--gamma", "1.0"] for dest in ("gamma", "gamma_ii", "rule", "eta", "k_n",
                                                                           "shear_ratio")},
-         "lam": ["--adhesion", "cohesive", "--gamma", "1.0", "--rule", "hs"]}
+         "lam": ["--adhesion", "cohesive", "--gamma", "1.0", "--rule", "hs"],
+         "gamma_over_g0": ["--adhesion", "cohesive"]}
 
 #: Flags put first, so that a value that slipped through would at most run a small case
 #: (and ask for the session's backend, f64 on two threads).

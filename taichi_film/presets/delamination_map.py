@@ -101,7 +101,32 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--full-lattice", action="store_true",
                         help="update every row of every point every step (default: skip the rows at rest, "
                              "as the delamination scenes do; the points are stored apart from the default's)")
+    parser.add_argument("--adhesion", choices=("threshold", "cohesive"), default="threshold",
+                        help="the paper's force threshold (default) or the cohesive law at a fixed Gamma/G0 "
+                             "(docs/cohesive.md); the points are stored apart")
+    parser.add_argument("--gamma-over-g0", type=float, default=None,
+                        help="--adhesion cohesive: Gamma_I over plate theory's G0 = (1 + nu) B d eps^2 / 2 of each "
+                             "point's eps (default 0.5); --f-max is then the law's peak opening force")
+    parser.add_argument("--shear-ratio", type=float, default=None,
+                        help="--adhesion cohesive: the shear strength over f_max (default 1)")
+    parser.add_argument("--rule", choices=("bk", "hs"), default=None,
+                        help="--adhesion cohesive: the mixed-mode rule (default bk, mode-independent)")
+    parser.add_argument("--lam", type=float, default=None, help="--adhesion cohesive --rule hs: lambda in (0, 1]")
     return parser
+
+
+def cohesive_point(args) -> dict:
+    """The cohesive law's keys of every point (none for the threshold)."""
+    if args.adhesion != "cohesive":
+        return {}
+    point = {"gamma_over_g0": 0.5 if args.gamma_over_g0 is None else args.gamma_over_g0}
+    if args.shear_ratio is not None:
+        point["shear_ratio"] = args.shear_ratio
+    if args.rule is not None:
+        point["rule"] = args.rule
+    if args.lam is not None:
+        point["lam"] = args.lam
+    return point
 
 
 def check(args, parser):
@@ -152,6 +177,28 @@ def check(args, parser):
                 checks.steps_of(f"--also {text!r}: END_TAU", t, 0.3)
     except ValueError as exc:
         fail(str(exc))
+    given = [(f, v) for f, v in (("--gamma-over-g0", args.gamma_over_g0), ("--shear-ratio", args.shear_ratio),
+                                 ("--rule", args.rule), ("--lam", args.lam)) if v is not None]
+    if args.adhesion != "cohesive" and given:
+        fail(f"{given[0][0]}={given[0][1]!r} is the cohesive law's: give --adhesion cohesive")
+    if args.adhesion == "cohesive":
+        from taichi_film.model.cohesive import CohesiveLaw
+        from taichi_film.model.params import Params
+        from taichi_film.studies.plate import G0
+
+        c = cohesive_point(args)
+        g = c["gamma_over_g0"]
+        if not (math.isfinite(g) and 0 < g <= 100):
+            fail(f"--gamma-over-g0={g!r} is out of range: 0 < Gamma/G0 <= 100")
+        for e in eps_grid(*args.eps):  # every point's law, before anything is written
+            for k in args.k_h:
+                try:
+                    params = Params(eps=e, k_h=k, f_max=args.f_max)
+                    law = CohesiveLaw(gamma=g * G0(params), shear_ratio=c.get("shear_ratio", 1.0),
+                                      rule=c.get("rule", "bk"), lam=c.get("lam"))
+                    law.check(args.f_max, k)
+                except ValueError as exc:
+                    fail(f"--adhesion cohesive at eps = {e:g}, k_h = {k:g}: {exc}")
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out={str(args.out)!r} is a file, not a folder")
 
@@ -196,6 +243,7 @@ def map_points(args, parser) -> list[dict]:
     extra = {"end_tau": args.end_tau} if args.end_tau else {}
     if args.full_lattice:
         extra["rest_delta"] = None
+    extra.update(cohesive_point(args))
     points = [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra}
               for k in args.k_h for e in eps_grid(*args.eps)]
     also = ["0.01:18000"] if args.also is None and not (args.quick or args.end_tau) else (args.also or [])
@@ -269,7 +317,10 @@ def main(argv=None, prog: str | None = None):
     found = boundaries(rows)
     if found:
         write_csv(args.out / "boundaries.csv", found)
-    title = (f"Delamination regimes, {args.size} x {args.size}, f_max = {args.f_max:g}, nu = 1/3, k_b = 0.05 "
+    c = cohesive_point(args)
+    law = (f", cohesive Gamma = {c['gamma_over_g0']:g} G0" + (f" ({c['rule']})" if "rule" in c else "")
+           if c else "")
+    title = (f"Delamination regimes, {args.size} x {args.size}, f_max = {args.f_max:g}{law}, nu = 1/3, k_b = 0.05 "
              f"({len(rows)} of {len(points)} points); numbers: delaminated fraction")
     map_figure(rows, args.out / "map.png", title)
     thumbnails(args, points, results, rows)

@@ -155,10 +155,15 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
                        seed_length: float = 24.0, seed_width: float = 8.0, seed_angle: float = 0.35,
                        stage1_tolerance: float = 1e-5, end_tau: float | None = None, random_seed: int = 1,
                        precision: str = "f32", check_every: float = 100.0, min_tau: float = 2000.0,
-                       complete: float = 0.9, rest_delta: float | None = "default") -> dict:
+                       complete: float = 0.9, rest_delta: float | None = "default",
+                       gamma_over_g0: float | None = None, shear_ratio: float = 1.0, rule: str = "bk",
+                       lam: float | None = None) -> dict:
     """Run the protocol at one point and classify the final state (the sweep's task).
     ``rest_delta``: skip the film at rest (Simulation's; default simulation.REST_DELTA,
-    None for the full lattice)."""
+    None for the full lattice).  ``gamma_over_g0``: the cohesive law instead of the
+    threshold, with Gamma_I = gamma_over_g0 x G0 of the point's eps (plate theory's flat-film
+    energy, studies.plate.G0), ``f_max`` its peak opening force, and ``shear_ratio``,
+    ``rule``, ``lam`` as CohesiveLaw's (mode-independent by default)."""
     from ..model.lattice import PeriodicBox
     from ..analysis.morphology import MorphologyThresholds, classify_morphology
     from ..model.params import Params
@@ -176,7 +181,14 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     seed = Seed(length=seed_length, width=seed_width, angle=seed_angle)
     if max(seed_length, seed_width) > 0.5 * size:
         raise ValueError(f"size={size} is too small for a {seed_length:g} x {seed_width:g} seed")
-    with Simulation(params, PeriodicBox(size, size), precision=precision, rest_delta=rest_delta) as sim:
+    law = None
+    if gamma_over_g0 is not None:
+        from ..model.cohesive import CohesiveLaw
+        from .plate import G0
+
+        law = CohesiveLaw(gamma=gamma_over_g0 * G0(params), shear_ratio=shear_ratio, rule=rule, lam=lam)
+    with Simulation(params, PeriodicBox(size, size), precision=precision, rest_delta=rest_delta,
+                    cohesive=law) as sim:
         mask = seed_film(sim, seed, np.random.default_rng(random_seed))
         seed_fraction = float(mask.mean())
         stage1_steps, settled1 = relax_seed(sim, Stage1(tolerance=stage1_tolerance))
@@ -191,6 +203,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
         "eps": eps, "k_h": k_h, "f_max": f_max, "size": size, "seed_length": seed_length,
         "seed_width": seed_width, "seed_angle": seed_angle, "stage1_tolerance": stage1_tolerance,
         "random_seed": random_seed, "precision": precision, "complete": complete,
+        "adhesion": None if law is None else law.record(),
         "morphology": morphology, **measures, "seed_fraction": seed_fraction, "energy": energy,
         "tau": tau, "end_tau": end_tau, "stopped": reason, "last_growth_tau": last_change,
         "stage1_steps": stage1_steps, "stage1_settled": settled1,
