@@ -82,13 +82,15 @@ def profile_lanes(args, params):
         f, p, lk = sim._fields, sim.params, sim._l
         lf = f.lanes(sim.lanes)
         lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
-        bands = band_count(sim.ny, tf.backend.config().threads or tf.backend.available_cores())
+        bands = min(band_count(sim.ny, tf.backend.config().threads or tf.backend.available_cores()), lf.bands)
+        lf.edges.from_numpy(sim._band_edges(bands, lf))
 
         def launch(terms):
             def run():
                 lf.barrier[None] = 0
-                lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
-                         p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, args.steps, bands, 0, terms, True)
+                lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier, lf.changed,
+                         lf.edges, lf.work, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 0.0, args.steps, bands, 0,
+                         terms, True, False, lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire, False, 0)
             return run
 
         rows = [("no term (sweep, gather, update, barriers)", 0), ("stretching", STRETCH), ("bending", BEND),
