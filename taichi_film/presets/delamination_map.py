@@ -177,30 +177,37 @@ def check(args, parser):
                 checks.steps_of(f"--also {text!r}: END_TAU", t, 0.3)
     except ValueError as exc:
         fail(str(exc))
-    given = [(f, v) for f, v in (("--gamma-over-g0", args.gamma_over_g0), ("--shear-ratio", args.shear_ratio),
-                                 ("--rule", args.rule), ("--lam", args.lam)) if v is not None]
-    if args.adhesion != "cohesive" and given:
-        fail(f"{given[0][0]}={given[0][1]!r} is the cohesive law's: give --adhesion cohesive")
-    if args.adhesion == "cohesive":
-        from taichi_film.model.cohesive import CohesiveLaw
-        from taichi_film.model.params import Params
-        from taichi_film.studies.plate import G0
-
-        c = cohesive_point(args)
-        g = c["gamma_over_g0"]
-        if not (math.isfinite(g) and 0 < g <= 100):
-            fail(f"--gamma-over-g0={g!r} is out of range: 0 < Gamma/G0 <= 100")
-        for e in eps_grid(*args.eps):  # every point's law, before anything is written
-            for k in args.k_h:
-                try:
-                    params = Params(eps=e, k_h=k, f_max=args.f_max)
-                    law = CohesiveLaw(gamma=g * G0(params), shear_ratio=c.get("shear_ratio", 1.0),
-                                      rule=c.get("rule", "bk"), lam=c.get("lam"))
-                    law.check(args.f_max, k)
-                except ValueError as exc:
-                    fail(f"--adhesion cohesive at eps = {e:g}, k_h = {k:g}: {exc}")
+    check_cohesive(args, fail)
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out={str(args.out)!r} is a file, not a folder")
+
+
+def check_cohesive(args, fail) -> None:
+    """The cohesive law's flags: only with --adhesion cohesive, and every point's law checked
+    (CohesiveLaw and its no-snap check) before anything is written."""
+    given = [(f, v) for f, v in (("--gamma-over-g0", args.gamma_over_g0), ("--shear-ratio", args.shear_ratio),
+                                 ("--rule", args.rule), ("--lam", args.lam)) if v is not None]
+    if args.adhesion != "cohesive":
+        if given:
+            fail(f"{given[0][0]}={given[0][1]!r} is the cohesive law's: give --adhesion cohesive")
+        return
+    from taichi_film.model.cohesive import CohesiveLaw
+    from taichi_film.model.params import Params
+    from taichi_film.studies.plate import G0
+
+    c = cohesive_point(args)
+    g = c["gamma_over_g0"]
+    if not (math.isfinite(g) and 0 < g <= 100):
+        fail(f"--gamma-over-g0={g!r} is out of range: 0 < Gamma/G0 <= 100")
+    for e in eps_grid(*args.eps):
+        for k in args.k_h:
+            try:
+                params = Params(eps=e, k_h=k, f_max=args.f_max)
+                law = CohesiveLaw(gamma=g * G0(params), shear_ratio=c.get("shear_ratio", 1.0),
+                                  rule=c.get("rule", "bk"), lam=c.get("lam"))
+                law.check(args.f_max, k)
+            except ValueError as exc:
+                fail(f"--adhesion cohesive at eps = {e:g}, k_h = {k:g}: {exc}")
 
 
 def write_csv(path, rows):
