@@ -106,7 +106,7 @@ class CohesiveFields:
 
     damage, k_h0, dissipated (ny, nx)  damage d, the intact k_h, the energy released
     scale (ny, nx)           the node's Gamma over the law's (per-node toughness)
-    law (8,)                 the law's constants (integrators.update_cohesive_node)
+    law (8,)                 the law's constants (integrators.update_cohesive_node), 1/shear_ratio^2 last
     """
 
     def __init__(self, ny: int, nx: int, real):

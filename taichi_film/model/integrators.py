@@ -49,6 +49,23 @@ SERIAL_NODES = 8192
 SCHEMES = ("semi-implicit", "explicit")
 
 
+@ti.func
+def toughness(B, law: ti.template(), rule: ti.template()):
+    """Gamma(B) of taichi_film.model.cohesive for a mixity B (a number, or a vector of lanes:
+    taichi_film.lanes uses it too): BK (rule 0), Hutchinson-Suo (rule 1), BK with eta = 2
+    (rule 2: B * B instead of pow, a call per lane that took most of the cohesive lane step)."""
+    g = B * 0
+    if ti.static(rule == 0):
+        g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
+    elif ti.static(rule == 2):
+        g = law[1] + (law[2] - law[1]) * (B * B)
+    else:
+        psi = (1 - law[4]) * ti.asin(ti.sqrt(B))
+        t = ti.sin(psi) / ti.cos(psi)
+        g = law[1] * (1 + t * t)
+    return g
+
+
 @functools.cache
 def step_kernels(real) -> SimpleNamespace:
     """The overdamped step's kernels for the Taichi float type ``real``."""
@@ -196,20 +213,6 @@ def step_kernels(real) -> SimpleNamespace:
         return done
 
     @ti.func
-    def toughness(B, law: ti.template(), rule: ti.template()):
-        """Gamma(B) of taichi_film.model.cohesive: BK (rule 0) or Hutchinson-Suo (rule 1)."""
-        g = law[1]
-        if ti.static(rule == 0):
-            g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
-        elif ti.static(rule == 2):  # BK with eta = 2
-            g = law[1] + (law[2] - law[1]) * (B * B)
-        else:
-            psi = (ti.cast(1, real) - law[4]) * ti.asin(ti.sqrt(B))
-            t = ti.sin(psi) / ti.cos(psi)
-            g = law[1] * (ti.cast(1, real) + t * t)
-        return g
-
-    @ti.func
     def update_cohesive_node(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
                              f_max: ti.template(), detached: ti.template(), damage: ti.template(),
                              k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
@@ -220,7 +223,7 @@ def step_kernels(real) -> SimpleNamespace:
         decreasing, and the energy it releases (phi dd) is added to ``dissipated``; at d = 1
         it detaches (counted atomically).  ``k_h`` holds the secant spring (1 - d) k_h0, so
         that the film kernels' forces and energies see it.  ``law``: k_n, Gamma_I,
-        Gamma_II, eta, lam, f_II / f_max, the node's area; ``scale`` the node's Gamma over
+        Gamma_II, eta, lam, f_II / f_max, the node's area, (f_max / f_II)^2; ``scale`` the node's Gamma over
         the law's (a substrate map's per-node toughness, 1 elsewhere)."""
         s = status[j, i]
         if s != CLAMPED:
@@ -242,8 +245,7 @@ def step_kernels(real) -> SimpleNamespace:
                 # the quadratic traction criterion, q = (T_n / f_max)^2 + (T_s / f_II)^2 = phi / phi_0:
                 # past the onset where q > 1 (no square root or B needed to know)
                 fm = f_max[j, i]
-                sr = law[5]
-                q = (kn * kn * un.z * un.z + kh * kh * s2 / (sr * sr)) / (fm * fm)
+                q = (kn * kn * un.z * un.z + kh * kh * s2 * law[7]) / (fm * fm)
                 if q > one:
                     B = phi_s / phi
                     e = ti.sqrt(phi)

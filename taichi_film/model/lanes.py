@@ -49,6 +49,7 @@ from types import SimpleNamespace
 
 from .backend import available_cores, ti
 from .film import BEND, POISSON, STRETCH
+from .integrators import toughness
 from .lattice import ATTACHED, CLAMPED, DETACHED, DI_EVEN, DI_ODD, DJ
 
 __all__ = ["LANE_WIDTHS", "lane_width", "band_count", "BandPolicy", "BANDS", "LaneFields", "lane_kernels"]
@@ -322,6 +323,20 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             grad[t, slot, b, k] = g[k]
 
     @ti.func
+    def gather(grad: ti.template(), j, b, t, below, here, above):
+        """The film's force on the L nodes of cell (j, b): F_c = sum_k G[c, k] - G[n_k(c), k+3],
+        from the gradient rows ``below``, ``here``, ``above`` (slots of band t)."""
+        f = ml(0)
+        for k in ti.static(range(6)):
+            slot = here
+            if ti.static(DJ[k] == 1):
+                slot = above
+            elif ti.static(DJ[k] == -1):
+                slot = below
+            f += grad[t, here, b, k] - grad[t, slot, b + column_shift(j, k), (k + 3) % 6]
+        return f
+
+    @ti.func
     def update_cell(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
                     f_max: ti.template(), detached: ti.template(), j, b, h, implicit: ti.template(),
                     t, below, here, above, track: ti.template()):
@@ -331,14 +346,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         (a huge value where the node detached): the caller takes the row's maximum, a
         vector max per cell, and tests it once per row (a test and a reduction across the
         lanes in every cell cost the step 25 % at 1024^2).  Without ``track``, zeros."""
-        f = ml(0)
-        for k in ti.static(range(6)):
-            slot = here
-            if ti.static(DJ[k] == 1):
-                slot = above
-            elif ti.static(DJ[k] == -1):
-                slot = below
-            f += grad[t, here, b, k] - grad[t, slot, b + column_shift(j, k), (k + 3) % 6]
+        f = gather(grad, j, b, t, below, here, above)
         s = status[j, b]
         kh = k_h[j, b]
         uc = u[j, b]
@@ -378,20 +386,6 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         return change
 
     @ti.func
-    def toughness(B, law: ti.template(), rule: ti.template()):
-        """Gamma(B) lane by lane: integrators' toughness (BK: rule 0, Hutchinson-Suo: rule 1)."""
-        g = vl(0)
-        if ti.static(rule == 0):
-            g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
-        elif ti.static(rule == 2):  # BK with eta = 2
-            g = law[1] + (law[2] - law[1]) * (B * B)
-        else:
-            psi = (ti.cast(1, real) - law[4]) * ti.asin(ti.sqrt(B))
-            t = ti.sin(psi) / ti.cos(psi)
-            g = law[1] * (ti.cast(1, real) + t * t)
-        return g
-
-    @ti.func
     def update_cell_cohesive(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
                              f_max: ti.template(), detached: ti.template(), damage: ti.template(),
                              k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
@@ -400,14 +394,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         """:func:`update_cell` under the cohesive law: integrators.update_cohesive_node lane
         by lane, in its order of operations (the secant springs implicitly, then the damage
         from the new state, never decreasing; detached at d = 1)."""
-        f = ml(0)
-        for k in ti.static(range(6)):
-            slot = here
-            if ti.static(DJ[k] == 1):
-                slot = above
-            elif ti.static(DJ[k] == -1):
-                slot = below
-            f += grad[t, here, b, k] - grad[t, slot, b + column_shift(j, k), (k + 3) % 6]
+        f = gather(grad, j, b, t, below, here, above)
         s = status[j, b]
         uc = u[j, b]
         zero, one, half, two = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real), ti.cast(2, real)
@@ -429,10 +416,9 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         # the quadratic traction criterion q = phi / phi_0 (integrators.update_cohesive_node): a
         # cell none of whose lanes is past its onset changes no damage, and skips the rest
         fm = f_max[j, b]
-        sr = law[5]
-        q = (kn * kn * zn * zn + kh * kh * s2 / (sr * sr)) / (fm * fm)
+        q = (kn * kn * zn * zn + kh * kh * s2 * law[7]) / (fm * fm)
         grows = attached & (q > one)
-        gone = attached & (d >= one)  # (only set below)
+        gone = clamped & attached  # no lane: only a lane whose damage grows to 1 below is gone
         if ti.select(grows, 1, 0).sum() > 0:
             phi_l = ti.select(grows, phi, one)
             q_l = ti.select(grows, q, two)

@@ -300,9 +300,9 @@ class Simulation:
             cf.dissipated.fill(0)
             cf.scale.fill(1)
             cf.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
-            law = np.zeros(8)
-            law[:7] = (c.k_n, c.gamma, c.gamma if c.gamma_ii is None else c.gamma_ii, c.eta,
-                       0.0 if c.lam is None else c.lam, c.shear_ratio, params.l0 ** 2 * math.sqrt(3.0) / 2.0)
+            law = np.array([c.k_n, c.gamma, c.gamma if c.gamma_ii is None else c.gamma_ii, c.eta,
+                            0.0 if c.lam is None else c.lam, c.shear_ratio, params.l0 ** 2 * math.sqrt(3.0) / 2.0,
+                            1.0 / c.shear_ratio ** 2])
             cf.law.from_numpy(law.astype(self._np_real))
         self.set_f_max(params.f_max)
         self._detached[None] = 0

@@ -162,7 +162,7 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                              "pulled up harder than f_max; the default) or 'cohesive' (an energy: springs k_h and "
                              "k_n that soften with damage so that separating a node takes Gamma times its area; "
                              "f_max is its peak opening force; taichi_film.model.cohesive); also [cohesive] in "
-                             "--params. Runs the per-node step.")
+                             "--params.")
     parser.add_argument("--gamma", type=float, default=None, metavar="G",
                         help="cohesive: Gamma_I, the work of separation per area in pure opening (units of k_s)")
     parser.add_argument("--gamma-ii", type=float, default=None, metavar="G",

@@ -114,6 +114,18 @@ def _law(gamma: float, f_max: float, k_h: float, shear_ratio: float | None = Non
     return law
 
 
+def _simulation(params: Params, law: str, value: float, nx: int, ny: int):
+    """A periodic nx x ny film (f64) under ``law``: "cohesive" at Gamma = value x G0 (peak
+    force F_MAX_COHESIVE), or "threshold" at f_max = value."""
+    from ..model.lattice import PeriodicBox
+    from ..model.simulation import Simulation
+
+    if law == "cohesive":
+        return Simulation(params.replace(f_max=F_MAX_COHESIVE), PeriodicBox(nx, ny), precision="f64",
+                          cohesive=_law(value * G0(params), F_MAX_COHESIVE, K_H))
+    return Simulation(params.replace(f_max=value), PeriodicBox(nx, ny), precision="f64")
+
+
 def _buckle(u, mask, row, first, rows, eps, eps_c):
     amplitude = 2.0 * math.sqrt(max(eps - eps_c, 1e-4)) * rows * AREA / math.pi
     u[mask, 2] = amplitude * np.sin(math.pi * (row[mask] - first + 1) / (rows + 1))
@@ -179,22 +191,13 @@ def tunnel_front(rows: int, law: str, value: float, tau: float, *, eps=EPS, k_b=
     ``value``: Gamma / G0 for ``law="cohesive"``, f_max for ``"threshold"``.  ``advanced``
     counts the columns each front moved between tau/4 and tau (after the seed's start-up),
     or the columns left when the two fronts met."""
-    from ..model.lattice import PeriodicBox
-    from ..model.simulation import Simulation
-
     width = max(1, round(rows * AREA))
     nx = nx or 6 * width
     params = _params(eps=eps, k_b=k_b)
     u, seeded, channel, row, first, _ = start or _tunnel_start(params, rows, nx, 2 * width)
     ny = row.size // nx
     middle = row == first + rows // 2
-    if law == "cohesive":
-        p = params.replace(f_max=F_MAX_COHESIVE)
-        sim = Simulation(p, PeriodicBox(nx, ny), precision="f64",
-                         cohesive=_law(value * G0(params), F_MAX_COHESIVE, K_H))
-    else:
-        sim = Simulation(params.replace(f_max=value), PeriodicBox(nx, ny), precision="f64")
-    with sim:
+    with _simulation(params, law, value, nx, ny) as sim:
         sim.clamp(~channel)
         sim.detach(seeded)
         sim.set_displacements(u)
@@ -289,12 +292,7 @@ def side_arrest(law: str, value: float, tau: float, rows0: int = 14, ny: int = 7
         sim.set_displacements(_buckle(sim.displacements(), band, row, first, rows0, eps, _euler(params, rows0)))
         sim.relax(ftol=1e-7, max_steps=2_000_000)
         u = sim.displacements()
-    if law == "cohesive":
-        p = params.replace(f_max=F_MAX_COHESIVE)
-        sim = Simulation(p, PeriodicBox(nx, ny), precision="f64",
-                         cohesive=_law(value * G0(params), F_MAX_COHESIVE, K_H))
-    else:
-        sim = Simulation(params.replace(f_max=value), PeriodicBox(nx, ny), precision="f64")
+    sim = _simulation(params, law, value, nx, ny)
     last, count, edge = 0.0, rows0 * nx, False
     with sim:
         sim.detach(band)
