@@ -5,6 +5,7 @@
     taichi-film measure RUN_DIR_OR_NPZ ...    measure finished runs (fraction, skeleton, cord, class)
     taichi-film export RUN_DIR_OR_NPZ ...     write finished runs as VTK (final_state.vtu) for ParaView
     taichi-film material [NAME_OR_FILE ...]   the shipped materials, or what the model makes of a film
+    taichi-film material NAME --run           ... and beside plate theory's verdict, what quick runs grow
     taichi-film --version
 
 A scene writes into ``./renders/<name>/`` of the folder it is run in unless ``--out``
@@ -17,6 +18,10 @@ import sys
 
 from . import __version__
 from .presets import PRESETS, get
+from .runs.checkpoints import out_folder
+
+#: the adhesion laws ``taichi-film material --run`` runs
+LAW_CHOICES = ("threshold", "cohesive")
 
 __all__ = ["main", "build_parser", "command_parsers"]
 
@@ -55,8 +60,19 @@ def build_parser() -> argparse.ArgumentParser:
     material.add_argument("materials", nargs="*", metavar="NAME_OR_FILE", help="shipped names or TOML files")
     scenes = [name for name, p in PRESETS.items() if p.kind == "delamination"]
     material.add_argument("--scene", default="telephone_cord", choices=scenes, metavar="SCENE",
-                          help="the delamination scene whose lattice to show: " + ", ".join(scenes)
+                          help="the delamination scene whose lattice to show (and --run runs): " + ", ".join(scenes)
                           + " (default telephone_cord)")
+    material.add_argument("--run", nargs="*", choices=LAW_CHOICES, default=None, metavar="LAW",
+                          help="also run the scene's --quick with each film, under each LAW (threshold, cohesive; "
+                               "default both), and print what it grew beside plate theory's verdict")
+    material.add_argument("--shear-ratio", type=float, default=None,
+                          help="--run: the cohesive law's shear strength over its peak force (default 1; a soft "
+                               "substrate needs less, the refusal says how much)")
+    material.add_argument("--size", type=int, default=None, help="--run: nodes per side (default the scene's --quick)")
+    material.add_argument("--tau", type=float, default=None,
+                          help="--run: end time (default the scene's --quick, scaled to the film)")
+    material.add_argument("--out", type=out_folder, default=None,
+                          help="--run: where the runs go, OUT/<law>/ (default renders/material/<NAME>)")
     return parser
 
 
@@ -72,10 +88,47 @@ def command_parsers() -> dict[str, argparse.ArgumentParser]:
     return found
 
 
-def show_materials(names, scene_name: str) -> int:
-    """``taichi-film material``: the list, or each film described; 2 on a bad one."""
-    from .materials import available, describe, load
+def _run_flags(args) -> tuple[list[str], list[str]]:
+    """The quick runs' flags from ``taichi-film material``'s, checked (UsageError naming one):
+    those of every run, and those of the cohesive run only."""
+    from .runs import checks
+    from .runs.settings import UsageError
 
+    given = [(f, v) for f, v in (("--shear-ratio", args.shear_ratio), ("--size", args.size), ("--tau", args.tau),
+                                 ("--out", args.out)) if v is not None]
+    if args.run is None and given:
+        flag, value = given[0]
+        raise UsageError(f"{flag}={str(value) if flag == '--out' else value!r} is --run's: give --run with it")
+    if args.run is not None and not args.materials:
+        raise UsageError("--run needs a material: taichi-film material NAME_OR_FILE --run")
+    extra, cohesive = [], []
+    if args.shear_ratio is not None:
+        checks.positive("--shear-ratio", args.shear_ratio)
+        checks.at_most("--shear-ratio", args.shear_ratio, 100.0, "a shear strength a hundred times the opening one")
+        cohesive = ["--shear-ratio", repr(args.shear_ratio)]
+    if args.size is not None:
+        checks.positive("--size", args.size)
+        extra += ["--size", str(args.size)]
+    if args.tau is not None:
+        checks.positive("--tau", args.tau)
+        extra += ["--tau", repr(args.tau)]
+    return extra, cohesive
+
+
+def show_materials(args) -> int:
+    """``taichi-film material``: the list, or each film described (and with --run, quick
+    runs beside plate theory's verdict); 2 on a bad one."""
+    from pathlib import Path
+
+    from .materials import available, describe, load
+    from .runs.settings import UsageError
+
+    names, scene_name = args.materials, args.scene
+    try:
+        extra, cohesive = _run_flags(args)
+    except UsageError as exc:
+        print(f"taichi-film material: error: {exc}", file=sys.stderr)
+        return 2
     if not names:
         for name in available():
             print(f"{name}: {load(name).source}")
@@ -83,10 +136,24 @@ def show_materials(names, scene_name: str) -> int:
     scene = get(scene_name).load()
     for name in names:
         try:
-            print(describe(load(name), scene.params, f"{scene.figure} ({scene_name})"))
+            material = load(name)
+            print(describe(material, scene.params, f"{scene.figure} ({scene_name})"))
         except ValueError as exc:
             print(f"taichi-film material: error: {exc}", file=sys.stderr)
             return 2
+        if args.run is not None:
+            from .runs.material_runs import check_runs, report, run_quick
+
+            laws = args.run or LAW_CHOICES
+            out = args.out or Path("renders") / "material" / (material.name or Path(name).stem)
+            try:
+                check_runs(name, scene, laws, out, extra, cohesive)
+            except UsageError as exc:
+                print(f"taichi-film material: error: {exc}", file=sys.stderr)
+                return 2
+            results = [run_quick(name, scene_name, law, out / law, extra + (cohesive if law == "cohesive" else []))
+                       for law in laws]
+            print(report(material, results, scene_name))
     return 0
 
 
@@ -127,7 +194,7 @@ def main(argv=None) -> int:
                 return 2
         return 0
     if args.command == "material":
-        return show_materials(args.materials, args.scene)
+        return show_materials(args)
     if args.command == "run":  # reached only as `run --flag ...` with no name before it
         parser.exit(2, "taichi-film run: error: give a scene name first: taichi-film run NAME [flags]\n")
     parser.print_help()

@@ -364,9 +364,71 @@ def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibrat
     cord = scene("telephone_cord")
     parser = build_parser(cord)
     base = ["--material", "paper_fig10", "--adhesion", "cohesive", "--size", "50", "--tau", "3"]
-    with pytest.raises(UsageError, match=r"would snap .* a smaller shear_ratio"):
+    with pytest.raises(UsageError, match=r"would snap .* a shear_ratio \(f_II / f_max\) below 0.4"):
         settings_from_args(cord, parser.parse_args(base))
     settings = settings_from_args(cord, parser.parse_args(base + ["--shear-ratio", "0.2"]))
     m, units = settings.material, settings.units
     assert settings.cohesive.gamma == pytest.approx(m.adhesion_energy / units.energy_per_area, rel=1e-12)
     assert settings.cohesive.shear_ratio == 0.2 and settings.params.f_max == m.to_params()[0].f_max
+
+
+def test_a_materials_own_shear_toughness_and_strength_make_the_law(tmp_path):
+    """A film's adhesion_energy_ii or mode_lambda sets the law's shear part, its
+    interface_strength the peak force (strength x node area over the unit of force), all
+    in the model's units; flags win over the film; giving both shear inputs is refused."""
+    from taichi_film.materials import Material
+    from taichi_film.presets import scene
+    from taichi_film.runs.settings import build_parser, settings_from_args
+
+    film = dict(thickness="100 nm", young_modulus="100 GPa", strain=0.065, substrate_stiffness="6e15 Pa/m",
+                adhesion_energy="20 J/m^2")
+    with pytest.raises(ValueError, match="adhesion_energy_ii .* or mode_lambda .*not both"):
+        Material(**film, adhesion_energy_ii="30 J/m^2", mode_lambda=0.3)
+    with pytest.raises(ValueError, match=r"mode_lambda=1.5 is out of range: 0 < lambda <= 1"):
+        Material(**film, mode_lambda=1.5)
+    cord = scene("telephone_cord")
+    parser = build_parser(cord)
+
+    def law_of(extra: str, *flags):
+        path = tmp_path / "film.toml"
+        path.write_text("\n".join(f"{k} = {v!r}" for k, v in film.items()) + "\n" + extra)
+        s = settings_from_args(cord, parser.parse_args(["--material", str(path), "--adhesion", "cohesive", "--size",
+                                                        "50", "--tau", "3", "--shear-ratio", "0.2", *flags]))
+        return s, s.units.energy_per_area
+
+    s, unit = law_of('adhesion_energy_ii = "50 J/m^2"\ninterface_strength = "2 GPa"\n')
+    assert s.cohesive.gamma == pytest.approx(20.0 / unit, rel=1e-12)
+    assert s.cohesive.gamma_ii == pytest.approx(50.0 / unit, rel=1e-12) and s.cohesive.rule == "bk"
+    l0, force = s.units.length, s.units.force
+    assert s.params.f_max == pytest.approx(2e9 * math.sqrt(3) / 2 * l0 ** 2 / force, rel=1e-12)
+    s, unit = law_of("mode_lambda = 0.3\n")
+    assert (s.cohesive.rule, s.cohesive.lam) == ("hs", 0.3)
+    assert s.params.f_max == s.material.to_params()[0].f_max  # no strength: the calibration's peak
+    s, unit = law_of("mode_lambda = 0.3\n", "--rule", "bk", "--gamma-ii", "0.5")
+    assert (s.cohesive.rule, s.cohesive.gamma_ii) == ("bk", 0.5) and s.cohesive.gamma == pytest.approx(20.0 / unit)
+
+
+def test_material_run_checks_every_quick_run_first_and_reports_against_plate_theory(tmp_path, capsys):
+    """taichi-film material NAME --run: a bad flag of a run is refused naming the law before
+    any run starts; the report says plate theory's verdict and, per run, whether it agrees
+    (a run that grew nothing beside Gamma > 4/3 G0 agrees, one that grew differs)."""
+    from taichi_film.cli import main
+    from taichi_film.materials import load
+    from taichi_film.runs.material_runs import report
+
+    out = tmp_path / "runs"
+    assert main(["material", "paper_fig10", "--run", "cohesive", "--size", "60", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--run cohesive" in err and "shear_ratio (f_II / f_max) below" in err and not out.exists()
+    assert main(["material", "paper_fig10", "--tau", "5"]) == 2
+    assert "--tau=5.0 is --run's" in capsys.readouterr().err
+    fig10 = load("paper_fig10")  # Gamma/G0 = 5.3: plate theory grows nothing
+    runs = [{"law": "threshold", "ran": True, "class": "single_cord", "fraction": 0.2, "grows": True, "size": 120,
+             "end_tau": 6000.0, "f_max": 0.052, "adhesion": None, "energy_per_area": None},
+            {"law": "cohesive", "ran": True, "class": "no_growth", "fraction": 0.02, "grows": False, "size": 120,
+             "end_tau": 6000.0, "f_max": 0.052, "adhesion": {"gamma": 0.0257, "rule": "bk", "shear_ratio": 0.4},
+             "energy_per_area": 8660.0}]
+    text = report(fig10, runs, "telephone_cord")
+    assert "does not grow on a rigid substrate (Gamma/G0 = 5.27)" in text
+    assert "single_cord, fraction 0.200: grows, differs from plate theory" in text
+    assert "Gamma_I = 0.0257 = 222.6 J/m^2" in text and "no_growth, fraction 0.020: does not grow, agrees" in text

@@ -62,7 +62,7 @@ VALUES = {
 
 #: Good values for the other places of a list flag, and flags a flag needs beside it.
 BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "map_gamma": ["1.0", "2.0"], "also": ["0.01:1000"],
-        "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": []}
+        "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": [], "run": ["threshold"]}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
          "map_gamma": ["--substrate-map", "{d}/grey.png", "--adhesion", "cohesive", "--gamma", "1.0"],
@@ -70,7 +70,9 @@ NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substr
          **{dest: ["--adhesion", "cohesive", "--gamma", "1.0"] for dest in ("gamma", "gamma_ii", "rule", "eta", "k_n",
                                                                           "shear_ratio")},
          "lam": ["--adhesion", "cohesive", "--gamma", "1.0", "--rule", "hs"],
-         "gamma_over_g0": ["--adhesion", "cohesive"]}
+         "gamma_over_g0": ["--adhesion", "cohesive"],
+         # (command, dest): a command's own needs, before the flags' common ones
+         **{("material", dest): ["paper_fig10", "--run", "threshold"] for dest in ("shear_ratio", "size", "tau", "out")}}
 
 #: Flags put first, so that a value that slipped through would at most run a small case
 #: (and ask for the session's backend, f64 on two threads).
@@ -198,7 +200,7 @@ def flag_cases():
                 continue
             kind = kind_of(action)
             flag = action.option_strings[-1] if action.option_strings else None
-            needs = NEEDS.get(action.dest, [])
+            needs = NEEDS.get((command, action.dest), NEEDS.get(action.dest, []))
             words = command.split()
             for value in VALUES[kind]:
                 if legal(command, action.dest, value):

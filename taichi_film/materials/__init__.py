@@ -72,7 +72,8 @@ _UNITS = None
 
 #: field -> the SI unit a value is converted to
 SI = {"thickness": "m", "young_modulus": "Pa", "stress": "Pa", "substrate_stiffness": "Pa/m",
-      "relaxation_length": "m", "adhesion_energy": "J/m^2", "lattice_constant": "m"}
+      "relaxation_length": "m", "adhesion_energy": "J/m^2", "adhesion_energy_ii": "J/m^2",
+      "interface_strength": "Pa", "lattice_constant": "m"}
 
 
 def _registry():
@@ -163,6 +164,14 @@ class Material:
     both), and the ``adhesion_energy`` Gamma.  ``lattice_constant`` (optional) asks for a
     coarser lattice than the one that keeps the paper's k_b/(k_s l0^2) = 0.05 (module
     docstring, step 2).
+
+    Under the cohesive law (``--adhesion cohesive``, docs/cohesive.md) ``adhesion_energy``
+    is Gamma_I, used as it is (no calibration), and three optional inputs are the law's:
+    ``adhesion_energy_ii`` Gamma_II in pure shear (Benzeggagh-Kenane rule), or
+    ``mode_lambda`` Hutchinson and Suo's lambda in (0, 1] (not both); and
+    ``interface_strength``, the peak opening traction (Pa), which sets the law's peak force
+    f_max = strength x node area (else the threshold's calibrated f_max is the peak).
+    The threshold law ignores them.
     """
 
     thickness: float
@@ -174,6 +183,9 @@ class Material:
     relaxation_length: float | None = None
     adhesion_energy: float = 1.0
     mode_ratio: float = 4.0
+    adhesion_energy_ii: float | None = None
+    mode_lambda: float | None = None
+    interface_strength: float | None = None
     lattice_constant: float | None = None
     #: what was measured on the film, for the comparison: cord_width, cord_period (lengths)
     measured: dict = field(default_factory=dict, compare=False)
@@ -192,6 +204,16 @@ class Material:
         _positive("thickness", self.thickness)
         _positive("young_modulus", self.young_modulus)
         _positive("adhesion_energy", self.adhesion_energy)
+        _positive("adhesion_energy_ii", self.adhesion_energy_ii)
+        _positive("interface_strength", self.interface_strength)
+        if self.mode_lambda is not None:
+            if isinstance(self.mode_lambda, bool) or not isinstance(self.mode_lambda, (int, float)) \
+                    or not 0.0 < self.mode_lambda <= 1.0:
+                raise ValueError(f"mode_lambda={self.mode_lambda!r} is out of range: 0 < lambda <= 1 (Hutchinson "
+                                 "and Suo's Gamma(psi) = Gamma_I [1 + tan^2((1 - lambda) psi)]; 1: mode-independent)")
+            if self.adhesion_energy_ii is not None:
+                raise ValueError("give adhesion_energy_ii (Benzeggagh-Kenane) or mode_lambda (Hutchinson-Suo), "
+                                 "not both: each sets the shear toughness")
         if not -1.0 < self.poisson_ratio <= 1.0 / 3.0:
             raise ValueError(f"poisson_ratio={self.poisson_ratio!r} is out of range: -1 < nu <= 1/3 (the lattice "
                              "with k_nu >= 0; the paper's films have 1/3)")
@@ -367,6 +389,23 @@ class Material:
                    adhesion_energy=gamma * units.energy_per_area, mode_ratio=mode_ratio, lattice_constant=lattice,
                    **labels)
 
+    def cohesive_spec(self, units: Units) -> dict:
+        """The cohesive law's constants in the model's units (CohesiveLaw's keywords):
+        Gamma_I, and Gamma_II or the Hutchinson-Suo rule with lambda where given."""
+        spec = {"gamma": self.adhesion_energy / units.energy_per_area}
+        if self.adhesion_energy_ii is not None:
+            spec["gamma_ii"] = self.adhesion_energy_ii / units.energy_per_area
+        if self.mode_lambda is not None:
+            spec.update(rule="hs", lam=float(self.mode_lambda))
+        return spec
+
+    def cohesive_f_max(self, units: Units) -> float | None:
+        """The cohesive law's peak opening force per node, interface_strength x sqrt(3)/2 l0^2,
+        in units of k_s l0; None without an interface_strength."""
+        if self.interface_strength is None:
+            return None
+        return self.interface_strength * SQRT3 / 2.0 * units.length ** 2 / units.force
+
     def to_dict(self) -> dict:
         """What params.json records: the inputs in SI, and what they make."""
         d = {k: v for k, v in dataclasses.asdict(self).items()
@@ -387,6 +426,8 @@ MAXIMA = {
     "substrate_stiffness": (1e25, "a rigid substrate long before: E_s of a bulk substrate under a 1 nm layer is ~1e20"),
     "relaxation_length": (1.0, "a metre"),
     "adhesion_energy": (1e6, "a hundred thousand times the strongest measured interfaces"),
+    "adhesion_energy_ii": (1e6, "a hundred thousand times the strongest measured interfaces"),
+    "interface_strength": (1e12, "ten times diamond's modulus"),
     "lattice_constant": (1e-2, "a centimetre"),
 }
 

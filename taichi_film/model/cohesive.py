@@ -199,10 +199,26 @@ class CohesiveLaw:
         worst = int(np.argmax(need))
         if need[worst] >= 1.0:
             least = self.gamma * need[worst] * 1.0001
-            other = "a smaller shear_ratio (f_II / f_max)" if B[worst] > 0.5 else "a stiffer k_n"
+            other = self._shear_ratio_that_holds(f_max, k_h, l0) if B[worst] > 0.5 else "a stiffer k_n"
             raise ValueError(f"gamma={self.gamma!r} is out of range: at mixity B = {B[worst]:.2f} the law would snap "
                              f"(Gamma A below the energy at onset, f^2/(2 k) of a node); use gamma >= "
                              f"{least:.4g}, {other}, or a smaller f_max")
+
+    def _shear_ratio_that_holds(self, f_max, k_h, l0) -> str:
+        """The advice of a law that snaps in shear: the largest shear_ratio that would not
+        (bisected; the onset energy grows as its square)."""
+        from dataclasses import replace
+
+        B = np.linspace(0.0, 1.0, 201)
+        tough = self.toughness(B) * node_area(l0)
+        holds = lambda ratio: np.max(replace(self, shear_ratio=ratio).onset(B, f_max, k_h) / tough) < 1.0  # noqa: E731
+        lo, hi = 0.0, self.shear_ratio
+        if not holds(hi * 1e-6):
+            return "a smaller shear_ratio (f_II / f_max)"
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+        return f"a shear_ratio (f_II / f_max) below {lo:.3g}"
 
     def record(self) -> dict:
         return {"adhesion": "cohesive", **asdict(self), "gamma_shear": self.gamma_shear}

@@ -416,13 +416,20 @@ def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | N
 def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, material=None, units=None):
     """The cohesive law of --adhesion cohesive, its flags and the [cohesive] table of
     --params (flags win), checked against the run's f_max and k_h; None for the threshold
-    law (whose flags and table must then be absent).  With --material and no --gamma,
-    Gamma is the film's measured adhesion energy in the model's units (no calibration)."""
+    law (whose flags and table must then be absent).  With --material, Gamma (and Gamma_II
+    or lambda where the film gives them) are the film's, in the model's units (no
+    calibration), unless the flags give them."""
     from ..model.cohesive import CohesiveLaw
 
     given = {k: getattr(args, k) for k in COHESIVE_FLAGS if getattr(args, k) is not None}
-    if material is not None and args.adhesion == "cohesive" and "gamma" not in given:
-        given["gamma"] = material.adhesion_energy / units.energy_per_area
+    if material is not None and args.adhesion == "cohesive":  # the film's own law, under the flags
+        spec = material.cohesive_spec(units)
+        shear = ("gamma_ii", "rule", "lam", "eta")
+        if any(k in given for k in shear):  # the flags' shear part wins over the film's
+            spec = {"gamma": spec["gamma"]}
+        elif len(spec) > 1:  # the film's shear part replaces a scene's own
+            table = {k: v for k, v in table.items() if k not in shear}
+        given = {**spec, **given}
     adhesion = args.adhesion or ("cohesive" if table else "threshold")
     if adhesion == "threshold" and "gamma" in substrate_arrays:
         raise UsageError("--map-gamma (a substrate map's Gamma) is the cohesive law's: give --adhesion cohesive")
@@ -484,6 +491,9 @@ def _material(args, file_changes: dict, scene: DelaminationScene):
         params, units = material.to_params()
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    peak = material.cohesive_f_max(units)
+    if peak is not None and args.adhesion == "cohesive":  # the law's peak force: the film's strength
+        params = params.replace(f_max=peak)
     return material, params, units
 
 
