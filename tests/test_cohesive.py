@@ -354,6 +354,34 @@ def test_a_map_point_runs_the_cohesive_law_at_a_fixed_gamma_over_g0():
     assert exit_.value.code == 2
 
 
+def test_the_cohesive_map_has_a_line_per_substrate_and_gamma_with_its_own_shear_ratio():
+    """--gamma-over-g0 G1 G2 with --shear-ratio per --k-h: a line of points per (k_h, Gamma/G0),
+    each with its k_h's shear ratio (1, the default, left out of the stored keys); the map's
+    lines and boundaries are told apart by Gamma/G0; a shear ratio per k_h of the wrong count
+    is refused."""
+    from taichi_film.presets.delamination_map import build_parser, check, map_points
+    from taichi_film.studies.regimes import boundaries, map_lines
+
+    parser = build_parser()
+    args = parser.parse_args(["--adhesion", "cohesive", "--gamma-over-g0", "0.5", "1.1", "--k-h", "1", "0.01",
+                              "--shear-ratio", "1", "0.15", "--eps", "0.05", "0.06", "0.01", "--f-max", "0.02",
+                              "--also", "none"])
+    check(args, parser)
+    points = map_points(args, parser)
+    lines = {(p["k_h"], p["gamma_over_g0"], p.get("shear_ratio")) for p in points}
+    assert lines == {(1.0, 0.5, None), (1.0, 1.1, None), (0.01, 0.5, 0.15), (0.01, 1.1, 0.15)} and len(points) == 8
+    rows = [{"eps": e, "k_h": k, "end_tau": 1e5, "gamma_over_g0": g, "morphology": m}
+            for (k, g, m) in ((1.0, 0.5, "almost_complete"), (1.0, 1.1, "no_growth")) for e in (0.05, 0.06)]
+    rows[-1] = {**rows[-1], "morphology": "growing_blister"}
+    assert map_lines(rows) == [(1.0, 1e5, 0.5), (1.0, 1e5, 1.1)]
+    assert [(b["gamma_over_g0"], b["below"], b["above"]) for b in boundaries(rows)] == [
+        (1.1, "no_growth", "growing_blister")]
+    bad = parser.parse_args(["--adhesion", "cohesive", "--k-h", "1", "0.1", "0.01", "--shear-ratio", "1", "0.5"])
+    with pytest.raises(SystemExit) as exit_:
+        check(bad, parser)
+    assert exit_.value.code == 2
+
+
 def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibration():
     """--material with --adhesion cohesive: Gamma is the film's adhesion energy in the
     model's units (J/m^2 over k_s), not the calibration's f_max; on the soft substrate of

@@ -104,29 +104,39 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--adhesion", choices=("threshold", "cohesive"), default="threshold",
                         help="the paper's force threshold (default) or the cohesive law at a fixed Gamma/G0 "
                              "(docs/cohesive.md); the points are stored apart")
-    parser.add_argument("--gamma-over-g0", type=float, default=None,
+    parser.add_argument("--gamma-over-g0", type=float, nargs="+", default=None, metavar="G",
                         help="--adhesion cohesive: Gamma_I over plate theory's G0 = (1 + nu) B d eps^2 / 2 of each "
-                             "point's eps (default 0.5); --f-max is then the law's peak opening force")
-    parser.add_argument("--shear-ratio", type=float, default=None,
-                        help="--adhesion cohesive: the shear strength over f_max (default 1)")
+                             "point's eps (default 0.5); several give a line of the map each, on every k_h; "
+                             "--f-max is then the law's peak opening force")
+    parser.add_argument("--shear-ratio", type=float, nargs="+", default=None, metavar="R",
+                        help="--adhesion cohesive: the shear strength over f_max (default 1), one for all k_h or "
+                             "one per --k-h (a soft substrate needs less: the no-snap check says how much)")
     parser.add_argument("--rule", choices=("bk", "hs"), default=None,
                         help="--adhesion cohesive: the mixed-mode rule (default bk, mode-independent)")
     parser.add_argument("--lam", type=float, default=None, help="--adhesion cohesive --rule hs: lambda in (0, 1]")
     return parser
 
 
-def cohesive_point(args) -> dict:
-    """The cohesive law's keys of every point (none for the threshold)."""
+def cohesive_points(args) -> dict:
+    """The cohesive law's keys of the points, {(k_h, Gamma/G0): keys} (empty for the
+    threshold); a shear ratio of 1, the law's default, is left out of the keys (a point
+    is stored by its keys)."""
     if args.adhesion != "cohesive":
         return {}
-    point = {"gamma_over_g0": 0.5 if args.gamma_over_g0 is None else args.gamma_over_g0}
-    if args.shear_ratio is not None:
-        point["shear_ratio"] = args.shear_ratio
-    if args.rule is not None:
-        point["rule"] = args.rule
-    if args.lam is not None:
-        point["lam"] = args.lam
-    return point
+    ratios = args.shear_ratio or [1.0]
+    ratios = ratios * len(args.k_h) if len(ratios) == 1 else ratios
+    points = {}
+    for g in args.gamma_over_g0 or [0.5]:
+        for k, ratio in zip(args.k_h, ratios):
+            point = {"gamma_over_g0": g}
+            if ratio != 1.0:
+                point["shear_ratio"] = ratio
+            if args.rule is not None:
+                point["rule"] = args.rule
+            if args.lam is not None:
+                point["lam"] = args.lam
+            points[(k, g)] = point
+    return points
 
 
 def check(args, parser):
@@ -143,7 +153,7 @@ def check(args, parser):
         fail(f"--eps MIN MAX = {lo:g} {hi:g} is out of range: 0 < MIN <= MAX < 1")
     if not (step > 0 and math.isfinite(step)):
         fail(f"--eps STEP = {step:g} is out of range: a finite positive number")
-    if hi > lo and step > hi - lo:
+    if hi > lo and step > (hi - lo) * (1 + 1e-9):
         fail(f"--eps STEP = {step:g} is out of range: at most MAX - MIN = {hi - lo:g} (a larger one gives MIN alone)")
     if (hi - lo) / step > MAX_GRID:
         fail(f"--eps STEP = {step:g} is out of range: {(hi - lo) / step:.3g} points from {lo:g} to {hi:g}; at most "
@@ -170,44 +180,54 @@ def check(args, parser):
             if not e < 1:
                 raise checks.UsageError(f"--sensitivity {text!r}: EPS={e!r} is out of range: 0 < EPS < 1")
             checks.k_h(f"--sensitivity {text!r}: K_H", k)
+        also = []
         for text in args.also or []:
             if text != "none":
                 k, t = parse_point(text, parser, "--also", "K_H:END_TAU, e.g. 0.01:18000")
                 checks.k_h(f"--also {text!r}: K_H", k)
                 checks.steps_of(f"--also {text!r}: END_TAU", t, 0.3)
+                also.append(k)
     except ValueError as exc:
         fail(str(exc))
-    check_cohesive(args, fail)
+    check_cohesive(args, fail, also)
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out={str(args.out)!r} is a file, not a folder")
 
 
-def check_cohesive(args, fail) -> None:
+def check_cohesive(args, fail, also=()) -> None:
     """The cohesive law's flags: only with --adhesion cohesive, and every point's law checked
-    (CohesiveLaw and its no-snap check) before anything is written."""
+    (CohesiveLaw and its no-snap check) before anything is written (``also``: the k_h of
+    the --also rows)."""
     given = [(f, v) for f, v in (("--gamma-over-g0", args.gamma_over_g0), ("--shear-ratio", args.shear_ratio),
                                  ("--rule", args.rule), ("--lam", args.lam)) if v is not None]
     if args.adhesion != "cohesive":
         if given:
-            fail(f"{given[0][0]}={given[0][1]!r} is the cohesive law's: give --adhesion cohesive")
+            value = given[0][1]
+            fail(f"{given[0][0]}={' '.join(map(str, value)) if isinstance(value, list) else repr(value)} is the "
+                 "cohesive law's: give --adhesion cohesive")
         return
     from taichi_film.model.cohesive import CohesiveLaw
     from taichi_film.model.params import Params
     from taichi_film.studies.plate import G0
 
-    c = cohesive_point(args)
-    g = c["gamma_over_g0"]
-    if not (math.isfinite(g) and 0 < g <= 100):
-        fail(f"--gamma-over-g0={g!r} is out of range: 0 < Gamma/G0 <= 100")
-    for e in eps_grid(*args.eps):
-        for k in args.k_h:
+    if args.shear_ratio is not None and len(args.shear_ratio) not in (1, len(args.k_h)):
+        fail(f"--shear-ratio {' '.join(map(str, args.shear_ratio))}: give one, or one per --k-h "
+             f"({len(args.k_h)})")
+    for g in args.gamma_over_g0 or []:
+        if not (math.isfinite(g) and 0 < g <= 100):
+            fail(f"--gamma-over-g0={g!r} is out of range: 0 < Gamma/G0 <= 100")
+    laws = cohesive_points(args)
+    lines = [(k, law) for k in dict.fromkeys([*args.k_h, *also]) for law in laws_at(args, laws, k)]
+    for k, c in lines:
+        g = c["gamma_over_g0"]
+        for e in eps_grid(*args.eps):
             try:
                 params = Params(eps=e, k_h=k, f_max=args.f_max)
                 law = CohesiveLaw(gamma=g * G0(params), shear_ratio=c.get("shear_ratio", 1.0),
                                   rule=c.get("rule", "bk"), lam=c.get("lam"))
                 law.check(args.f_max, k)
             except ValueError as exc:
-                fail(f"--adhesion cohesive at eps = {e:g}, k_h = {k:g}: {exc}")
+                fail(f"--adhesion cohesive at eps = {e:g}, k_h = {k:g}, Gamma/G0 = {g:g}: {exc}")
 
 
 def write_csv(path, rows):
@@ -245,20 +265,29 @@ def run_sensitivity(args, parser):
     return rows
 
 
+def laws_at(args, laws: dict, k_h: float) -> list[dict]:
+    """The laws' keys of a line at ``k_h`` (an --also row): those of --k-h's same k_h, else
+    the threshold's, or each Gamma/G0 with the default shear ratio."""
+    same = [law for (k, _), law in laws.items() if k == k_h]
+    if same:
+        return same
+    return [{}] if args.adhesion != "cohesive" else [{"gamma_over_g0": g} for g in args.gamma_over_g0 or [0.5]]
+
+
 def map_points(args, parser) -> list[dict]:
     """The points of the map: each eps of the grid at each k_h, and the --also rows."""
     extra = {"end_tau": args.end_tau} if args.end_tau else {}
     if args.full_lattice:
         extra["rest_delta"] = None
-    extra.update(cohesive_point(args))
-    points = [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra}
-              for k in args.k_h for e in eps_grid(*args.eps)]
+    laws = cohesive_points(args) or {(k, None): {} for k in args.k_h}
+    points = [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra, **law}
+              for (k, _), law in laws.items() for e in eps_grid(*args.eps)]
     also = ["0.01:18000"] if args.also is None and not (args.quick or args.end_tau) else (args.also or [])
     for text in also:
         if text != "none":
             k, t = parse_point(text, parser, "--also", "K_H:END_TAU, e.g. 0.01:18000")
-            points += [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra, "end_tau": t}
-                       for e in eps_grid(*args.eps)]
+            points += [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra, **law, "end_tau": t}
+                       for law in laws_at(args, laws, k) for e in eps_grid(*args.eps)]
     return points
 
 
@@ -293,7 +322,7 @@ def thumbnails(args, points, results, rows) -> None:
         key = point_key(p)
         arrays = load_arrays(args.out / "sweep", key) if abs(k - round(k)) < 1e-6 and key in results else {}
         if arrays:
-            images[(p["eps"], p["k_h"], results[key]["end_tau"])] = colourise(
+            images[(p["eps"], p["k_h"], results[key]["end_tau"], p.get("gamma_over_g0"))] = colourise(
                 raster, arrays["heights"], arrays["attached"], (0.0, 8.0), "viridis", shade=0.3)
     if images:
         thumbnail_figure(rows, images, args.out / "thumbnails.png",
@@ -324,15 +353,16 @@ def main(argv=None, prog: str | None = None):
     found = boundaries(rows)
     if found:
         write_csv(args.out / "boundaries.csv", found)
-    c = cohesive_point(args)
-    law = (f", cohesive Gamma = {c['gamma_over_g0']:g} G0" + (f" ({c['rule']})" if "rule" in c else "")
-           if c else "")
+    gammas = sorted({c["gamma_over_g0"] for c in cohesive_points(args).values()})
+    law = (f", cohesive Gamma = {', '.join(f'{g:g}' for g in gammas)} G0" + (f" ({args.rule})" if args.rule else "")
+           if gammas else "")
     title = (f"Delamination regimes, {args.size} x {args.size}, f_max = {args.f_max:g}{law}, nu = 1/3, k_b = 0.05 "
              f"({len(rows)} of {len(points)} points); numbers: delaminated fraction")
     map_figure(rows, args.out / "map.png", title)
     thumbnails(args, points, results, rows)
     for b in found:
-        print(f"k_h = {b['k_h']:g} (to tau {b['end_tau']:g}): {b['below']} -> {b['above']} between "
+        at = f", Gamma = {b['gamma_over_g0']:g} G0" if "gamma_over_g0" in b else ""
+        print(f"k_h = {b['k_h']:g} (to tau {b['end_tau']:g}{at}): {b['below']} -> {b['above']} between "
               f"eps = {b['eps_below']:g} and {b['eps_above']:g}")
     seconds = sum(r["seconds"] for r in rows)
     print(f"{len(rows)} of {len(points)} points ({seconds:.0f} s of worker time, {time.perf_counter() - start:.0f} s "

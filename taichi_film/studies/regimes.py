@@ -236,25 +236,49 @@ def reclassify(result: dict, attached: np.ndarray) -> dict:
 
 
 def scalar_rows(results) -> list[dict]:
-    """The sweep's results without their histories, sorted by (k_h, eps)."""
-    rows = [{k: v for k, v in r.items() if not isinstance(v, (list, dict))} for r in results]
+    """The sweep's results without their histories, sorted by (k_h, eps); a cohesive
+    point's Gamma_I / G0 and shear ratio as columns of their own (``gamma_over_g0``,
+    ``shear_ratio``), read from its law's record."""
+    from ..model.params import Params
+    from .plate import G0
+
+    rows = []
+    for r in results:
+        row = {k: v for k, v in r.items() if not isinstance(v, (list, dict))}
+        law = r.get("adhesion")
+        if isinstance(law, dict) and "gamma" in law:
+            row["gamma_over_g0"] = round(law["gamma"] / G0(Params(eps=r["eps"])), 6)
+            row["shear_ratio"] = law.get("shear_ratio", 1.0)
+        rows.append(row)
     return sorted(rows, key=lambda r: (r["k_h"], r["eps"]))
 
 
-def map_lines(rows) -> list[tuple[float, float]]:
-    """The rows of the map: (k_h, end_tau) pairs, stiffest substrate last."""
-    return sorted({(r["k_h"], r["end_tau"]) for r in rows}, key=lambda kt: (kt[0], -kt[1]))
+def line_of(row) -> tuple:
+    """The line of the map a point belongs to: (k_h, end time, Gamma/G0 or None)."""
+    return row["k_h"], row["end_tau"], row.get("gamma_over_g0")
+
+
+def map_lines(rows) -> list[tuple]:
+    """The lines of the map, (k_h, end_tau, Gamma/G0 or None) each, stiffest substrate
+    last, and on one substrate the longest run and the weakest interface first."""
+    return sorted({line_of(r) for r in rows}, key=lambda kt: (kt[0], -kt[1], kt[2] or 0.0))
+
+
+def line_label(line) -> str:
+    k, t, g = line
+    return f"{k:g}\n(to {t:.2g})" + ("" if g is None else f"\n$\\Gamma$ = {g:g} $G_0$")
 
 
 def boundaries(rows) -> list[dict]:
-    """Each change of class along eps at fixed k_h and end time: the eps on either side
+    """Each change of class along eps on a line of the map: the eps on either side
     and the midpoint (the measured boundary, uncertain by half the step)."""
     found = []
-    for k_h, end_tau in map_lines(rows):
-        line = sorted((r for r in rows if (r["k_h"], r["end_tau"]) == (k_h, end_tau)), key=lambda r: r["eps"])
+    for k_h, end_tau, g in map_lines(rows):
+        line = sorted((r for r in rows if line_of(r) == (k_h, end_tau, g)), key=lambda r: r["eps"])
         for a, b in zip(line, line[1:]):
             if a["morphology"] != b["morphology"]:
-                found.append({"k_h": k_h, "end_tau": end_tau, "below": a["morphology"], "above": b["morphology"],
+                found.append({"k_h": k_h, "end_tau": end_tau, **({} if g is None else {"gamma_over_g0": g}),
+                              "below": a["morphology"], "above": b["morphology"],
                               "eps_below": a["eps"], "eps_above": b["eps"], "eps": 0.5 * (a["eps"] + b["eps"])})
     return found
 
@@ -272,37 +296,40 @@ def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> 
     lines = map_lines(rows)
     eps = sorted({r["eps"] for r in rows})
     step = min(np.diff(eps)) if len(eps) > 1 else 0.005
-    fig, ax = plt.subplots(figsize=(11, 1.3 + 1.1 * len(lines)))
+    fig, ax = plt.subplots(figsize=(11, 1.3 + (1.1 if all(g is None for *_, g in lines) else 0.75) * len(lines)))
     for r in rows:
-        y = lines.index((r["k_h"], r["end_tau"]))
+        y = lines.index(line_of(r))
         ax.add_patch(plt.Rectangle((r["eps"] - step / 2, y - 0.45), step, 0.9, color=CLASS_COLOURS[r["morphology"]],
                                    lw=0))
         ax.text(r["eps"], y - 0.3, f"{r['fraction']:.2f}", ha="center", va="center", fontsize=6)
     for b in boundaries(rows):
-        y = lines.index((b["k_h"], b["end_tau"]))
+        y = lines.index(line_of(b))
         ax.plot([b["eps"]] * 2, [y - 0.47, y + 0.47], color="k", lw=2)
     for name, (e, k, cls, t) in paper_cases.items():
-        candidates = [(abs(math.log(lt / t)), lines.index((lk, lt))) for lk, lt in lines if lk == k]
+        candidates = [(abs(math.log(lt / t)), lines.index((lk, lt, g))) for lk, lt, g in lines if lk == k and g is None]
         if candidates:
             y = min(candidates)[1]
             ax.scatter([e], [y + 0.18], marker="*", s=260, c=CLASS_COLOURS[cls], edgecolors="k", linewidths=1.0,
                        zorder=4)
             ax.annotate(name, (e, y + 0.18), xytext=(0, 9), textcoords="offset points", ha="center", fontsize=7)
     for e, k in PAPER_BOUNDARIES:
-        for y, (lk, _) in enumerate(lines):
-            if lk == k and eps[0] <= e <= eps[-1]:
+        for y, (lk, _, g) in enumerate(lines):
+            if lk == k and g is None and eps[0] <= e <= eps[-1]:
                 ax.plot([e] * 2, [y - 0.47, y + 0.47], color="k", lw=1.2, ls="--")
     ax.set_xlim(eps[0] - step / 2, eps[-1] + step / 2)
     ax.set_ylim(-0.5, len(lines) - 0.5)
-    ax.set_yticks(range(len(lines)), [f"{k:g}\n(to {t:.2g})" for k, t in lines])
+    ax.set_yticks(range(len(lines)), [line_label(line) for line in lines])
     ax.set_xlabel(r"mismatch strain $\varepsilon$")
     ax.set_ylabel(r"substrate spring $k_h$ (end time $\tau$)")
     present = [c for c in CLASS_COLOURS if any(r["morphology"] == c for r in rows)]
     handles = [Patch(color=CLASS_COLOURS[c], label=c.replace("_", " ")) for c in present]
-    handles.append(plt.Line2D([], [], marker="*", ls="", mfc="w", mec="k", ms=12,
-                              label="paper's case (fill: paper's class)"))
+    threshold = any(g is None for *_, g in lines)  # the paper's cases and boundaries are its law's
+    if threshold:
+        handles.append(plt.Line2D([], [], marker="*", ls="", mfc="w", mec="k", ms=12,
+                                  label="paper's case (fill: paper's class)"))
     handles.append(plt.Line2D([], [], color="k", lw=2, label="measured boundary"))
-    handles.append(plt.Line2D([], [], color="k", lw=1.2, ls="--", label="paper's boundary"))
+    if threshold:
+        handles.append(plt.Line2D([], [], color="k", lw=1.2, ls="--", label="paper's boundary"))
     ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
@@ -312,7 +339,7 @@ def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> 
 
 def thumbnail_figure(rows, images: dict, path, title: str = "") -> None:
     """Final states at chosen points: a row per (k_h, end time), a column per eps;
-    ``images`` maps (eps, k_h, end_tau) to an RGB image."""
+    ``images`` maps (eps, *line_of(point)) to an RGB image."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -320,24 +347,26 @@ def thumbnail_figure(rows, images: dict, path, title: str = "") -> None:
 
     lines = [kt for kt in reversed(map_lines(rows)) if any(key[1:] == kt for key in images)]
     eps = sorted({key[0] for key in images})
-    classes = {(r["eps"], r["k_h"], r["end_tau"]): r["morphology"] for r in rows}
+    classes = {(r["eps"], *line_of(r)): r["morphology"] for r in rows}
     fig, axes = plt.subplots(len(lines), len(eps), figsize=(1.25 * len(eps), 1.35 * len(lines) + 0.4),
                              squeeze=False)
-    for i, (k, t) in enumerate(lines):
+    for i, line in enumerate(lines):
+        k, t, g = line
         for j, e in enumerate(eps):
             ax = axes[i, j]
             ax.set_xticks([])
             ax.set_yticks([])
-            if (e, k, t) in images:
-                ax.imshow(images[(e, k, t)], interpolation="nearest")
-                cls = classes.get((e, k, t), "")
+            if (e, *line) in images:
+                ax.imshow(images[(e, *line)], interpolation="nearest")
+                cls = classes.get((e, *line), "")
                 ax.set_xlabel(SHORT.get(cls, cls), fontsize=7, color=CLASS_COLOURS.get(cls, "k"), labelpad=1)
             else:
                 ax.axis("off")
             if i == 0:
                 ax.set_title(f"$\\varepsilon$={e:g}", fontsize=7)
             if j == 0:
-                ax.set_ylabel(f"$k_h$={k:g}\n$\\tau$ {t:.2g}", fontsize=7)
+                ax.set_ylabel(f"$k_h$={k:g}\n$\\tau$ {t:.2g}" + ("" if g is None else f"\n$\\Gamma$={g:g}$G_0$"),
+                              fontsize=7)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
