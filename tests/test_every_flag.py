@@ -72,7 +72,10 @@ NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substr
          "lam": ["--adhesion", "cohesive", "--gamma", "1.0", "--rule", "hs"],
          "gamma_over_g0": ["--adhesion", "cohesive"],
          # (command, dest): a command's own needs, before the flags' common ones
-         **{("material", dest): ["paper_fig10", "--run", "threshold"] for dest in ("shear_ratio", "size", "tau", "out")}}
+         **{("material", dest): ["paper_fig10", "--run", "threshold"] for dest in ("shear_ratio", "size", "tau", "out")},
+         **{(f"run {name}", dest): ["--seeds", "2"] for name in ("brain_like", "halted_blister", "polygonal", "branching",
+                                                                 "telephone_cord", "guided_cords", "cohesive_cord")
+            for dest in ("workers", "scheduler")}}
 
 #: Flags put first, so that a value that slipped through would at most run a small case
 #: (and ask for the session's backend, f64 on two threads).
@@ -86,6 +89,8 @@ PREFIX = {"delamination": SCENE_PREFIX, "stripe": ["--rows", "8", "--length", "1
 LEGAL = {
     ("*", "seed", "0"): "the random seed 0 is a seed like any other",
     ("*", "seed", HUGE_INT): "NumPy's generators take integers of any size",
+    ("*", "seeds", "0"): "the seeds 1 and 0: the random seed 0 is a seed like any other",
+    ("*", "seeds", HUGE_INT): "the seeds 1 and 10^30: NumPy's generators take integers of any size",
     ("*", "rest_delta", "0"): "0 skips only the rows that would not change at all (bitwise the full lattice)",
     ("*", "eps", "0"): "no mismatch: a flat film that stays flat, the control case",
     ("*", "k_h", "0"): "no in-plane substrate spring: the film slides freely (L2 infinite)",

@@ -7,5 +7,5 @@
 
 The metrics are re-exported here: ``from taichi_film.analysis import state_metrics``.
 """
-from .metrics import (CordStats, SkeletonStats, StateMetrics, cord_stats, label_regions,  # noqa: F401
-                      region_sizes, skeleton_stats, state_metrics)
+from .metrics import (CordStats, IslandStats, SkeletonStats, StateMetrics, cord_stats, island_areas,  # noqa: F401
+                      island_stats, label_regions, region_sizes, skeleton_stats, state_metrics)

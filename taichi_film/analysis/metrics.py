@@ -17,8 +17,8 @@ from scipy.sparse.csgraph import connected_components
 
 from ..model.lattice import neighbour_table
 
-__all__ = ["label_regions", "region_sizes", "StateMetrics", "state_metrics", "SkeletonStats", "skeleton_stats",
-           "CordStats", "cord_stats"]
+__all__ = ["label_regions", "region_sizes", "island_areas", "IslandStats", "island_stats", "StateMetrics",
+           "state_metrics", "SkeletonStats", "skeleton_stats", "CordStats", "cord_stats"]
 
 
 @functools.lru_cache(maxsize=8)
@@ -62,6 +62,35 @@ def region_sizes(mask: np.ndarray, nx: int, ny: int) -> np.ndarray:
     if count == 0:
         return np.zeros(0, dtype=np.int64)
     return np.sort(np.bincount(labels[labels >= 0], minlength=count))[::-1]
+
+
+def island_areas(attached: np.ndarray, nx: int, ny: int, spacing: float = 1.0, min_nodes: int = 1) -> np.ndarray:
+    """The areas of the attached islands (the network's cells, the sectors of Fig. 8), in
+    units of spacing^2, largest first: each island's nodes times a node's area
+    sqrt(3)/2 spacing^2 (periodic, so an island across the box's edge is one).  Islands of
+    fewer than ``min_nodes`` nodes are left out (single nodes left in a detached sheet)."""
+    sizes = region_sizes(attached, nx, ny)
+    return sizes[sizes >= min_nodes] * (math.sqrt(3.0) / 2.0 * spacing ** 2)
+
+
+@dataclass(frozen=True)
+class IslandStats:
+    """The attached islands of at least ``min_nodes`` nodes: how many, their median and
+    area-weighted mean area, and the cell size sqrt(median area) (lengths in spacing)."""
+
+    count: int
+    median_area: float
+    weighted_area: float      # sum(a^2) / sum(a): the size of the cell a random attached node is in
+    cell_size: float
+
+
+def island_stats(attached: np.ndarray, nx: int, ny: int, spacing: float = 1.0, min_nodes: int = 10) -> IslandStats:
+    """:func:`island_areas` summed up (NaNs where there is no island)."""
+    a = island_areas(attached, nx, ny, spacing, min_nodes)
+    if a.size == 0:
+        return IslandStats(0, math.nan, math.nan, math.nan)
+    median = float(np.median(a))
+    return IslandStats(int(a.size), median, float(np.sum(a ** 2) / np.sum(a)), math.sqrt(median))
 
 
 @dataclass(frozen=True)

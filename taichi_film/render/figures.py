@@ -16,7 +16,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-__all__ = ["StillRenderer", "panel_figure", "metrics_figure", "stripe_figure", "write_png"]
+__all__ = ["StillRenderer", "panel_figure", "metrics_figure", "stripe_figure", "ensemble_figure", "write_png"]
 
 
 @dataclass(frozen=True)
@@ -196,4 +196,41 @@ def stripe_figure(images: Sequence[np.ndarray], labels: Sequence[str], z_range, 
     fig.colorbar(ScalarMappable(Normalize(*z_range), cmap), cax=cax, label="height (l$_0$)")
     if title:
         fig.suptitle(title, fontsize=11)
+    fig.savefig(path)
+
+
+def ensemble_figure(rows: Sequence[dict], summary: Sequence[dict], measures: Sequence[str], path: Path,
+                    title: str = "") -> None:
+    """An ensemble over seeds: per measure the value of each seed (dots), the mean (line)
+    and its 95 % interval (band), from ``summary`` (rows with measure, n, mean, lo, hi);
+    the last panel the share of each class."""
+    by_name = {s["measure"]: s for s in summary}
+    shown = [m for m in measures if by_name.get(m, {}).get("n")]
+    cols = 4
+    nrows = (len(shown) + 1 + cols - 1) // cols
+    fig = Figure(figsize=(3.0 * cols, 2.2 * nrows + 0.5), dpi=100)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, cols, squeeze=False).ravel()
+    seeds = np.array([r["random_seed"] for r in rows])
+    for ax, name in zip(axes, shown):
+        s = by_name[name]
+        values = np.array([float(r.get(name, np.nan)) for r in rows])
+        ax.plot(seeds, values, "o", ms=4, color="C0")
+        ax.axhline(s["mean"], color="k", lw=1)
+        if np.isfinite(s.get("lo", np.nan)):
+            ax.axhspan(s["lo"], s["hi"], color="C0", alpha=0.2, lw=0)
+        ax.set_title(f"{name.replace('_', ' ')} (n = {s['n']})", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.set_xlabel("random seed", fontsize=7)
+    classes = [s for s in summary if str(s["measure"]).startswith("class: ")]
+    ax = axes[len(shown)]
+    ax.barh([c["measure"][7:].replace("_", " ") for c in classes], [c["mean"] for c in classes], color="C1")
+    ax.set_xlim(0, 1)
+    ax.set_title("share of seeds per class", fontsize=8)
+    ax.tick_params(labelsize=7)
+    for ax in axes[len(shown) + 1:]:
+        ax.axis("off")
+    if title:
+        fig.suptitle(title + " (line: mean; band: 95 % interval of the mean)", fontsize=9)
+    fig.tight_layout()
     fig.savefig(path)

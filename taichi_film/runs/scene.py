@@ -44,6 +44,18 @@ def main(scene: DelaminationScene, argv=None, prog: str | None = None) -> Path:
     parser = build_parser(scene, prog)
     args = parser.parse_args(argv)
     argv = sys.argv[1:] if argv is None else list(argv)
+    if args.seeds is not None:
+        from .ensemble import run_ensemble
+
+        return run_ensemble(scene, parser, args, argv, run_parsed)
+    if args.workers is not None or args.scheduler is not None:
+        flag, value = ("--workers", args.workers) if args.workers is not None else ("--scheduler", args.scheduler)
+        parser.exit(2, f"{parser.prog}: error: {flag}={value!r} is --seeds': give --seeds with it\n")
+    return run_parsed(scene, parser, args, argv)
+
+
+def run_parsed(scene: DelaminationScene, parser, args, argv) -> Path:
+    """:func:`main` after the flags are parsed (an ensemble's member runs here)."""
     lock = None
     try:
         settings = settings_from_args(scene, args, argv, parser.prog)

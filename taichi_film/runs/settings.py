@@ -192,6 +192,22 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                              f"moves, once no displacement in it changes by more than DELTA l0 in a step "
                              f"({REST_DELTA:g} where the scene skips by default; 0: only rows that would not "
                              f"change at all, bitwise the full lattice)")
+    _add_ensemble_flags(parser, scene)
+
+
+def _add_ensemble_flags(parser, scene) -> None:
+    ensemble = parser.add_argument_group(
+        "ensembles", "the same run for several random seeds (taichi_film.runs.ensemble): the seed draws the seed "
+                     "blister's height noise (Seed.noise); each run in OUT/seed_<k>/, resumable, and the mean, "
+                     "spread and 95 %% interval of every measure in OUT/ensemble.csv and ensemble.png")
+    ensemble.add_argument("--seeds", type=int, nargs="+", default=None, metavar="N",
+                          help="one number N: the seeds 1..N; several: those seeds (--out default "
+                               f"renders/{scene.name}_seeds)")
+    ensemble.add_argument("--workers", type=int, default=None,
+                          help="--seeds: runs at once on this machine (default: as many as cores, at most one "
+                               "per seed; the threads are shared among them)")
+    ensemble.add_argument("--scheduler", default=None, help="--seeds: a Dask scheduler's address, e.g. "
+                                                            "tcp://host:8786, instead of local processes")
 
 
 #: Why Figs. 6 and 8 run the full lattice by default (measured at 300^2, docs/speed.md "Skipping

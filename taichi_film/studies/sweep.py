@@ -93,11 +93,13 @@ def load_results(out: Path) -> dict[str, dict]:
 
 
 def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None = None,
-              scheduler: str | None = None, init: dict | None = None, progress: bool = True) -> dict[str, dict]:
+              scheduler: str | None = None, init: dict | None = None, progress: bool = True,
+              key_of=None) -> dict[str, dict]:
     """Run ``task`` at every point not yet finished in ``out``; return all results by key.
 
     ``workers``: local processes (default: the available cores); ``scheduler``: the
-    address of a Dask scheduler, which replaces the local pool.
+    address of a Dask scheduler, which replaces the local pool.  ``key_of``: the key of a
+    point (default :func:`point_key`), for points whose items are not all plain values.
     """
     from tqdm import tqdm
 
@@ -105,7 +107,7 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
     out = Path(out)
     init = {"arch": "cpu", "precision": "f64", "threads": 1, **(init or {})}
     points = list(points)
-    keys = [point_key(p) for p in points]
+    keys = [(key_of or point_key)(p) for p in points]
     if len(set(keys)) != len(keys):
         raise ValueError("the sweep has repeated points")
     done = load_results(out)
