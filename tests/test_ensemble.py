@@ -142,3 +142,26 @@ def test_an_ensemble_runs_each_seed_in_its_folder_resumes_and_sums_up(tmp_path, 
         run_ensemble(cord, parser, args, [], run_parsed)
     assert exit_.value.code == 2 and "holds an ensemble of other settings (they differ in params" in \
         capsys.readouterr().err
+
+
+def test_the_maps_boundaries_over_seeds_say_where_and_whether_sharp():
+    """Three seeds on one line: no growth -> cord between 0.06 and 0.07 in all three (sharp);
+    cord -> branching at 0.075 in two and 0.085 in one (not sharp: mean 0.07833, spread
+    0.00577); each cell's class shares and the modal class."""
+    from taichi_film.studies.regimes import boundaries, boundary_spread, cell_shares
+
+    classes = {1: ["no_growth", "single_cord", "branching_network", "branching_network"],
+               2: ["no_growth", "single_cord", "branching_network", "branching_network"],
+               3: ["no_growth", "single_cord", "single_cord", "branching_network"]}
+    rows = [{"eps": e, "k_h": 0.01, "end_tau": 1.8e4, "random_seed": s, "morphology": c, "fraction": 0.1 * j}
+            for s, line in classes.items() for j, (e, c) in enumerate(zip((0.06, 0.07, 0.08, 0.09), line))]
+    found = boundaries(rows)
+    assert len(found) == 6 and {b["random_seed"] for b in found} == {1, 2, 3}
+    spread = {(b["below"], b["above"]): b for b in boundary_spread(found, 3)}
+    first, second = spread[("no_growth", "single_cord")], spread[("single_cord", "branching_network")]
+    assert first["sharp"] and first["eps_mean"] == pytest.approx(0.065) and first["seeds"] == 3
+    assert not second["sharp"] and second["eps_mean"] == pytest.approx((0.075 * 2 + 0.085) / 3)
+    assert second["eps_std"] == pytest.approx(np.std([0.075, 0.075, 0.085], ddof=1))
+    cell = cell_shares(rows)[(0.08, 0.01, 1.8e4, None)]
+    assert cell["shares"] == pytest.approx({"single_cord": 1 / 3, "branching_network": 2 / 3})
+    assert cell["modal"] == "branching_network" and cell["seeds"] == 3 and cell["fraction"] == pytest.approx(0.2)

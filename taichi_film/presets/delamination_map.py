@@ -96,6 +96,11 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--sensitivity", nargs="+", default=None, metavar="EPS:K_H",
                         help="instead of the map: at each point, vary the seed's size and angle, f_max, the "
                              "stage-1 tolerance, the random seed and the lattice size, one at a time")
+    parser.add_argument("--seeds", type=int, nargs="+", default=None, metavar="N",
+                        help="every point for several random seeds (the seed blister's height noise): one number "
+                             "N is the seeds 1..N, several are those seeds; the map then draws each point's class "
+                             "shares, and boundary_spread.csv says where each boundary lies seed by seed "
+                             "(default: seed 1 alone)")
     parser.add_argument("--thumbnail-step", type=float, default=0.01, help="eps between thumbnails (default 0.01)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--full-lattice", action="store_true",
@@ -190,6 +195,15 @@ def check(args, parser):
     except ValueError as exc:
         fail(str(exc))
     check_cohesive(args, fail, also)
+    if args.seeds is not None:
+        from taichi_film.runs.ensemble import seeds_of
+
+        try:
+            args.seeds = seeds_of(args.seeds)
+        except ValueError as exc:
+            fail(str(exc))
+        if args.sensitivity:
+            fail("--seeds and --sensitivity exclude each other (--sensitivity varies the random seed itself)")
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out={str(args.out)!r} is a file, not a folder")
 
@@ -288,7 +302,8 @@ def map_points(args, parser) -> list[dict]:
             k, t = parse_point(text, parser, "--also", "K_H:END_TAU, e.g. 0.01:18000")
             points += [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra, **law, "end_tau": t}
                        for law in laws_at(args, laws, k) for e in eps_grid(*args.eps)]
-    return points
+    # a seed of its own for each point, seed 1 (the default) left out of the stored keys
+    return [{**p, **({} if s == 1 else {"random_seed": s})} for s in (args.seeds or [1]) for p in points]
 
 
 def map_results(args, points) -> dict:
@@ -309,7 +324,7 @@ def map_results(args, points) -> dict:
 
 
 def thumbnails(args, points, results, rows) -> None:
-    """thumbnails.png: the final state of every --thumbnail-step in eps."""
+    """thumbnails.png: the final state of every --thumbnail-step in eps (of the first seed)."""
     from taichi_film.render import LatticeRaster, colourise
     from taichi_film.studies.regimes import thumbnail_figure
     from taichi_film.studies.sweep import load_arrays, point_key
@@ -317,7 +332,11 @@ def thumbnails(args, points, results, rows) -> None:
     raster = LatticeRaster(args.size, args.size, pixels_per_node=2)
     lo = args.eps[0]
     images = {}
+    first = (args.seeds or [1])[0]  # with --seeds: the first seed's final states
+    rows = [r for r in rows if r.get("random_seed", 1) == first]
     for p in points:
+        if p.get("random_seed", 1) != first:
+            continue
         k = round((p["eps"] - lo) / args.thumbnail_step, 6)
         key = point_key(p)
         arrays = load_arrays(args.out / "sweep", key) if abs(k - round(k)) < 1e-6 and key in results else {}
@@ -334,7 +353,7 @@ def main(argv=None, prog: str | None = None):
     args = parser.parse_args(argv)
     check(args, parser)
 
-    from taichi_film.studies.regimes import boundaries, map_figure, scalar_rows
+    from taichi_film.studies.regimes import boundaries, boundary_spread, map_figure, scalar_rows
 
     try:
         (args.out / "sweep").mkdir(parents=True, exist_ok=True)
@@ -353,6 +372,9 @@ def main(argv=None, prog: str | None = None):
     found = boundaries(rows)
     if found:
         write_csv(args.out / "boundaries.csv", found)
+    spread = boundary_spread(found, len(args.seeds)) if args.seeds and len(args.seeds) > 1 else []
+    if spread:
+        write_csv(args.out / "boundary_spread.csv", spread)
     gammas = sorted({c["gamma_over_g0"] for c in cohesive_points(args).values()})
     law = (f", cohesive Gamma = {', '.join(f'{g:g}' for g in gammas)} G0" + (f" ({args.rule})" if args.rule else "")
            if gammas else "")
@@ -360,10 +382,12 @@ def main(argv=None, prog: str | None = None):
              f"({len(rows)} of {len(points)} points); numbers: delaminated fraction")
     map_figure(rows, args.out / "map.png", title)
     thumbnails(args, points, results, rows)
-    for b in found:
+    for b in spread or found:
         at = f", Gamma = {b['gamma_over_g0']:g} G0" if "gamma_over_g0" in b else ""
-        print(f"k_h = {b['k_h']:g} (to tau {b['end_tau']:g}{at}): {b['below']} -> {b['above']} between "
-              f"eps = {b['eps_below']:g} and {b['eps_above']:g}")
+        where = (f"at eps = {b['eps_mean']:.4g} +- {b['eps_std']:.2g} ({b['eps_lo']:g} to {b['eps_hi']:g}) in "
+                 f"{b['seeds']} of {b['of']} seeds{', sharp' if b['sharp'] else ''}" if spread else
+                 f"between eps = {b['eps_below']:g} and {b['eps_above']:g}")
+        print(f"k_h = {b['k_h']:g} (to tau {b['end_tau']:g}{at}): {b['below']} -> {b['above']} {where}")
     seconds = sum(r["seconds"] for r in rows)
     print(f"{len(rows)} of {len(points)} points ({seconds:.0f} s of worker time, {time.perf_counter() - start:.0f} s "
           f"here); wrote {args.out}/", file=sys.stderr)

@@ -270,17 +270,57 @@ def line_label(line) -> str:
 
 
 def boundaries(rows) -> list[dict]:
-    """Each change of class along eps on a line of the map: the eps on either side
-    and the midpoint (the measured boundary, uncertain by half the step)."""
+    """Each change of class along eps on a line of the map, seed by seed: the eps on
+    either side and the midpoint (the measured boundary, uncertain by half the step)."""
     found = []
+    seeds = sorted({r.get("random_seed", 1) for r in rows})
     for k_h, end_tau, g in map_lines(rows):
-        line = sorted((r for r in rows if line_of(r) == (k_h, end_tau, g)), key=lambda r: r["eps"])
-        for a, b in zip(line, line[1:]):
-            if a["morphology"] != b["morphology"]:
-                found.append({"k_h": k_h, "end_tau": end_tau, **({} if g is None else {"gamma_over_g0": g}),
-                              "below": a["morphology"], "above": b["morphology"],
-                              "eps_below": a["eps"], "eps_above": b["eps"], "eps": 0.5 * (a["eps"] + b["eps"])})
+        for seed in seeds:
+            line = sorted((r for r in rows if line_of(r) == (k_h, end_tau, g) and r.get("random_seed", 1) == seed),
+                          key=lambda r: r["eps"])
+            for a, b in zip(line, line[1:]):
+                if a["morphology"] != b["morphology"]:
+                    found.append({"k_h": k_h, "end_tau": end_tau, **({} if g is None else {"gamma_over_g0": g}),
+                                  **({} if len(seeds) == 1 else {"random_seed": seed}),
+                                  "below": a["morphology"], "above": b["morphology"],
+                                  "eps_below": a["eps"], "eps_above": b["eps"], "eps": 0.5 * (a["eps"] + b["eps"])})
     return found
+
+
+def boundary_spread(found, seeds: int) -> list[dict]:
+    """The boundaries of several seeds taken together: per line and change of class, in how
+    many of the ``seeds`` it is seen (and how many times in all: a seed may cross it twice),
+    where (mean, std, lowest and highest midpoint) and whether it is sharp (every seed has
+    it once, in the same grid interval)."""
+    groups: dict = {}
+    for b in found:
+        key = (b["k_h"], b["end_tau"], b.get("gamma_over_g0"), b["below"], b["above"])
+        groups.setdefault(key, []).append((b.get("random_seed", 1), b["eps"]))
+    out = []
+    for (k, t, g, below, above), seen in sorted(groups.items(),
+                                                key=lambda kv: (kv[0][0], -kv[0][1], min(e for _, e in kv[1]))):
+        e = np.asarray([eps for _, eps in seen])
+        having = len({seed for seed, _ in seen})
+        out.append({"k_h": k, "end_tau": t, **({} if g is None else {"gamma_over_g0": g}), "below": below,
+                    "above": above, "seeds": having, "of": seeds, "times": len(e), "eps_mean": float(e.mean()),
+                    "eps_std": float(e.std(ddof=1)) if e.size > 1 else 0.0, "eps_lo": float(e.min()),
+                    "eps_hi": float(e.max()), "sharp": bool(having == seeds == len(e) and e.min() == e.max())})
+    return out
+
+
+def cell_shares(rows) -> dict:
+    """Per cell of the map, (eps, *line): each class's share of its seeds, in the order of
+    CLASS_COLOURS, and the mean delaminated fraction."""
+    cells: dict = {}
+    for r in rows:
+        cells.setdefault((r["eps"], *line_of(r)), []).append(r)
+    out = {}
+    for key, members in cells.items():
+        shares = {c: sum(m["morphology"] == c for m in members) / len(members) for c in CLASS_COLOURS}
+        out[key] = {"shares": {c: v for c, v in shares.items() if v > 0}, "seeds": len(members),
+                    "fraction": float(np.mean([m["fraction"] for m in members])),
+                    "modal": max(shares, key=lambda c: (shares[c], -list(CLASS_COLOURS).index(c)))}
+    return out
 
 
 def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> None:
@@ -297,12 +337,17 @@ def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> 
     eps = sorted({r["eps"] for r in rows})
     step = min(np.diff(eps)) if len(eps) > 1 else 0.005
     fig, ax = plt.subplots(figsize=(11, 1.3 + (1.1 if all(g is None for *_, g in lines) else 0.75) * len(lines)))
-    for r in rows:
-        y = lines.index(line_of(r))
-        ax.add_patch(plt.Rectangle((r["eps"] - step / 2, y - 0.45), step, 0.9, color=CLASS_COLOURS[r["morphology"]],
-                                   lw=0))
-        ax.text(r["eps"], y - 0.3, f"{r['fraction']:.2f}", ha="center", va="center", fontsize=6)
-    for b in boundaries(rows):
+    cells = cell_shares(rows)
+    for (e, *line), c in cells.items():  # a cell: its classes side by side, each as wide as its share of seeds
+        y, left = lines.index(tuple(line)), e - step / 2
+        for cls, share in c["shares"].items():
+            ax.add_patch(plt.Rectangle((left, y - 0.45), step * share, 0.9, color=CLASS_COLOURS[cls], lw=0))
+            left += step * share
+        label = f"{c['fraction']:.2f}" + (f"\n{c['seeds']} seeds" if c["seeds"] > 1 else "")
+        ax.text(e, y - 0.3, label, ha="center", va="center", fontsize=6 if c["seeds"] == 1 else 5)
+    modal = [{**dict(zip(("k_h", "end_tau", "gamma_over_g0"), line)), "eps": e, "morphology": c["modal"]}
+             for (e, *line), c in cells.items()]
+    for b in boundaries(modal):  # between the classes most seeds reach
         y = lines.index(line_of(b))
         ax.plot([b["eps"]] * 2, [y - 0.47, y + 0.47], color="k", lw=2)
     for name, (e, k, cls, t) in paper_cases.items():
@@ -327,7 +372,9 @@ def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> 
     if threshold:
         handles.append(plt.Line2D([], [], marker="*", ls="", mfc="w", mec="k", ms=12,
                                   label="paper's case (fill: paper's class)"))
-    handles.append(plt.Line2D([], [], color="k", lw=2, label="measured boundary"))
+    handles.append(plt.Line2D([], [], color="k", lw=2, label="measured boundary" + (
+        " (most seeds' class; a cell's colours: its seeds' classes)" if any(
+            c["seeds"] > 1 for c in cells.values()) else "")))
     if threshold:
         handles.append(plt.Line2D([], [], color="k", lw=1.2, ls="--", label="paper's boundary"))
     ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
