@@ -62,7 +62,8 @@ VALUES = {
 
 #: Good values for the other places of a list flag, and flags a flag needs beside it.
 BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "map_gamma": ["1.0", "2.0"], "also": ["0.01:1000"],
-        "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": [], "run": ["threshold"]}
+        "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": [], "run": ["threshold"],
+        "disorder_on": ["f_max"], "defect_size": ["4", "10"]}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
          "map_gamma": ["--substrate-map", "{d}/grey.png", "--adhesion", "cohesive", "--gamma", "1.0"],
@@ -89,6 +90,8 @@ PREFIX = {"delamination": SCENE_PREFIX, "stripe": ["--rows", "8", "--length", "1
 LEGAL = {
     ("*", "seed", "0"): "the random seed 0 is a seed like any other",
     ("*", "seed", HUGE_INT): "NumPy's generators take integers of any size",
+    ("*", "disorder_spread", "0"): "a spread of 0: a uniform interface, the default",
+    ("*", "defects", "0"): "no defects, the default",
     ("*", "seeds", "0"): "the seeds 1 and 0: the random seed 0 is a seed like any other",
     ("*", "seeds", HUGE_INT): "the seeds 1 and 10^30: NumPy's generators take integers of any size",
     ("*", "rest_delta", "0"): "0 skips only the rows that would not change at all (bitwise the full lattice)",
@@ -127,6 +130,8 @@ LEGAL_VALUES_OF_TABLES = {
     ("substrate_map", "f_max", "[0.5, inf]"): LEGAL[("*", "map_f_max", "inf")],
     ("cohesive", "gamma", "1e300"): LEGAL[("*", "gamma", HUGE)],
     ("cohesive", "gamma_ii", "1e300"): LEGAL[("*", "gamma_ii", HUGE)],
+    ("disorder", "spread", "0"): LEGAL[("*", "disorder_spread", "0")],
+    ("disorder", "defects", "0"): LEGAL[("*", "defects", "0")],
     ("material", "poisson_ratio", "0"): "nu = 0: a film with no Poisson effect (Fig. 5's)",
     ("material", "name", None): "a label: any string", ("material", "source", None): "a label: any string",
     ("material", "notes", None): "free notes: any table", ("measured", "source", None): "a label: any string",
@@ -260,6 +265,8 @@ def _table_kind(table: str, name: str, default) -> str:
         return {"file": "file", "f_max": "pair", "k_h": "pair", "gamma": "pair", "resample": "choice"}[name]
     if table == "cohesive":
         return "choice" if name == "rule" else "float"
+    if table == "disorder":
+        return {"on": "choice", "distribution": "choice", "defect_size": "pair"}.get(name, "float")
     if table in ("material", "measured"):
         if name in ("name", "source"):
             return "string"
@@ -286,8 +293,10 @@ def table_cases():
 
     from taichi_film.model.cohesive import CohesiveLaw
 
+    from taichi_film.studies.disorder import Disorder
+
     tables = {"params": Params, "seed": Seed, "stage1": Stage1, "substrate_map": SubstrateMap,
-              "cohesive": CohesiveLaw, "material": Material, "measured": None}
+              "cohesive": CohesiveLaw, "disorder": Disorder, "material": Material, "measured": None}
     cases = []
     for table, cls in tables.items():
         names = (["cord_width", "cord_period", "source"] if cls is None

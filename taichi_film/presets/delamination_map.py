@@ -195,17 +195,23 @@ def check(args, parser):
     except ValueError as exc:
         fail(str(exc))
     check_cohesive(args, fail, also)
-    if args.seeds is not None:
-        from taichi_film.runs.ensemble import seeds_of
-
-        try:
-            args.seeds = seeds_of(args.seeds)
-        except ValueError as exc:
-            fail(str(exc))
-        if args.sensitivity:
-            fail("--seeds and --sensitivity exclude each other (--sensitivity varies the random seed itself)")
+    check_seeds(args, fail)
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out={str(args.out)!r} is a file, not a folder")
+
+
+def check_seeds(args, fail) -> None:
+    """--seeds: N or a list (args.seeds becomes the list), not with --sensitivity."""
+    if args.seeds is None:
+        return
+    from taichi_film.runs.ensemble import seeds_of
+
+    try:
+        args.seeds = seeds_of(args.seeds)
+    except ValueError as exc:
+        fail(str(exc))
+    if args.sensitivity:
+        fail("--seeds and --sensitivity exclude each other (--sensitivity varies the random seed itself)")
 
 
 def check_cohesive(args, fail, also=()) -> None:

@@ -37,7 +37,7 @@ RUN_FILES = ("params.json", "movie.mp4", "movie.partial.mp4", "metrics.csv", "me
              "final_state.vtu")
 #: the record's entries a resumed run must share with the folder's
 RESUME_KEYS = ("scene", "params", "size", "end_tau", "snapshots", "seed", "stage1", "random_seed", "precision",
-               "frame_every", "metrics_every", "rest", "material", "vtk", "substrate_map", "adhesion")
+               "frame_every", "metrics_every", "rest", "material", "vtk", "substrate_map", "adhesion", "disorder")
 
 
 def versions() -> dict:
@@ -73,6 +73,8 @@ def make_record(settings: Settings) -> dict:
         "units": None if s.units is None else s.units.to_dict(),
         # None: the paper's threshold (as every run before the cohesive law recorded it, by omission)
         "adhesion": None if s.cohesive is None else s.cohesive.record(),
+        # None: a uniform interface (as every run before the disorder recorded it, by omission)
+        "disorder": None if s.disorder is None else {**s.disorder.record(), "defects_drawn": len(s.defects)},
         "writes": list(RUN_FILES),
     }
 

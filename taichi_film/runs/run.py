@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..studies.protocol import relax_seed, run_schedule, seed_film, start_stage2
+from ..studies.protocol import relax_seed, run_schedule, seed_defects, seed_film, start_stage2
 from .folder import write_final_state
 from .settings import Settings
 from .writers import Checkpoints, FramesAndMovie, MetricsCsv, Picture, Snapshots, VtkFrames, every
@@ -98,7 +98,10 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
     """Put the film where stage 2 goes on from: (stage-1 steps, the last step whose
     events are done, the writers' counters)."""
     if checkpoint is None:
-        seed_film(sim, settings.scene.seed, np.random.default_rng(settings.args.seed))
+        rng = np.random.default_rng(settings.args.seed)
+        seed_film(sim, settings.scene.seed, rng)
+        if settings.defects:  # the disorder's defects: detached and lifted as the seed is
+            seed_defects(sim, settings.defects, rng)
         patterned = settings.substrate_arrays or {}
         if "k_h" in patterned:
             sim.set_k_h(patterned["k_h"])  # on the attached nodes: the seed's stay at 0
@@ -215,7 +218,8 @@ def on_pattern(settings: Settings, detached: np.ndarray) -> tuple | None:
     """With a substrate map of f_max: the share of the detached nodes where f_max is below
     the middle of its range (the weak pattern), and the pattern's share of the film."""
     arrays = settings.substrate_arrays or {}
-    if "f_max" not in arrays or not detached.any():
+    if settings.substrate is None or settings.substrate.f_max is None or "f_max" not in arrays \
+            or not detached.any():
         return None
     lo, hi = settings.substrate.f_max
     weak = arrays["f_max"] < 0.5 * (lo + hi) if hi > lo else arrays["f_max"] > 0.5 * (lo + hi)

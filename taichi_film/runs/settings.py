@@ -21,6 +21,7 @@ from ..model import backend
 from ..model.lattice import PeriodicBox
 from ..model.params import CALIBRATED_F_MAX, CALIBRATION_REASON, PAPER_F_MAX, Params
 from ..model.simulation import REST_DELTA
+from ..studies.disorder import Disorder
 from ..studies.protocol import Seed, Stage1
 from . import checks
 from .checks import UsageError
@@ -45,6 +46,10 @@ STAGE1_KEYS = ("check_steps", "tolerance", "max_steps")
 MAP_KEYS = ("file", "f_max", "k_h", "resample", "gamma")
 #: the [cohesive] table of --params: the fields of taichi_film.model.cohesive.CohesiveLaw
 COHESIVE_KEYS = ("gamma", "gamma_ii", "rule", "eta", "lam", "k_n", "shear_ratio")
+#: [disorder] of --params (taichi_film.studies.disorder.Disorder) and the flags that give them
+DISORDER_FLAGS = {"spread": "--disorder-spread", "length": "--disorder-length", "on": "--disorder-on",
+                  "distribution": "--disorder-distribution", "defects": "--defects", "defect_size": "--defect-size"}
+DISORDER_DESTS = {k: v[2:].replace("-", "_") for k, v in DISORDER_FLAGS.items()}
 #: the flags of the cohesive law, by field
 COHESIVE_FLAGS = {"gamma": "--gamma", "gamma_ii": "--gamma-ii", "rule": "--rule", "eta": "--eta", "lam": "--lam",
                   "k_n": "--k-n", "shear_ratio": "--shear-ratio"}
@@ -193,6 +198,34 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                              f"({REST_DELTA:g} where the scene skips by default; 0: only rows that would not "
                              f"change at all, bitwise the full lattice)")
     _add_ensemble_flags(parser, scene)
+    _add_disorder_flags(parser)
+
+
+def _add_disorder_flags(parser) -> None:
+    from ..studies.disorder import DEFECT_LENGTHS, MAX_DENSITY, MAX_SPREAD, QUANTITIES
+
+    group = parser.add_argument_group(
+        "disorder", "a random interface (taichi_film.studies.disorder), drawn from --seed; also [disorder] in "
+                    "--params: a Gaussian random field of correlation length XI multiplies the quantities of "
+                    "--disorder-on by factors of mean 1 and relative spread S; defects are detached seeds "
+                    "scattered at random")
+    group.add_argument("--disorder-spread", type=float, default=None, metavar="S",
+                       help=f"the relative standard deviation of each disordered quantity (0 to {MAX_SPREAD:g}; "
+                            "default 0: none)")
+    group.add_argument("--disorder-length", type=float, default=None, metavar="XI",
+                       help="the field's correlation length, l0: <g(x) g(x + r)> = exp(-r^2 / (2 XI^2)) (default 5)")
+    group.add_argument("--disorder-on", nargs="+", choices=QUANTITIES, default=None, metavar="Q",
+                       help="what the field acts on: " + ", ".join(QUANTITIES) + " (default f_max; gamma needs "
+                            "--adhesion cohesive)")
+    group.add_argument("--disorder-distribution", choices=("lognormal", "normal"), default=None,
+                       help="the factors' distribution: lognormal (default, always positive) or normal "
+                            "(1 + S g, clipped at 0)")
+    group.add_argument("--defects", type=float, default=None, metavar="DENSITY",
+                       help=f"pre-existing defects per l0^2 (a Poisson number; at most {MAX_DENSITY:g}): detached "
+                            "rectangles a third as wide as long, at random places and angles")
+    group.add_argument("--defect-size", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
+                       help=f"the defects' lengths, uniform from MIN to MAX l0 ({DEFECT_LENGTHS[0]:g} to "
+                            f"{DEFECT_LENGTHS[1]:g}; default 4 10)")
 
 
 def _add_ensemble_flags(parser, scene) -> None:
@@ -247,7 +280,7 @@ def _read_text(path: Path) -> str:
 
 
 def read_param_tables(path: Path) -> dict:
-    """{"params", "seed", "stage1", "substrate_map"} changes of a TOML or JSON parameter file
+    """{"params", "seed", "stage1", "substrate_map", "cohesive", "disorder"} changes of a TOML or JSON parameter file
     (a substrate map's file relative to the parameter file's folder).
 
     Raises ValueError naming the file and the offending key for an unreadable file,
@@ -267,8 +300,9 @@ def read_param_tables(path: Path) -> dict:
         raise ValueError(f"--params {str(path)!r} is not valid {kind}: {exc}") from None
     if not isinstance(data, dict):
         raise ValueError(f"--params {str(path)!r} must hold a table of keys, not {type(data).__name__}")
-    tables = {"seed": SEED_KEYS, "stage1": STAGE1_KEYS, "substrate_map": MAP_KEYS, "cohesive": COHESIVE_KEYS}
-    found = {"params": {}, "seed": {}, "stage1": {}, "substrate_map": {}, "cohesive": {}}
+    tables = {"seed": SEED_KEYS, "stage1": STAGE1_KEYS, "substrate_map": MAP_KEYS, "cohesive": COHESIVE_KEYS,
+              "disorder": tuple(DISORDER_FLAGS)}
+    found = {"params": {}, "seed": {}, "stage1": {}, "substrate_map": {}, "cohesive": {}, "disorder": {}}
     for key, value in data.items():
         if key in tables:
             if not isinstance(value, dict):
@@ -282,13 +316,14 @@ def read_param_tables(path: Path) -> dict:
             found["params"][key] = value
         else:
             raise ValueError(f"--params {str(path)!r}: unknown key {key!r}; allowed: {', '.join(PARAM_KEYS)}, "
-                             "[seed], [stage1], [substrate_map], [cohesive]")
+                             "[seed], [stage1], [substrate_map], [cohesive], [disorder]")
     if "file" in found["substrate_map"]:
         found["substrate_map"]["file"] = str(path.parent / str(found["substrate_map"]["file"]))
     try:
         Params().replace(**found["params"])
         Seed(**found["seed"])
         Stage1(**found["stage1"])
+        Disorder(**found["disorder"])
     except (ValueError, TypeError) as exc:
         raise ValueError(f"--params {str(path)!r}: {exc}") from None
     return found
@@ -315,6 +350,8 @@ class Settings:
     substrate: object = None          # taichi_film.studies.substrate.SubstrateMap of --substrate-map
     substrate_arrays: dict = None     # its per-node f_max and k_h
     cohesive: object = None           # taichi_film.model.cohesive.CohesiveLaw of --adhesion cohesive, or None
+    disorder: object = None           # taichi_film.studies.disorder.Disorder, or None
+    defects: tuple = ()               # its pre-existing defects (Seeds), detached with the scene's seed
 
     @property
     def scale(self):
@@ -383,16 +420,16 @@ def _check_flags(args) -> None:
 
 def _with_param_file(scene: DelaminationScene, args) -> tuple[DelaminationScene, dict, dict, dict]:
     """The scene with the seed and stage-1 changes of ``--params``, its parameter changes,
-    its [substrate_map] and its [cohesive] table."""
+    its [substrate_map], [cohesive] and [disorder] tables."""
     if args.params is None:
-        return scene, {}, {}, {}
+        return scene, {}, {}, {}, {}
     try:
         found = read_param_tables(args.params)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     return (dataclasses.replace(scene, seed=dataclasses.replace(scene.seed, **found["seed"]),
                                 stage1=dataclasses.replace(scene.stage1, **found["stage1"])),
-            found["params"], found["substrate_map"], found["cohesive"])
+            found["params"], found["substrate_map"], found["cohesive"], found["disorder"])
 
 
 def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | None = None):
@@ -473,18 +510,91 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
         law.check(worst_f, worst_k, params.l0)
     except ValueError as exc:
         raise UsageError(f"--adhesion cohesive: {exc}") from None
-    gamma = substrate_arrays.get("gamma")
-    if gamma is not None:  # each node's Gamma against the onset energy at its f_max and k_h
-        f = np.full(gamma.shape, params.f_max) if f_max is None else f_max
-        k = np.full(gamma.shape, params.k_h) if k_h is None else k_h
-        live = np.isfinite(f) & (f > 0)
-        need = law.snap_ratio(f[live], k[live], params.l0) * law.gamma / gamma[live]
-        if need.size and need.max() >= 1.0:
-            worst = int(np.argmax(need))
-            raise UsageError(f"--map-gamma: Gamma = {gamma[live][worst]:.4g} on the map would snap at its f_max = "
-                             f"{f[live][worst]:.4g} and k_h = {k[live][worst]:.4g}; the map's Gamma must be >= "
-                             f"{gamma[live][worst] * need[worst] * 1.0001:.4g} there")
+    _check_gamma_map(law, substrate_arrays, params, "--map-gamma")
     return law
+
+
+def _check_gamma_map(law, substrate_arrays: dict, params: Params, where: str) -> None:
+    """Each node's Gamma (a map's, or a disorder's) against the onset energy at its f_max and k_h."""
+    gamma = substrate_arrays.get("gamma")
+    if gamma is None:
+        return
+    f_max, k_h = substrate_arrays.get("f_max"), substrate_arrays.get("k_h")
+    f = np.full(gamma.shape, params.f_max) if f_max is None else f_max
+    k = np.full(gamma.shape, params.k_h) if k_h is None else k_h
+    live = np.isfinite(f) & (f > 0)
+    need = law.snap_ratio(f[live], k[live], params.l0) * law.gamma / gamma[live]
+    if need.size and need.max() >= 1.0:
+        worst = int(np.argmax(need))
+        raise UsageError(f"{where}: Gamma = {gamma[live][worst]:.4g} on the map would snap at its f_max = "
+                         f"{f[live][worst]:.4g} and k_h = {k[live][worst]:.4g}; the map's Gamma must be >= "
+                         f"{gamma[live][worst] * need[worst] * 1.0001:.4g} there")
+
+
+def _disorder(args, table: dict, params: Params, size: int):
+    """(the Disorder of the flags and the [disorder] table (flags win), its field of factors
+    per node or None); (None, None) without one."""
+    from ..studies.disorder import Disorder
+
+    given = {k: getattr(args, DISORDER_DESTS[k]) for k in DISORDER_FLAGS}
+    given = {k: (tuple(v) if isinstance(v, list) else v) for k, v in given.items() if v is not None}
+    spec = {**table, **given}
+    if not spec:
+        return None, None
+    try:
+        disorder = Disorder(**spec)
+    except (ValueError, TypeError) as exc:
+        key = str(exc).split("=")[0].split()[0]
+        flag = DISORDER_FLAGS.get(key, "[disorder]") if key in given else f"--params [disorder] {key}"
+        raise UsageError(f"{flag}: {exc}") from None
+    if disorder.spread > 0 and disorder.length > 0.5 * size * params.substrate_spacing:
+        raise UsageError(f"{DISORDER_FLAGS['length']}={disorder.length!r} is out of range: at most half the box "
+                         f"({0.5 * size * params.substrate_spacing:.4g} l0), or the field is one lump")
+    if disorder.spread <= 0:
+        return disorder, None
+    from ..model.lattice import box_size, reference_positions
+    from ..studies.disorder import factors, gaussian_field, rng_of
+
+    spacing = params.substrate_spacing
+    g = gaussian_field(reference_positions(size, size, spacing), box_size(size, size, spacing), disorder.length,
+                       rng_of(args.seed), spacing)
+    return disorder, factors(g, disorder.spread, disorder.distribution)
+
+
+def _disordered(disorder, field, params: Params, arrays: dict, quantities, law=None) -> dict:
+    """The substrate's per-node arrays with the disorder's factors on ``quantities`` (a map's
+    values, or the run's own, times the field)."""
+    if disorder is None or field is None:
+        return arrays
+    out = dict(arrays)
+    for q in quantities:
+        if q not in disorder.on:
+            continue
+        if q == "gamma" and law is None:
+            raise UsageError("--disorder-on gamma is the cohesive law's Gamma: give --adhesion cohesive")
+        base = arrays.get(q, law.gamma if q == "gamma" else getattr(params, q))
+        out[q] = np.asarray(base, dtype=float) * field
+    return out
+
+
+def _defects(disorder, scene, params: Params, size: int, seed: int) -> tuple:
+    """The disorder's defects (Seeds like the scene's), drawn from their own stream of the run's
+    seed; each must detach a node and all of them leave the film attached somewhere."""
+    if disorder is None or disorder.defects <= 0:
+        return ()
+    from ..model.lattice import box_size, reference_positions
+    from ..studies.disorder import defect_seeds, rng_of
+
+    spacing = params.substrate_spacing
+    anchors, box = reference_positions(size, size, spacing), box_size(size, size, spacing)
+    found = [d for d in defect_seeds(disorder, box, rng_of(seed, stream=1), scene.seed) if d.mask(anchors, box).any()]
+    union = scene.seed.mask(anchors, box)
+    for d in found:
+        union |= d.mask(anchors, box)
+    if union.all():
+        raise UsageError(f"--defects={disorder.defects!r}: the defects and the seed cover the whole lattice; "
+                         "use fewer or smaller ones")
+    return tuple(found)
 
 
 def _material(args, file_changes: dict, scene: DelaminationScene):
@@ -587,7 +697,7 @@ def _check_memory(size: int, precision: str) -> None:
 def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None = None) -> Settings:
     """Check the parsed flags of ``scene`` and resolve every default; UsageError if any is bad."""
     _check_flags(args)
-    scene, file_changes, map_table, cohesive_table = _with_param_file(scene, args)
+    scene, file_changes, map_table, cohesive_table, disorder_table = _with_param_file(scene, args)
     size = args.size if args.size is not None else (scene.quick_size if args.quick else scene.size)
     material, params, units = _material(args, file_changes, scene)
     # a material's blisters grow material.time_scale times slower than the scene's: its times scale
@@ -621,7 +731,13 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
             for key in ("lam", "eta", "gamma_ii"):
                 base.pop(key, None)
         cohesive_table = {**base, **cohesive_table}
+    disorder, field = _disorder(args, disorder_table, params, size)
+    substrate_arrays = _disordered(disorder, field, params, substrate_arrays, ("f_max", "k_h"))
     cohesive = _cohesive(args, cohesive_table, params, substrate_arrays, material, units)
+    defects = _defects(disorder, scene, params, size, args.seed)
+    if disorder is not None and "gamma" in disorder.on:
+        substrate_arrays = _disordered(disorder, field, params, substrate_arrays, ("gamma",), cohesive)
+        _check_gamma_map(cohesive, substrate_arrays, params, "--disorder-on gamma")
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
     metrics_every = args.metrics_every if args.metrics_every is not None else end_tau / 300
@@ -635,4 +751,4 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
                     metrics_every=metrics_every, precision=args.precision,
                     out=args.out if args.out is not None else Path("renders") / scene.name,
                     material=material, units=units, substrate=substrate, substrate_arrays=substrate_arrays,
-                    cohesive=cohesive)
+                    cohesive=cohesive, disorder=disorder, defects=defects)

@@ -21,7 +21,7 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-__all__ = ["Seed", "Stage1", "seed_film", "relax_seed", "start_stage2", "run_schedule"]
+__all__ = ["Seed", "Stage1", "seed_film", "seed_defects", "relax_seed", "start_stage2", "run_schedule"]
 
 
 def _positive(name, value, allow_zero=False, most=None):
@@ -132,6 +132,21 @@ CHUNK_NODE_STEPS = 100_000_000
 def chunk_steps(sim, most: int = 2000) -> int:
     """Steps in one batch between two looks at the stop request: about a second."""
     return max(1, min(most, CHUNK_NODE_STEPS // max(sim.nx * sim.ny, 1)))
+
+
+def seed_defects(sim, defects, rng: np.random.Generator) -> np.ndarray:
+    """Detach and lift more seeds beside the first (a disorder's defects; where two overlap
+    the higher bump wins); returns their union's mask."""
+    anchors, box = sim.anchors(), sim.box
+    union = np.zeros(anchors.shape[0], dtype=bool)
+    u = sim.displacements()
+    for d in defects:
+        mask = d.mask(anchors, box)
+        u[:, 2] = np.where(mask, np.maximum(u[:, 2], d.heights(anchors, box, rng)), u[:, 2])
+        union |= mask
+    sim.detach(union)
+    sim.set_displacements(u)
+    return union
 
 
 def relax_seed(sim, stage1: Stage1 = Stage1(), between: Callable[[], object] | None = None) -> tuple[int, bool]:
