@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KINDS = {
     "out": "folder", "params": "file", "substrate_map": "file", "material": "material",
     "runs": "file", "materials": "material", "eps1": "number_or_word", "scheduler": "address",
-    "also": "pair", "sensitivity": "pair", "cases": "name",
+    "also": "pair", "sensitivity": "pair", "cases": "name", "eps_schedule": "pair",
 }
 
 #: Bad values by kind, as typed on a command line.
@@ -63,7 +63,7 @@ VALUES = {
 #: Good values for the other places of a list flag, and flags a flag needs beside it.
 BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "map_gamma": ["1.0", "2.0"], "also": ["0.01:1000"],
         "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": [], "run": ["threshold"],
-        "disorder_on": ["f_max"], "defect_size": ["4", "10"]}
+        "disorder_on": ["f_max"], "defect_size": ["4", "10"], "eps_schedule": ["0:0.05"]}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
          "map_gamma": ["--substrate-map", "{d}/grey.png", "--adhesion", "cohesive", "--gamma", "1.0"],
@@ -71,7 +71,7 @@ NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substr
          **{dest: ["--adhesion", "cohesive", "--gamma", "1.0"] for dest in ("gamma", "gamma_ii", "rule", "eta", "k_n",
                                                                           "shear_ratio")},
          "lam": ["--adhesion", "cohesive", "--gamma", "1.0", "--rule", "hs"],
-         "gamma_over_g0": ["--adhesion", "cohesive"],
+         "gamma_over_g0": ["--adhesion", "cohesive"], "eps_every": ["--eps-schedule", "0:0.05", "100:0.06"],
          # (command, dest): a command's own needs, before the flags' common ones
          **{("material", dest): ["paper_fig10", "--run", "threshold"] for dest in ("shear_ratio", "size", "tau", "out")},
          **{(f"run {name}", dest): ["--seeds", "2"] for name in ("brain_like", "halted_blister", "polygonal", "branching",
@@ -92,6 +92,8 @@ LEGAL = {
     ("*", "seed", HUGE_INT): "NumPy's generators take integers of any size",
     ("*", "disorder_spread", "0"): "a spread of 0: a uniform interface, the default",
     ("*", "defects", "0"): "no defects, the default",
+    ("*", "eps_schedule", "0:0"): "a jump at tau 0 to eps = 0: a film with no mismatch, the control case",
+    ("*", "eps_every", HUGE): "no updates between the schedule's points: its jumps alone",
     ("*", "seeds", "0"): "the seeds 1 and 0: the random seed 0 is a seed like any other",
     ("*", "seeds", HUGE_INT): "the seeds 1 and 10^30: NumPy's generators take integers of any size",
     ("*", "rest_delta", "0"): "0 skips only the rows that would not change at all (bitwise the full lattice)",
@@ -130,6 +132,7 @@ LEGAL_VALUES_OF_TABLES = {
     ("substrate_map", "f_max", "[0.5, inf]"): LEGAL[("*", "map_f_max", "inf")],
     ("cohesive", "gamma", "1e300"): LEGAL[("*", "gamma", HUGE)],
     ("cohesive", "gamma_ii", "1e300"): LEGAL[("*", "gamma_ii", HUGE)],
+    ("loading", "every", "1e300"): "no updates between the schedule's points: its jumps alone",
     ("disorder", "spread", "0"): LEGAL[("*", "disorder_spread", "0")],
     ("disorder", "defects", "0"): LEGAL[("*", "defects", "0")],
     ("material", "poisson_ratio", "0"): "nu = 0: a film with no Poisson effect (Fig. 5's)",
@@ -267,6 +270,8 @@ def _table_kind(table: str, name: str, default) -> str:
         return "choice" if name == "rule" else "float"
     if table == "disorder":
         return {"on": "choice", "distribution": "choice", "defect_size": "pair"}.get(name, "float")
+    if table == "loading":
+        return "pair" if name == "points" else "float"
     if table in ("material", "measured"):
         if name in ("name", "source"):
             return "string"
@@ -294,9 +299,11 @@ def table_cases():
     from taichi_film.model.cohesive import CohesiveLaw
 
     from taichi_film.studies.disorder import Disorder
+    from taichi_film.studies.loading import Schedule
 
     tables = {"params": Params, "seed": Seed, "stage1": Stage1, "substrate_map": SubstrateMap,
-              "cohesive": CohesiveLaw, "disorder": Disorder, "material": Material, "measured": None}
+              "cohesive": CohesiveLaw, "disorder": Disorder, "loading": Schedule, "material": Material,
+              "measured": None}
     cases = []
     for table, cls in tables.items():
         names = (["cord_width", "cord_period", "source"] if cls is None

@@ -306,10 +306,40 @@ class Simulation:
             cf.law.from_numpy(law.astype(self._np_real))
         self.set_f_max(params.f_max)
         self._detached[None] = 0
+        #: the work the substrate's changes of eps did on the film (set_eps): H - load_work never rises
+        self.load_work = 0.0
         self._steps = 0
         self._tau0 = 0.0
         self._last_good_step = 0
         self._movable = int(np.count_nonzero(status != CLAMPED))
+
+    def set_eps(self, eps: float, count_work: bool = True) -> float:
+        """Change the mismatch strain: the substrate's lattice constant becomes l0 (1 - eps)
+        and the periodic box with it.  The displacements from the anchors are kept, so the
+        film is carried with its substrate and does not jump; the energy jumps by the work
+        of the load, which is returned and added to :attr:`load_work` (unless not
+        ``count_work``: a restored state).  A periodic box without a box strain only."""
+        self._alive()
+        if not isinstance(self.geometry, PeriodicBox) or np.any(self.box_strain):
+            raise ValueError("set_eps needs a periodic box without a box strain")
+        params = self.params.replace(eps=float(eps))  # Params checks the range
+        if params.eps == self.params.eps:
+            return 0.0
+        before = self.energy() if count_work else 0.0
+        spacing = params.substrate_spacing
+        self.params = params
+        self.box = tuple(box_size(self.nx, self.ny, spacing))
+        self._anchors = reference_positions(self.nx, self.ny, spacing)
+        ref = np.zeros((6, 3))
+        ref[:, :2] = spacing * bond_directions()
+        self._ref.from_numpy(ref.astype(self._np_real))
+        self._anchor.from_numpy(self._anchors.reshape(self.ny, self.nx, 2).astype(self._np_real))
+        self._rest_known = False  # every row feels the new substrate
+        if not count_work:
+            return 0.0
+        work = self.energy() - before
+        self.load_work += work
+        return work
 
     # ----------------------------------------------------------------- lifecycle
     def close(self) -> None:
@@ -796,13 +826,15 @@ class Simulation:
     # ----------------------------------------------------------------- checkpoints
     def state_arrays(self) -> dict[str, np.ndarray]:
         """Everything that evolves, in the fields' own precision (for checkpoints):
-        displacements, status, k_h, f_max, the step counter and, when skipping rows at
+        displacements, status, k_h, f_max, the step counter, the substrate's eps and the
+        work its changes did (``load``: set_eps) and, when skipping rows at
         rest, which rows moved in the last step (``moving``) and the count of
         :meth:`active_fraction` (``row_updates``)."""
         self._alive()
         f = self._fields
         arrays = {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
-                  "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64)}
+                  "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64),
+                  "load": np.array([self.params.eps, self.load_work], dtype=np.float64)}
         if self.cohesive is not None:
             c = self._c
             arrays.update(damage=c.damage.to_numpy(), k_h0=c.k_h0.to_numpy(), dissipated=c.dissipated.to_numpy(),
@@ -832,6 +864,10 @@ class Simulation:
         f.f_max.from_numpy(arrays["f_max"])
         steps, tau0 = arrays["clock"]
         self._steps, self._tau0 = int(steps), float(tau0)
+        load = arrays.get("load")  # absent in states written before eps could change in a run
+        if load is not None and np.shape(load) == (2,) and np.all(np.isfinite(load)):
+            self.set_eps(float(load[0]), count_work=False)
+            self.load_work = float(load[1])
         self._last_good_step = self._steps
         self._movable = int(np.count_nonzero(self.status() != CLAMPED))
         self._rest_known = False

@@ -37,7 +37,7 @@ RUN_FILES = ("params.json", "movie.mp4", "movie.partial.mp4", "metrics.csv", "me
              "final_state.vtu")
 #: the record's entries a resumed run must share with the folder's
 RESUME_KEYS = ("scene", "params", "size", "end_tau", "snapshots", "seed", "stage1", "random_seed", "precision",
-               "frame_every", "metrics_every", "rest", "material", "vtk", "substrate_map", "adhesion", "disorder")
+               "frame_every", "metrics_every", "rest", "material", "vtk", "substrate_map", "adhesion", "disorder", "loading")
 
 
 def versions() -> dict:
@@ -75,6 +75,7 @@ def make_record(settings: Settings) -> dict:
         "adhesion": None if s.cohesive is None else s.cohesive.record(),
         # None: a uniform interface (as every run before the disorder recorded it, by omission)
         "disorder": None if s.disorder is None else {**s.disorder.record(), "defects_drawn": len(s.defects)},
+        "loading": None if s.loading is None else s.loading.record(),
         "writes": list(RUN_FILES),
     }
 
@@ -121,8 +122,11 @@ def _resume_point(settings: Settings, record: dict) -> RunStart:
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
     geometry = settings.geometry
+    saved = dict(header["params"])
+    if settings.loading is not None:  # the substrate's eps follows the schedule: the state's own is in it
+        saved["eps"] = settings.params.eps
     if header["nx"] != geometry.nx or header["ny"] != geometry.ny or header["precision"] != settings.precision \
-            or header["params"] != dataclasses.asdict(settings.params):
+            or saved != dataclasses.asdict(settings.params):
         raise UsageError(f"cannot resume: {path.name} belongs to another run (lattice {header['nx']} x "
                          f"{header['ny']}, {header['precision']}); start again with --overwrite")
     complete = all((out / name).exists() for name in FINAL_FILES)

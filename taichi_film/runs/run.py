@@ -21,7 +21,7 @@ import numpy as np
 from ..studies.protocol import relax_seed, run_schedule, seed_defects, seed_film, start_stage2
 from .folder import write_final_state
 from .settings import Settings
-from .writers import Checkpoints, FramesAndMovie, MetricsCsv, Picture, Snapshots, VtkFrames, every
+from .writers import Checkpoints, FramesAndMovie, Loading, MetricsCsv, Picture, Snapshots, VtkFrames, every
 
 __all__ = ["Stopped", "FiguresFailed", "StopOnSignals", "Outcome", "preflight", "execute", "finish",
            "default_writers"]
@@ -129,10 +129,12 @@ def default_writers(settings: Settings, nx: int, ny: int) -> list:
     picture = Picture(nx, ny, settings.z_range, settings.scene.cmap, (settings.substrate_arrays or {}).get("map"))
     writers = [FramesAndMovie(out, picture, settings.title, settings.args.fps, every(settings.frame_every, end),
                               scale=settings.scale),
-               MetricsCsv(out, every(settings.metrics_every, end)),
+               MetricsCsv(out, every(settings.metrics_every, end), loading=settings.loading is not None),
                Snapshots(out, picture, settings.snapshots)]
     if settings.args.vtk:
         writers.append(VtkFrames(out, every(settings.frame_every, end), settings.params.substrate_spacing))
+    if settings.loading is not None:  # first: the events of a step see the substrate of that step
+        writers.insert(0, Loading(settings.loading, end))
     return writers
 
 
@@ -201,7 +203,7 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
             for w in writers:
                 w.close(finished=False)
             raise
-        write_final_state(settings.out / "final_state.npz", sim, settings.params)
+        write_final_state(settings.out / "final_state.npz", sim, sim.params)  # eps: the substrate's at the end
         if args.vtk:
             from ..io import to_vtk
 

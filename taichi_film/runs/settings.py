@@ -22,6 +22,7 @@ from ..model.lattice import PeriodicBox
 from ..model.params import CALIBRATED_F_MAX, CALIBRATION_REASON, PAPER_F_MAX, Params
 from ..model.simulation import REST_DELTA
 from ..studies.disorder import Disorder
+from ..studies.loading import Schedule
 from ..studies.protocol import Seed, Stage1
 from . import checks
 from .checks import UsageError
@@ -199,6 +200,20 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                              f"change at all, bitwise the full lattice)")
     _add_ensemble_flags(parser, scene)
     _add_disorder_flags(parser)
+    _add_loading_flags(parser)
+
+
+def _add_loading_flags(parser) -> None:
+    group = parser.add_argument_group(
+        "loading", "a mismatch strain that changes in time (taichi_film.studies.loading; also [loading] in --params, "
+                   "points = [[tau, eps], ...] and every): the substrate's lattice constant and the periodic box "
+                   "follow eps(tau), the film is carried with them, and the energy check counts the load's work")
+    group.add_argument("--eps-schedule", nargs="+", default=None, metavar="TAU:EPS",
+                       help="eps(tau) through these points, straight between them, constant after the last; the "
+                            "first at tau 0 (the strain of stage 1); two at one tau: a jump. A ramp: 0:0.04 2e4:0.08; "
+                            "a step: 0:0.05 5e3:0.05 5e3:0.06; a cycle: 0:0.04 1e4:0.07 2e4:0.04")
+    group.add_argument("--eps-every", type=float, default=None, metavar="DT",
+                       help="tau between the substrate's updates while eps changes (default 10)")
 
 
 def _add_disorder_flags(parser) -> None:
@@ -279,6 +294,11 @@ def _read_text(path: Path) -> str:
         raise ValueError(f"--params {str(path)!r}: cannot read it ({exc})") from None
 
 
+def _tuples(value):
+    """TOML's lists as tuples, nested ones too (a schedule's points)."""
+    return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
+
+
 def read_param_tables(path: Path) -> dict:
     """{"params", "seed", "stage1", "substrate_map", "cohesive", "disorder"} changes of a TOML or JSON parameter file
     (a substrate map's file relative to the parameter file's folder).
@@ -301,8 +321,9 @@ def read_param_tables(path: Path) -> dict:
     if not isinstance(data, dict):
         raise ValueError(f"--params {str(path)!r} must hold a table of keys, not {type(data).__name__}")
     tables = {"seed": SEED_KEYS, "stage1": STAGE1_KEYS, "substrate_map": MAP_KEYS, "cohesive": COHESIVE_KEYS,
-              "disorder": tuple(DISORDER_FLAGS)}
-    found = {"params": {}, "seed": {}, "stage1": {}, "substrate_map": {}, "cohesive": {}, "disorder": {}}
+              "disorder": tuple(DISORDER_FLAGS), "loading": ("points", "every")}
+    found = {"params": {}, "seed": {}, "stage1": {}, "substrate_map": {}, "cohesive": {}, "disorder": {},
+             "loading": {}}
     for key, value in data.items():
         if key in tables:
             if not isinstance(value, dict):
@@ -311,12 +332,12 @@ def read_param_tables(path: Path) -> dict:
                 if sub not in tables[key]:
                     raise ValueError(f"--params {str(path)!r}: unknown key {key}.{sub}; "
                                      f"allowed in [{key}]: {', '.join(tables[key])}")
-                found[key][sub] = tuple(v) if isinstance(v, list) else v
+                found[key][sub] = _tuples(v)
         elif key in PARAM_KEYS:
             found["params"][key] = value
         else:
             raise ValueError(f"--params {str(path)!r}: unknown key {key!r}; allowed: {', '.join(PARAM_KEYS)}, "
-                             "[seed], [stage1], [substrate_map], [cohesive], [disorder]")
+                             "[seed], [stage1], [substrate_map], [cohesive], [disorder], [loading]")
     if "file" in found["substrate_map"]:
         found["substrate_map"]["file"] = str(path.parent / str(found["substrate_map"]["file"]))
     try:
@@ -324,6 +345,8 @@ def read_param_tables(path: Path) -> dict:
         Seed(**found["seed"])
         Stage1(**found["stage1"])
         Disorder(**found["disorder"])
+        if found["loading"]:
+            Schedule(**found["loading"])
     except (ValueError, TypeError) as exc:
         raise ValueError(f"--params {str(path)!r}: {exc}") from None
     return found
@@ -352,6 +375,7 @@ class Settings:
     cohesive: object = None           # taichi_film.model.cohesive.CohesiveLaw of --adhesion cohesive, or None
     disorder: object = None           # taichi_film.studies.disorder.Disorder, or None
     defects: tuple = ()               # its pre-existing defects (Seeds), detached with the scene's seed
+    loading: object = None            # taichi_film.studies.loading.Schedule of eps(tau), or None
 
     @property
     def scale(self):
@@ -420,7 +444,8 @@ def _check_flags(args) -> None:
 
 def _with_param_file(scene: DelaminationScene, args) -> tuple[DelaminationScene, dict, dict, dict]:
     """The scene with the seed and stage-1 changes of ``--params``, its parameter changes,
-    its [substrate_map], [cohesive] and [disorder] tables."""
+    its [substrate_map], [cohesive] and [disorder] tables (and [loading] in file_changes'
+    key "_loading")."""
     if args.params is None:
         return scene, {}, {}, {}, {}
     try:
@@ -429,7 +454,8 @@ def _with_param_file(scene: DelaminationScene, args) -> tuple[DelaminationScene,
         raise UsageError(str(exc)) from None
     return (dataclasses.replace(scene, seed=dataclasses.replace(scene.seed, **found["seed"]),
                                 stage1=dataclasses.replace(scene.stage1, **found["stage1"])),
-            found["params"], found["substrate_map"], found["cohesive"], found["disorder"])
+            {**found["params"], **({"_loading": found["loading"]} if found["loading"] else {})},
+            found["substrate_map"], found["cohesive"], found["disorder"])
 
 
 def _substrate(args, table: dict, params: Params, size: int, scene_map: dict | None = None):
@@ -531,11 +557,80 @@ def _check_gamma_map(law, substrate_arrays: dict, params: Params, where: str) ->
                          f"{gamma[live][worst] * need[worst] * 1.0001:.4g} there")
 
 
+def _loaded_params(scene, args, file_changes: dict, params, loading, material, end_tau: float) -> Params:
+    """The run's Params (a material's, or the scene's with the changes; eps: the schedule's
+    start), and a schedule's every strain checked against the time step."""
+    try:
+        params = params or _params(scene, args, {**file_changes, **({"eps": loading.start} if loading else {})})
+        if loading is not None:
+            from ..model.integrators import check_time_step
+
+            for _, e in loading.points:
+                check_time_step(params.replace(eps=e))
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if loading is not None and material is not None:
+        raise UsageError("--eps-schedule changes the mismatch strain that --material fixes: give one of them")
+    if loading is not None:
+        try:
+            loading.times(end_tau)
+        except ValueError as exc:
+            raise UsageError(f"--eps-every: {exc}") from None
+    return params
+
+
+def _interface(args, scene, params: Params, size: int, cohesive_table: dict, disorder_table: dict,
+               substrate_arrays: dict, material, units):
+    """(the cohesive law, the disorder, its defects, the per-node arrays with the disorder in
+    them): the interface of the run, the scene's own cohesive law under --params' and the flags'."""
+    if scene.cohesive and args.adhesion != "threshold":
+        base = dict(scene.cohesive)
+        rule = args.rule or cohesive_table.get("rule")
+        if rule is not None and rule != base.get("rule", "bk"):  # another rule: the scene's own constants go
+            for key in ("lam", "eta", "gamma_ii"):
+                base.pop(key, None)
+        cohesive_table = {**base, **cohesive_table}
+    disorder, field = _disorder(args, disorder_table, params, size)
+    substrate_arrays = _disordered(disorder, field, params, substrate_arrays, ("f_max", "k_h"))
+    cohesive = _cohesive(args, cohesive_table, params, substrate_arrays, material, units)
+    defects = _defects(disorder, scene, params, size, args.seed)
+    if disorder is not None and "gamma" in disorder.on:
+        substrate_arrays = _disordered(disorder, field, params, substrate_arrays, ("gamma",), cohesive)
+        _check_gamma_map(cohesive, substrate_arrays, params, "--disorder-on gamma")
+    return cohesive, disorder, defects, substrate_arrays
+
+
+def _loading(args, table: dict, file_changes: dict):
+    """The Schedule of --eps-schedule and --eps-every (or [loading]; flags win), or None."""
+    from ..studies.loading import parse_points
+
+    if args.eps_schedule is None and not table:
+        if args.eps_every is not None:
+            raise UsageError(f"--eps-every={args.eps_every!r} is --eps-schedule's: give --eps-schedule with it")
+        return None
+    try:
+        spec = dict(table)
+        if args.eps_schedule is not None:
+            spec["points"] = parse_points(args.eps_schedule)
+        if args.eps_every is not None:
+            spec["every"] = args.eps_every
+        if "points" not in spec:
+            raise ValueError("[loading] needs points = [[tau, eps], ...]")
+        schedule = Schedule(**spec)
+    except (ValueError, TypeError) as exc:
+        where = "--eps-every" if args.eps_every is not None and "every" in str(exc) else (
+            "--eps-schedule" if args.eps_schedule is not None else "--params [loading]")
+        raise UsageError(f"{where}: {exc}") from None
+    if args.eps is not None or "eps" in file_changes:
+        raise UsageError(f"--eps={args.eps!r} and --eps-schedule exclude each other: the schedule's first point "
+                         "is the strain" if args.eps is not None else
+                         "--params eps and a schedule exclude each other: the schedule's first point is the strain")
+    return schedule
+
+
 def _disorder(args, table: dict, params: Params, size: int):
     """(the Disorder of the flags and the [disorder] table (flags win), its field of factors
     per node or None); (None, None) without one."""
-    from ..studies.disorder import Disorder
-
     given = {k: getattr(args, DISORDER_DESTS[k]) for k in DISORDER_FLAGS}
     given = {k: (tuple(v) if isinstance(v, list) else v) for k, v in given.items() if v is not None}
     spec = {**table, **given}
@@ -698,6 +793,7 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     """Check the parsed flags of ``scene`` and resolve every default; UsageError if any is bad."""
     _check_flags(args)
     scene, file_changes, map_table, cohesive_table, disorder_table = _with_param_file(scene, args)
+    loading = _loading(args, file_changes.pop("_loading", {}), file_changes)
     size = args.size if args.size is not None else (scene.quick_size if args.quick else scene.size)
     material, params, units = _material(args, file_changes, scene)
     # a material's blisters grow material.time_scale times slower than the scene's: its times scale
@@ -714,30 +810,15 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
         geometry = PeriodicBox(size, size)
     except ValueError as exc:
         raise UsageError(f"--size={size}: {exc}") from None
-    try:
-        params = params or _params(scene, args, file_changes)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
+    params = _loaded_params(scene, args, file_changes, params, loading, material, end_tau)
     checks.steps_of("--tau", end_tau, params.dtau)
     if args.z_max is not None:
         checks.at_most("--z-max", args.z_max, size, "a film of --size nodes never rises higher than its side")
     _check_memory(size, args.precision)
     _check_seed(scene.seed, params, size)
     substrate, substrate_arrays = _substrate(args, map_table, params, size, scene.substrate_map)
-    if scene.cohesive and args.adhesion != "threshold":  # the scene's law, under --params' and the flags'
-        base = dict(scene.cohesive)
-        rule = args.rule or cohesive_table.get("rule")
-        if rule is not None and rule != base.get("rule", "bk"):  # another rule: the scene's own constants go
-            for key in ("lam", "eta", "gamma_ii"):
-                base.pop(key, None)
-        cohesive_table = {**base, **cohesive_table}
-    disorder, field = _disorder(args, disorder_table, params, size)
-    substrate_arrays = _disordered(disorder, field, params, substrate_arrays, ("f_max", "k_h"))
-    cohesive = _cohesive(args, cohesive_table, params, substrate_arrays, material, units)
-    defects = _defects(disorder, scene, params, size, args.seed)
-    if disorder is not None and "gamma" in disorder.on:
-        substrate_arrays = _disordered(disorder, field, params, substrate_arrays, ("gamma",), cohesive)
-        _check_gamma_map(cohesive, substrate_arrays, params, "--disorder-on gamma")
+    cohesive, disorder, defects, substrate_arrays = _interface(args, scene, params, size, cohesive_table,
+                                                               disorder_table, substrate_arrays, material, units)
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
     metrics_every = args.metrics_every if args.metrics_every is not None else end_tau / 300
@@ -751,4 +832,4 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
                     metrics_every=metrics_every, precision=args.precision,
                     out=args.out if args.out is not None else Path("renders") / scene.name,
                     material=material, units=units, substrate=substrate, substrate_arrays=substrate_arrays,
-                    cohesive=cohesive, disorder=disorder, defects=defects)
+                    cohesive=cohesive, disorder=disorder, defects=defects, loading=loading)

@@ -19,7 +19,7 @@ from ..analysis.metrics import state_metrics
 from ..render import figures  # figures.write_png looked up per call (tests replace it)
 from .checkpoints import save_checkpoint
 
-__all__ = ["Picture", "FramesAndMovie", "MetricsCsv", "Snapshots", "VtkFrames", "Checkpoints", "check_energy", "ENERGY_RISE",
+__all__ = ["Picture", "FramesAndMovie", "Loading", "MetricsCsv", "Snapshots", "VtkFrames", "Checkpoints", "check_energy", "ENERGY_RISE",
            "every"]
 
 #: relative energy rise between metrics rows that counts as a runaway (the overdamped
@@ -99,14 +99,35 @@ class FramesAndMovie:
             os.replace(self.partial, self.final)
 
 
+class Loading:
+    """The substrate following eps(tau) (a :class:`~taichi_film.studies.loading.Schedule`):
+    at each of its update times ``Simulation.set_eps(eps(tau))``; an event like the writers'
+    (first in their list, so a row or frame of the same step sees the new substrate)."""
+
+    name = "loading"
+
+    def __init__(self, schedule, end_tau: float):
+        self.schedule, self.times, self.count = schedule, schedule.times(end_tau), 0
+
+    def open(self, counters: dict) -> None:
+        self.count = counters.get(self.name, 0)
+
+    def __call__(self, sim) -> None:
+        sim.set_eps(self.schedule.eps_at(sim.tau))
+        self.count += 1
+
+    def close(self, finished: bool) -> None:
+        pass
+
+
 class MetricsCsv:
     """metrics.csv: a row of :class:`~taichi_film.analysis.metrics.StateMetrics` and the
     active fraction at each time; a rise of the energy stops the run (:func:`check_energy`)."""
 
     name = "rows"
 
-    def __init__(self, out: Path, times):
-        self.path, self.times = out / "metrics.csv", times
+    def __init__(self, out: Path, times, loading: bool = False):
+        self.path, self.times, self.loading = out / "metrics.csv", times, loading
         self.rows, self.count, self._file, self._csv = [], 0, None, None
         self._regions = {}  # the last row's labelled regions, reused while the mask is the same
 
@@ -130,8 +151,11 @@ class MetricsCsv:
         row = state_metrics(sim.tau, sim.energy(), sim.detached(), sim.heights(), sim.nx, sim.ny,
                             cache=self._regions).as_row()
         row["active_fraction"] = sim.active_fraction()  # of the rows, since the row before
+        if self.loading:  # the substrate's strain, and the work its changes did: H - load_work never rises
+            row["eps"], row["load_work"] = sim.params.eps, sim.load_work
         if self.rows:
-            check_energy(self.rows[-1]["energy"], row["energy"], sim)
+            work = (lambda r: r["load_work"]) if self.loading else (lambda r: 0.0)
+            check_energy(self.rows[-1]["energy"] - work(self.rows[-1]), row["energy"] - work(row), sim)
         self.rows.append(row)
         self._write(row)
         self.count += 1
