@@ -28,7 +28,8 @@ and f_max (in units of the film's k_s: f_max and k_h times sqrt(3), tau / sqrt(3
     python scenes/detachment_window.py --c 1.7320508075688772 --k-h-factor 1.7320508075688772 \
         --tau-factor 0.5773502691896258 --out renders/detachment_window_soft_film
 
-Writes renders/detachment_window/: window.png, window.csv, sweep/.
+Writes renders/detachment_window/: window.png, window.csv, sweep/ (and with --seeds
+window_spread.csv, each seed's window, and window_edges.csv, the edges' spread).
 """
 import argparse
 import csv
@@ -60,6 +61,10 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
     parser.add_argument("--plot-only", action="store_true", help="draw from the finished points only")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--seeds", type=int, nargs="+", default=None, metavar="N",
+                        help="every point for several random seeds (the seed blister's height noise): N is the "
+                             "seeds 1..N, several numbers those seeds; the window is then found seed by seed and "
+                             "window_spread.csv gives its edges' spread (default: seed 1 alone)")
     return parser
 
 
@@ -91,6 +96,10 @@ def check(args, parser) -> tuple[list, list]:
             checks.steps_of(f"--tau-factor={args.tau_factor!r}: end tau", s.end_tau * args.tau_factor, 0.3)
         checks.scheduler("--scheduler", args.scheduler)
         check_sweep(args.size, args.workers)
+        if args.seeds is not None:
+            from taichi_film.runs.ensemble import seeds_of
+
+            args.seeds = seeds_of(args.seeds)
     except ValueError as exc:
         fail(str(exc))
     try:
@@ -112,12 +121,14 @@ def window_points(args, cs, cases) -> list[tuple]:
     from taichi_film.studies.regimes import SEC3_STATEMENTS
 
     labelled = []
-    for c in sorted(cs, key=lambda c: abs(c - DETACHMENT_CALIBRATION)):
-        for name in cases:
-            s = SEC3_STATEMENTS[name]
-            labelled.append((name, c, {"eps": s.eps, "k_h": round(s.k_h * args.k_h_factor, 10),
-                                       "f_max": f_max_of(c), "size": args.size,
-                                       "end_tau": round(s.end_tau * args.tau_factor, 6)}))
+    for seed in args.seeds or [1]:  # seed 1, the default, is left out of the stored keys
+        for c in sorted(cs, key=lambda c: abs(c - DETACHMENT_CALIBRATION)):
+            for name in cases:
+                s = SEC3_STATEMENTS[name]
+                labelled.append((name, c, {"eps": s.eps, "k_h": round(s.k_h * args.k_h_factor, 10),
+                                           "f_max": f_max_of(c), "size": args.size,
+                                           "end_tau": round(s.end_tau * args.tau_factor, 6),
+                                           **({} if seed == 1 else {"random_seed": seed})}))
     return labelled
 
 
@@ -133,13 +144,38 @@ def window_rows(args, labelled, done) -> list[dict]:
             continue
         arrays = load_arrays(args.out / "sweep", key)
         r = reclassify(done[key], arrays["attached"]) if arrays else done[key]
-        rows.append({"case": name, "c": c, "f_max": p["f_max"], "eps": p["eps"], "k_h": p["k_h"],
+        rows.append({"case": name, "c": c, "random_seed": p.get("random_seed", 1), "f_max": p["f_max"],
+                     "eps": p["eps"], "k_h": p["k_h"],
                      "size": args.size, "end_tau": p["end_tau"], "wanted": SEC3_STATEMENTS[name].wanted,
                      "morphology": r["morphology"], "holds": statement_holds(name, r),
                      "fraction": r["fraction"], "growth_ratio": r["growth_ratio"], "tau": r["tau"],
                      "stopped": r["stopped"], "junctions": r.get("junctions"), "tips": r.get("tips"),
                      "attached_islands": r.get("attached_islands"), "seconds": r["seconds"]})
     return rows
+
+
+def write_spread(out, windows: dict) -> list[dict]:
+    """window_spread.csv: each seed's window (lo, hi); window_edges.csv: each edge's mean,
+    std, lowest and highest over the seeds that have a window."""
+    import numpy as np
+
+    with open(out / "window_spread.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["random_seed", "lo", "hi"])
+        writer.writeheader()
+        writer.writerows({"random_seed": s, "lo": w[0] if w else None, "hi": w[1] if w else None}
+                         for s, w in windows.items())
+    found = [w for w in windows.values() if w]
+    edges = []
+    for name, k in (("lo", 0), ("hi", 1)):
+        e = np.array([w[k] for w in found])
+        edges.append({"edge": name, "seeds": len(found), "of": len(windows),
+                      "mean": float(e.mean()) if e.size else None, "std": float(e.std(ddof=1)) if e.size > 1 else None,
+                      "min": float(e.min()) if e.size else None, "max": float(e.max()) if e.size else None})
+    with open(out / "window_edges.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(edges[0]))
+        writer.writeheader()
+        writer.writerows(edges)
+    return edges
 
 
 def report(rows, cases, window) -> None:
@@ -180,12 +216,23 @@ def main(argv=None, prog: str | None = None):
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    window = window_of(rows, cases, cs)
+    seeds = args.seeds or [1]
+    windows = {s: window_of([r for r in rows if r["random_seed"] == s], cases, cs) for s in seeds}
+    window = windows[seeds[0]] if len(seeds) == 1 else window_of(
+        [{**r, "holds": all(q["holds"] for q in rows if (q["case"], q["c"]) == (r["case"], r["c"]))}
+         for r in rows], cases, cs)  # several seeds: where the statements hold for every one
+    if len(seeds) > 1:
+        write_spread(args.out, windows)
     window_figure(rows, cases, args.out / "window.png", window,
                   f"The paper's Sec. III statements against f_max = c x 0.03 ({args.size} x {args.size}"
                   + (f"; k_h x {args.k_h_factor:.4g}, end tau x {args.tau_factor:.4g}"
                      if (args.k_h_factor, args.tau_factor) != (1.0, 1.0) else "") + ")")
-    report(rows, cases, window)
+    report([r for r in rows if r["random_seed"] == seeds[0]], cases, window)
+    if len(seeds) > 1:
+        for s, w in windows.items():
+            print(f"seed {s}: " + (f"window c = {w[0]:.4g} .. {w[1]:.4g}" if w else "no window"))
+        print("the window where every seed holds: " + (f"c = {window[0]:.4g} .. {window[1]:.4g}" if window else
+                                                        "none"))
     print(f"{len(rows)} of {len(labelled)} points ({sum(r['seconds'] for r in rows):.0f} s of worker time, "
           f"{time.perf_counter() - start:.0f} s here); wrote {args.out}/", file=sys.stderr)
     return rows

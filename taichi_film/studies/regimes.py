@@ -475,12 +475,22 @@ def window_figure(rows, cases, path, window=None, title: str = "") -> None:
 
     cs = sorted({r["c"] for r in rows})
     fig, ax = plt.subplots(figsize=(1.6 + 0.95 * len(cs), 1.0 + 0.55 * len(cases)))
-    for r in rows:
-        x, y = cs.index(r["c"]), len(cases) - 1 - cases.index(r["case"])
-        ax.add_patch(plt.Rectangle((x - 0.46, y - 0.42), 0.92, 0.84, color=CLASS_COLOURS[r["morphology"]], lw=0))
-        ax.text(x, y + 0.12, "\u2713" if r["holds"] else "\u2717", ha="center", va="center", fontsize=12,
-                color="k" if r["holds"] else "#b00000")
-        ax.text(x, y - 0.22, f"{r['fraction']:.3f}", ha="center", va="center", fontsize=6)
+    cells: dict = {}
+    for r in rows:  # several seeds: a cell per (case, c), its classes side by side, the share that holds
+        cells.setdefault((r["case"], r["c"]), []).append(r)
+    for (case, c), members in cells.items():
+        x, y, left = cs.index(c), len(cases) - 1 - cases.index(case), cs.index(c) - 0.46
+        for cls in CLASS_COLOURS:
+            share = sum(m["morphology"] == cls for m in members) / len(members)
+            if share:
+                ax.add_patch(plt.Rectangle((left, y - 0.42), 0.92 * share, 0.84, color=CLASS_COLOURS[cls], lw=0))
+                left += 0.92 * share
+        held = sum(bool(m["holds"]) for m in members)
+        mark = ("\u2713" if held == len(members) else "\u2717") + ("" if len(members) == 1 else f" {held}/{len(members)}")
+        ax.text(x, y + 0.12, mark, ha="center", va="center", fontsize=12 if len(members) == 1 else 9,
+                color="k" if held == len(members) else "#b00000")
+        ax.text(x, y - 0.22, f"{np.mean([m['fraction'] for m in members]):.3f}", ha="center", va="center",
+                fontsize=6)
     if window:
         lo, hi = cs.index(window[0]), cs.index(window[1])
         ax.add_patch(plt.Rectangle((lo - 0.5, -0.5), hi - lo + 1, len(cases), fill=False, lw=2.5, ec="k"))
