@@ -75,7 +75,8 @@ NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substr
          # (command, dest): a command's own needs, before the flags' common ones
          **{("material", dest): ["paper_fig10", "--run", "threshold"] for dest in ("shear_ratio", "size", "tau", "out")},
          **{(f"run {name}", dest): ["--seeds", "2"] for name in ("brain_like", "halted_blister", "polygonal", "branching",
-                                                                 "telephone_cord", "guided_cords", "cohesive_cord")
+                                                                 "telephone_cord", "guided_cords", "cohesive_cord",
+                                                                 "deposition", "random_defects")
             for dest in ("workers", "scheduler")}}
 
 #: Flags put first, so that a value that slipped through would at most run a small case
@@ -480,7 +481,7 @@ TABLE_CASES = table_cases()
 #: Delamination scenes whose flags the fast tier leaves to the slow one: they share
 #: telephone_cord's parser and checks (runs/settings.py) and differ only in their defaults
 #: (guided_cords, with its default substrate map, stays in the fast tier).
-SHARED_PARSER = ("run brain_like", "run halted_blister", "run polygonal", "run branching")
+SHARED_PARSER = ("run brain_like", "run halted_blister", "run polygonal", "run branching", "run random_defects")
 
 
 @pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.slow) if c in SHARED_PARSER else c

@@ -17,7 +17,8 @@ from scipy.sparse.csgraph import connected_components
 
 from ..model.lattice import neighbour_table
 
-__all__ = ["label_regions", "region_sizes", "island_areas", "IslandStats", "island_stats", "StateMetrics",
+__all__ = ["label_regions", "region_sizes", "island_areas", "IslandStats", "island_stats", "grown_seeds",
+           "first_growth", "StateMetrics",
            "state_metrics", "SkeletonStats", "skeleton_stats", "CordStats", "cord_stats"]
 
 
@@ -91,6 +92,34 @@ def island_stats(attached: np.ndarray, nx: int, ny: int, spacing: float = 1.0, m
         return IslandStats(0, math.nan, math.nan, math.nan)
     median = float(np.median(a))
     return IslandStats(int(a.size), median, float(np.sum(a ** 2) / np.sum(a)), math.sqrt(median))
+
+
+def grown_seeds(start: np.ndarray, final: np.ndarray, nx: int, ny: int, factor: float = 3.0) -> tuple[int, int]:
+    """(how many of the detached regions of ``start`` grew, how many there were): a region
+    grew when the detached region of ``final`` that holds it is at least ``factor`` times
+    its size (two that grew into one count twice: each nucleated)."""
+    count, labels = label_regions(start, nx, ny)
+    if count == 0:
+        return 0, 0
+    _, after = label_regions(np.asarray(final, bool) | np.asarray(start, bool), nx, ny)
+    sizes_after = np.bincount(after[after >= 0])
+    first = np.full(count, -1)
+    idx = np.flatnonzero(labels >= 0)
+    first[labels[idx[::-1]]] = idx[::-1]  # one node of each start region
+    before = np.bincount(labels[labels >= 0], minlength=count)
+    return int(np.count_nonzero(sizes_after[after[first]] >= factor * before)), int(count)
+
+
+def first_growth(taus, fractions, eps=None, rel: float = 0.05):
+    """(tau, eps) of the first row whose delaminated fraction is ``rel`` above the first
+    row's (the film's first growth; ``eps``: each row's strain, for a run under a
+    schedule); (None, None) if it never grows so much."""
+    f = np.asarray(fractions, dtype=float)
+    above = np.flatnonzero(f >= f[0] * (1.0 + rel)) if f.size else np.zeros(0, int)
+    if above.size == 0:
+        return None, None
+    k = int(above[0])
+    return float(taus[k]), (None if eps is None else float(eps[k]))
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..model.params import CALIBRATED_F_MAX, Params
 from ..runs.settings import DelaminationScene
+from ..studies.protocol import Seed
 
 __all__ = ["BRAIN_LIKE", "HALTED_BLISTER", "POLYGONAL", "BRANCHING", "TELEPHONE_CORD", "GUIDED_CORDS", "COHESIVE_CORD",
            "SCENES"]
@@ -107,6 +108,44 @@ COHESIVE_CORD = DelaminationScene(
     cohesive={"gamma": 0.00174, "rule": "hs", "lam": 0.1, "shear_ratio": 5.0},
 )
 
+#: Beyond the paper: a film whose strain builds up as it is deposited (or cooled) on a
+#: disordered interface.  eps ramps from 0.03, below the constant-strain growth threshold of
+#: the soft substrate (0.0625 on the calibrated map, docs/reproduction.md), to 0.09 over
+#: tau = 3e4; f_max varies by 20 % over xi = 4 l0 (lognormal), and small detached defects
+#: (4-12 l0 long, 1.5e-3 per l0^2) stand where blisters may nucleate; the seed is one more
+#: defect.  The run reports the strain of the first growth and how many seeds grew.
+DEPOSITION = DelaminationScene(
+    name="deposition",
+    figure="beyond",
+    description="the strain ramps up on a disordered interface: blisters nucleate at weak spots and spread",
+    params=Params(eps=0.03, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
+    snapshots=(7.5e3, 1.5e4, 2.25e4, 3e4),
+    z_max=8.0,
+    size=200,
+    quick_size=120,
+    quick_tau=30000.0,
+    seed=Seed(length=10.0, width=10.0 / 3.0),
+    loading={"points": ((0.0, 0.03), (30000.0, 0.09)), "every": 10.0},
+    disorder={"spread": 0.2, "length": 4.0, "on": ("f_max",), "defects": 1.5e-3, "defect_size": (4.0, 12.0)},
+)
+
+#: Beyond the paper: a network grown from many defects at once, at a constant strain where a
+#: single seed grows a polygonal network (Fig. 8's eps = 0.09 on the soft substrate); its
+#: cells are the attached islands (taichi-film measure gives their sizes).
+RANDOM_DEFECTS = DelaminationScene(
+    name="random_defects",
+    figure="beyond",
+    description="a network grown from many random defects at once; its cells' sizes",
+    params=Params(eps=0.09, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
+    snapshots=(1.5e3, 4e3, 9e3, 1.8e4),
+    z_max=8.0,
+    size=200,
+    quick_size=120,
+    quick_tau=6000.0,
+    seed=Seed(length=10.0, width=10.0 / 3.0),
+    disorder={"defects": 1.0e-3, "defect_size": (6.0, 14.0)},
+)
+
 #: by name, in the paper's order
 SCENES = {s.name: s for s in (BRAIN_LIKE, HALTED_BLISTER, POLYGONAL, BRANCHING, TELEPHONE_CORD, GUIDED_CORDS,
-                              COHESIVE_CORD)}
+                              COHESIVE_CORD, DEPOSITION, RANDOM_DEFECTS)}

@@ -28,11 +28,17 @@ def describe(path: Path) -> str:
             detached, heights, tau = d["detached"], d["heights"], float(d["tau"])
     except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{path}: not a final_state.npz of taichi_film ({exc})") from None
+    from ..analysis.metrics import island_stats
+
     m = state_metrics(tau, float("nan"), detached, heights, nx, ny)
     s, c = shape(detached, heights, nx, ny, m.detached_clusters)
     line = (f"{path}: tau {tau:g}, fraction {m.delaminated_fraction:.3f}, clusters {m.detached_clusters}, "
             f"attached islands {m.attached_islands}, tips {s.tips}, junctions {s.junctions}, "
             f"skeleton {s.length:.0f} l0, mean width {s.mean_width:.1f} l0, highest {m.max_height:.2f} l0")
+    cells = island_stats(~np.asarray(detached, bool), nx, ny)
+    if cells.count > 1:  # a network's cells: the attached islands of 10 nodes or more
+        line += (f"; cells: {cells.count} islands, median area {cells.median_area:.0f} l0^2, cell size "
+                 f"{cells.cell_size:.1f} l0")
     if c is not None:
         bound = (">= ", " (under three periods along the cord: a lower bound)") if c.capped else ("", "")
         line += (f"; cord {c.length:.0f} l0 long, wavelength {bound[0]}{c.wavelength:.1f} l0{bound[1]}, "

@@ -10,6 +10,7 @@ draws the figures and classifies the run.  Errors leave as exceptions
 """
 from __future__ import annotations
 
+import math
 import signal
 import sys
 import time
@@ -255,8 +256,42 @@ def finish(settings: Settings, outcome: Outcome) -> str:
     pattern = ("" if outcome.pattern is None else
                f"; {outcome.pattern[0]:.1%} of the detached area on the weak pattern ({outcome.pattern[1]:.1%} of the film)")
     return (f"{settings.scene.figure}: delaminated fraction {outcome.fraction:.3f} at tau = {settings.end_tau:g}, "
-            f"class {morphology} (stage 1: {outcome.stage1_steps} steps){pattern}{_physical(settings)}; "
+            f"class {morphology} (stage 1: {outcome.stage1_steps} steps){pattern}{_physical(settings)}"
+            f"{_growth(settings, outcome.rows)}; "
             f"{outcome.frames} frames; {time.perf_counter() - outcome.wall:.0f} s; wrote {out}/")
+
+
+def start_mask(settings: Settings) -> np.ndarray:
+    """The nodes the run detached before stage 1: the scene's seed and the disorder's defects."""
+    from ..model.lattice import box_size, reference_positions
+
+    n, spacing = settings.geometry.nx, settings.params.substrate_spacing
+    anchors, box = reference_positions(n, n, spacing), box_size(n, n, spacing)
+    mask = settings.scene.seed.mask(anchors, box)
+    for d in settings.defects:
+        mask |= d.mask(anchors, box)
+    return mask
+
+
+def _growth(settings: Settings, rows) -> str:
+    """Under a schedule, the strain of the first growth (5 % above the start); with defects,
+    how many of the seeds grew (to 3 times their size) and their density."""
+    from ..analysis.metrics import first_growth, grown_seeds
+
+    parts = []
+    if settings.loading is not None and rows:
+        tau, eps = first_growth([r["tau"] for r in rows], [r["delaminated_fraction"] for r in rows],
+                                [r["eps"] for r in rows])
+        parts.append("no growth under the schedule" if tau is None else
+                     f"first growth at eps = {eps:.4g} (tau = {tau:g})")
+    if settings.defects:
+        with np.load(settings.out / "final_state.npz") as d:
+            detached = d["detached"].astype(bool)
+        n = settings.geometry.nx
+        grew, of = grown_seeds(start_mask(settings), detached, n, n)
+        area = n * n * math.sqrt(3.0) / 2.0 * settings.params.substrate_spacing ** 2
+        parts.append(f"{grew} of {of} seeds grew ({1e4 * grew / area:.3g} per 1e4 l0^2)")
+    return "".join(f"; {p}" for p in parts)
 
 
 def _physical(settings: Settings) -> str:

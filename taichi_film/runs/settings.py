@@ -80,6 +80,10 @@ class DelaminationScene:
     #: the cohesive law by default (a [cohesive] table: --params and flags win; --adhesion
     #: threshold runs the paper's law instead); None: the paper's threshold
     cohesive: dict | None = None
+    #: a disordered interface by default (a [disorder] table: --params and flags win)
+    disorder: dict | None = None
+    #: eps(tau) by default (a [loading] table: --params and flags win)
+    loading: dict | None = None
 
     @property
     def end_tau(self) -> float:
@@ -590,7 +594,7 @@ def _interface(args, scene, params: Params, size: int, cohesive_table: dict, dis
             for key in ("lam", "eta", "gamma_ii"):
                 base.pop(key, None)
         cohesive_table = {**base, **cohesive_table}
-    disorder, field = _disorder(args, disorder_table, params, size)
+    disorder, field = _disorder(args, {**(scene.disorder or {}), **disorder_table}, params, size)
     substrate_arrays = _disordered(disorder, field, params, substrate_arrays, ("f_max", "k_h"))
     cohesive = _cohesive(args, cohesive_table, params, substrate_arrays, material, units)
     defects = _defects(disorder, scene, params, size, args.seed)
@@ -793,7 +797,7 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     """Check the parsed flags of ``scene`` and resolve every default; UsageError if any is bad."""
     _check_flags(args)
     scene, file_changes, map_table, cohesive_table, disorder_table = _with_param_file(scene, args)
-    loading = _loading(args, file_changes.pop("_loading", {}), file_changes)
+    loading = _loading(args, {**(scene.loading or {}), **file_changes.pop("_loading", {})}, file_changes)
     size = args.size if args.size is not None else (scene.quick_size if args.quick else scene.size)
     material, params, units = _material(args, file_changes, scene)
     # a material's blisters grow material.time_scale times slower than the scene's: its times scale
