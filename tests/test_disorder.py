@@ -115,3 +115,39 @@ def test_a_run_detaches_its_defects_and_records_its_disorder(tmp_path):
         detached = state["detached"].astype(bool)
     for d in s.defects:
         assert detached[d.mask(anchors, box)].all()
+
+
+def test_grown_seeds_counts_the_seeds_whose_region_grew_and_first_growth_finds_the_strain():
+    """Three seeds of 4 nodes on a 20 x 20 lattice: one grows into a band of 60 nodes, two
+    stay: 1 of 3 grew at factor 3 (and 3 of 3 at factor 1); two seeds that grew into one
+    region count twice. first_growth: the first row 5 % above the first, with its eps."""
+    from taichi_film.analysis.metrics import first_growth, grown_seeds
+
+    n = 20
+    start = np.zeros(n * n, bool)
+    for r in (2, 10, 16):
+        start[r * n + 3: r * n + 7] = True
+    final = start.copy()
+    final[10 * n: 13 * n] = True  # the middle seed's rows 10-12: 60 nodes
+    assert grown_seeds(start, final, n, n) == (1, 3)
+    assert grown_seeds(start, final, n, n, factor=1.0) == (3, 3)
+    final[2 * n: 13 * n] = True  # the first seed's band joins it
+    assert grown_seeds(start, final, n, n) == (2, 3)
+    taus, fractions, eps = [0, 10, 20, 30], [0.10, 0.104, 0.106, 0.2], [0.03, 0.04, 0.05, 0.06]
+    assert first_growth(taus, fractions, eps) == (20.0, 0.05)
+    assert first_growth(taus, [0.1] * 4, eps) == (None, None)
+
+
+def test_the_deposition_scene_ramps_its_strain_on_a_disordered_interface():
+    from taichi_film.presets import scene
+    from taichi_film.runs.settings import UsageError, build_parser, settings_from_args
+
+    dep = scene("deposition")
+    parser = build_parser(dep)
+    s = settings_from_args(dep, parser.parse_args(["--quick", "--tau", "3"]))
+    assert s.loading.points == ((0.0, 0.03), (30000.0, 0.09)) and s.params.eps == 0.03
+    assert s.disorder.spread == 0.2 and len(s.defects) > 5 and "f_max" in s.substrate_arrays
+    faster = settings_from_args(dep, parser.parse_args(["--quick", "--tau", "3", "--eps-schedule", "0:0.04", "1e4:0.08"]))
+    assert faster.loading.start == 0.04
+    with pytest.raises(UsageError, match="--eps=0.05 and --eps-schedule exclude each other"):
+        settings_from_args(dep, parser.parse_args(["--quick", "--eps", "0.05"]))
