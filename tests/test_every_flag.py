@@ -63,7 +63,7 @@ VALUES = {
 #: Good values for the other places of a list flag, and flags a flag needs beside it.
 BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "map_gamma": ["1.0", "2.0"], "also": ["0.01:1000"],
         "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": [], "run": ["threshold"],
-        "disorder_on": ["f_max"], "defect_size": ["4", "10"], "eps_schedule": ["0:0.05"]}
+        "disorder_on": ["f_max"], "defect_size": ["4", "10"], "eps_schedule": ["0:0.05"], "series": ["k_h"]}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
          "map_gamma": ["--substrate-map", "{d}/grey.png", "--adhesion", "cohesive", "--gamma", "1.0"],
