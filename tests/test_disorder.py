@@ -151,3 +151,17 @@ def test_the_deposition_scene_ramps_its_strain_on_a_disordered_interface():
     assert faster.loading.start == 0.04
     with pytest.raises(UsageError, match="--eps=0.05 and --eps-schedule exclude each other"):
         settings_from_args(dep, parser.parse_args(["--quick", "--eps", "0.05"]))
+
+
+def test_a_map_point_on_a_disordered_interface_draws_its_f_max_from_the_seed():
+    """delamination_point with disorder_spread: the run records its disorder, two seeds give
+    different states and the same seed the same one (a small, short point)."""
+    from taichi_film.studies.regimes import delamination_point
+
+    kw = dict(eps=0.07, k_h=0.01, f_max=0.052, size=50, end_tau=300.0, min_tau=100.0, disorder_spread=0.3,
+              disorder_length=4.0)
+    a, b = delamination_point(random_seed=1, **kw), delamination_point(random_seed=2, **kw)
+    again = delamination_point(random_seed=1, **kw)
+    assert a["disorder_spread"] == 0.3 and a["disorder_length"] == 4.0
+    assert np.array_equal(a["_arrays"]["heights"], again["_arrays"]["heights"])
+    assert not np.array_equal(a["_arrays"]["heights"], b["_arrays"]["heights"])

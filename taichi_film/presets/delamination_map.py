@@ -101,6 +101,12 @@ def build_parser(prog: str | None = None):
                              "N is the seeds 1..N, several are those seeds; the map then draws each point's class "
                              "shares, and boundary_spread.csv says where each boundary lies seed by seed "
                              "(default: seed 1 alone)")
+    parser.add_argument("--disorder-spread", type=float, default=None, metavar="S",
+                        help="f_max per node from a lognormal random field of relative spread S (0 to 2; "
+                             "taichi_film.studies.disorder), drawn from each point's random seed: with --seeds, "
+                             "the map's spread over disordered interfaces (default: a uniform interface)")
+    parser.add_argument("--disorder-length", type=float, default=None, metavar="XI",
+                        help="--disorder-spread: the field's correlation length, l0 (default 5)")
     parser.add_argument("--thumbnail-step", type=float, default=0.01, help="eps between thumbnails (default 0.01)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--full-lattice", action="store_true",
@@ -196,8 +202,25 @@ def check(args, parser):
         fail(str(exc))
     check_cohesive(args, fail, also)
     check_seeds(args, fail)
+    check_disorder(args, fail)
     if args.out.exists() and not args.out.is_dir():
         fail(f"--out={str(args.out)!r} is a file, not a folder")
+
+
+def check_disorder(args, fail) -> None:
+    """--disorder-spread and --disorder-length: a Disorder's ranges, the length within half the box."""
+    if args.disorder_spread is None:
+        if args.disorder_length is not None:
+            fail(f"--disorder-length={args.disorder_length!r} is --disorder-spread's: give --disorder-spread with it")
+        return
+    from taichi_film.studies.disorder import Disorder
+
+    try:
+        Disorder(spread=args.disorder_spread, length=5.0 if args.disorder_length is None else args.disorder_length)
+    except ValueError as exc:
+        fail(f"--disorder-{str(exc).split('=')[0]}: {exc}")
+    if args.disorder_length is not None and args.disorder_length > 0.5 * args.size:
+        fail(f"--disorder-length={args.disorder_length!r} is out of range: at most half the box ({0.5 * args.size:g})")
 
 
 def check_seeds(args, fail) -> None:
@@ -299,6 +322,10 @@ def map_points(args, parser) -> list[dict]:
     extra = {"end_tau": args.end_tau} if args.end_tau else {}
     if args.full_lattice:
         extra["rest_delta"] = None
+    if args.disorder_spread:
+        extra["disorder_spread"] = args.disorder_spread
+        if args.disorder_length is not None:
+            extra["disorder_length"] = args.disorder_length
     laws = cohesive_points(args) or {(k, None): {} for k in args.k_h}
     points = [{"eps": e, "k_h": k, "f_max": args.f_max, "size": args.size, **extra, **law}
               for (k, _), law in laws.items() for e in eps_grid(*args.eps)]

@@ -157,13 +157,15 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
                        precision: str = "f32", check_every: float = 100.0, min_tau: float = 2000.0,
                        complete: float = 0.9, rest_delta: float | None = "default",
                        gamma_over_g0: float | None = None, shear_ratio: float = 1.0, rule: str = "bk",
-                       lam: float | None = None) -> dict:
+                       lam: float | None = None, disorder_spread: float = 0.0, disorder_length: float = 5.0) -> dict:
     """Run the protocol at one point and classify the final state (the sweep's task).
     ``rest_delta``: skip the film at rest (Simulation's; default simulation.REST_DELTA,
     None for the full lattice).  ``gamma_over_g0``: the cohesive law instead of the
     threshold, with Gamma_I = gamma_over_g0 x G0 of the point's eps (plate theory's flat-film
     energy, studies.plate.G0), ``f_max`` its peak opening force, and ``shear_ratio``,
-    ``rule``, ``lam`` as CohesiveLaw's (mode-independent by default)."""
+    ``rule``, ``lam`` as CohesiveLaw's (mode-independent by default).  ``disorder_spread``:
+    f_max per node from the lognormal random field of :mod:`.disorder` (correlation length
+    ``disorder_length``), drawn from ``random_seed``."""
     from ..model.lattice import PeriodicBox
     from ..analysis.morphology import MorphologyThresholds, classify_morphology
     from ..model.params import Params
@@ -193,6 +195,11 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
         seed_fraction = float(mask.mean())
         stage1_steps, settled1 = relax_seed(sim, Stage1(tolerance=stage1_tolerance))
         start_stage2(sim, f_max)
+        if disorder_spread > 0:
+            from .disorder import factors, gaussian_field, rng_of
+
+            g = gaussian_field(sim.anchors(), sim.box, disorder_length, rng_of(random_seed), params.substrate_spacing)
+            sim.set_f_max(f_max * factors(g, disorder_spread))
         taus, fractions, last_change, reason = grow_until_settled(sim, end_tau, check_every, min_tau, complete)
         detached = sim.detached()
         morphology, measures = classify_morphology(taus, fractions, detached, sim.nx, sim.ny, seed_fraction,
@@ -203,6 +210,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
         "eps": eps, "k_h": k_h, "f_max": f_max, "size": size, "seed_length": seed_length,
         "seed_width": seed_width, "seed_angle": seed_angle, "stage1_tolerance": stage1_tolerance,
         "random_seed": random_seed, "precision": precision, "complete": complete,
+        **({"disorder_spread": disorder_spread, "disorder_length": disorder_length} if disorder_spread > 0 else {}),
         "adhesion": None if law is None else law.record(),
         "morphology": morphology, **measures, "seed_fraction": seed_fraction, "energy": energy,
         "tau": tau, "end_tau": end_tau, "stopped": reason, "last_growth_tau": last_change,
