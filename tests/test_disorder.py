@@ -62,6 +62,7 @@ def test_defects_are_a_poisson_number_of_seeds_in_the_size_range():
 
 @pytest.mark.parametrize("change, message", [
     ({"spread": -0.1}, "spread=-0.1 is out of range"), ({"length": 0}, "length=0 is out of range"),
+    ({"length": 0.5}, "length=0.5 is out of range: 1 <= length"),
     ({"on": ("f_max", "nu")}, "on=.* is out of range: some of f_max, k_h, gamma"),
     ({"distribution": "uniform"}, "distribution='uniform' is out of range"),
     ({"defects": 0.5}, "defects=0.5 is out of range"), ({"defect_size": (8, 4)}, "MIN <= MAX"),
@@ -94,6 +95,9 @@ def test_a_scene_gets_its_disorder_per_node_and_refuses_what_cannot_be():
         settings_of("--disorder-spread", "0.3", "--disorder-on", "gamma")
     with pytest.raises(UsageError, match="--disorder-length=100.0 is out of range: at most half the box"):
         settings_of("--disorder-spread", "0.3", "--disorder-length", "100")
+    with pytest.raises(UsageError, match="--disorder-spread=0.5 is out of range with the normal distribution: .* use "
+                                         "S <= .* or the lognormal"):
+        settings_of("--disorder-spread", "0.5", "--disorder-distribution", "normal")
     g = settings_of("--disorder-spread", "0.2", "--disorder-on", "gamma", "--adhesion", "cohesive", "--gamma", "0.02",
                     "--shear-ratio", "0.2")
     assert g.substrate_arrays["gamma"].mean() == pytest.approx(0.02, rel=0.05)

@@ -238,7 +238,7 @@ def _add_disorder_flags(parser) -> None:
                             "--adhesion cohesive)")
     group.add_argument("--disorder-distribution", choices=("lognormal", "normal"), default=None,
                        help="the factors' distribution: lognormal (default, always positive) or normal "
-                            "(1 + S g, clipped at 0)")
+                            "(1 + S g; a spread that would make it negative somewhere is refused)")
     group.add_argument("--defects", type=float, default=None, metavar="DENSITY",
                        help=f"pre-existing defects per l0^2 (a Poisson number; at most {MAX_DENSITY:g}): detached "
                             "rectangles a third as wide as long, at random places and angles")
@@ -421,7 +421,11 @@ class Settings:
             return (f"{self.scene.figure}: {m.name}, {m.thickness * 1e9:.3g} nm, "
                     f"{m.biaxial_stress / 1e9:.3g} GPa, {m.adhesion_energy:.3g} J/m2{grey}")
         law = "" if self.cohesive is None else f", cohesive Gamma={self.cohesive.gamma:g}"
-        return f"{self.scene.figure}: eps={self.params.eps:g}, k_h={self.params.k_h:g}{law}{grey}"
+        eps = (f"eps={self.params.eps:g}" if self.loading is None else
+               "eps(tau): " + " -> ".join(f"{e:g}" for _, e in self.loading.points) + f" by tau={self.loading.points[-1][0]:g}")
+        rough = "" if self.disorder is None or not self.disorder.active else (
+            f", disorder {self.disorder.spread:g}" + (f" + {len(self.defects)} defects" if self.defects else ""))
+        return f"{self.scene.figure}: {eps}, k_h={self.params.k_h:g}{law}{rough}{grey}"
 
 
 def _check_flags(args) -> None:
@@ -657,6 +661,10 @@ def _disorder(args, table: dict, params: Params, size: int):
     spacing = params.substrate_spacing
     g = gaussian_field(reference_positions(size, size, spacing), box_size(size, size, spacing), disorder.length,
                        rng_of(args.seed), spacing)
+    if disorder.distribution == "normal" and np.min(1.0 + disorder.spread * g) < 0:
+        raise UsageError(f"{DISORDER_FLAGS['spread']}={disorder.spread!r} is out of range with the normal distribution: "
+                         f"1 + S g falls to {np.min(1.0 + disorder.spread * g):.3g} on this field, a negative "
+                         f"{', '.join(disorder.on)}; use S <= {0.99 / -np.min(g):.3g} or the lognormal distribution")
     return disorder, factors(g, disorder.spread, disorder.distribution)
 
 

@@ -12,10 +12,9 @@ periodic bilinear interpolation.  Each disordered quantity q (f_max, k_h, Gamma;
 for all of them: a weak spot is weak in every way) becomes q x factor(g), with
 
     lognormal (default):  factor = exp(s_ln g - s_ln^2 / 2),  s_ln^2 = ln(1 + s^2)
-    normal:               factor = max(0, 1 + s g)
+    normal:               factor = 1 + s g      (a run refuses a spread that makes it negative)
 
-so that the factor's mean is 1 and its relative standard deviation is the ``spread`` s
-(exactly for the lognormal; for the normal below the clipping).
+so that the factor's mean is 1 and its relative standard deviation is the ``spread`` s.
 
 **Defects.**  Detached seeds like the scene's (``Seed``: a rectangle with a bump), a
 Poisson number of mean ``defects`` x the box's area, centred uniformly, with lengths
@@ -65,7 +64,7 @@ class Disorder:
 
     def __post_init__(self):
         _number("spread", self.spread, 0.0, MAX_SPREAD)
-        _number("length", self.length, 0.0, 1e4, lo_open=True)
+        _number("length", self.length, 1.0, 1e4)  # below l0 the lattice cannot hold the field's variations
         on = self.on
         if isinstance(on, str) or not isinstance(on, (list, tuple)) or not on \
                 or any(q not in QUANTITIES for q in on) or len(set(on)) != len(on):
