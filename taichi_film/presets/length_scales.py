@@ -103,7 +103,8 @@ def points(args) -> list[dict]:
                     p["seed_scale"] = round(math.sqrt(p["k_b"] / 0.05), 6)
                 if seed != 1:
                     p["random_seed"] = seed
-                out.append(p)
+                if p not in out:  # the base point is in several series: run once
+                    out.append(p)
     return out
 
 
