@@ -49,7 +49,9 @@ def test_the_study_runs_each_series_for_each_seed_and_knows_its_series():
     check(args, parser)
     todo = points(args)
     assert len(todo) == 2 * (len(SERIES["k_b"][1]) + len(SERIES["k_h"][1]))
-    every = points(parser.parse_args([]) if check(a := parser.parse_args(["--seeds", "1"]), parser) else a)
+    one = parser.parse_args(["--seeds", "1"])
+    check(one, parser)
+    every = points(one)
     assert len(every) == len({tuple(sorted(p.items())) for p in every}) == 17  # the base point once
     stiff = next(p for p in todo if p.get("k_b") == 0.1)
     assert stiff["seed_scale"] == pytest.approx(math.sqrt(2)) and "random_seed" not in stiff
