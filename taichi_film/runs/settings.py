@@ -203,15 +203,17 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                              f"({REST_DELTA:g} where the scene skips by default; 0: only rows that would not "
                              f"change at all, bitwise the full lattice)")
     _add_ensemble_flags(parser, scene)
-    _add_disorder_flags(parser)
-    _add_loading_flags(parser)
+    _add_disorder_flags(parser, scene)
+    _add_loading_flags(parser, scene)
 
 
-def _add_loading_flags(parser) -> None:
+def _add_loading_flags(parser, scene) -> None:
+    own = ("" if not scene.loading else " This scene's own: "
+           + " ".join(f"{t:g}:{e:g}" for t, e in scene.loading["points"]) + ".")
     group = parser.add_argument_group(
         "loading", "a mismatch strain that changes in time (taichi_film.studies.loading; also [loading] in --params, "
                    "points = [[tau, eps], ...] and every): the substrate's lattice constant and the periodic box "
-                   "follow eps(tau), the film is carried with them, and the energy check counts the load's work")
+                   "follow eps(tau), the film is carried with them, and the energy check counts the load's work." + own)
     group.add_argument("--eps-schedule", nargs="+", default=None, metavar="TAU:EPS",
                        help="eps(tau) through these points, straight between them, constant after the last; the "
                             "first at tau 0 (the strain of stage 1); two at one tau: a jump. A ramp: 0:0.04 2e4:0.08; "
@@ -220,8 +222,10 @@ def _add_loading_flags(parser) -> None:
                        help="tau between the substrate's updates while eps changes (default 10)")
 
 
-def _add_disorder_flags(parser) -> None:
+def _add_disorder_flags(parser, scene) -> None:
     from ..studies.disorder import DEFECT_LENGTHS, MAX_DENSITY, MAX_SPREAD, QUANTITIES
+
+    own = scene.disorder or {}
 
     group = parser.add_argument_group(
         "disorder", "a random interface (taichi_film.studies.disorder), drawn from --seed; also [disorder] in "
@@ -230,7 +234,7 @@ def _add_disorder_flags(parser) -> None:
                     "scattered at random")
     group.add_argument("--disorder-spread", type=float, default=None, metavar="S",
                        help=f"the relative standard deviation of each disordered quantity (0 to {MAX_SPREAD:g}; "
-                            "default 0: none)")
+                            f"default {own.get('spread', 0):g}" + ("" if own.get("spread") else ": none") + ")")
     group.add_argument("--disorder-length", type=float, default=None, metavar="XI",
                        help="the field's correlation length, l0: <g(x) g(x + r)> = exp(-r^2 / (2 XI^2)) (default 5)")
     group.add_argument("--disorder-on", nargs="+", choices=QUANTITIES, default=None, metavar="Q",
@@ -240,8 +244,9 @@ def _add_disorder_flags(parser) -> None:
                        help="the factors' distribution: lognormal (default, always positive) or normal "
                             "(1 + S g; a spread that would make it negative somewhere is refused)")
     group.add_argument("--defects", type=float, default=None, metavar="DENSITY",
-                       help=f"pre-existing defects per l0^2 (a Poisson number; at most {MAX_DENSITY:g}): detached "
-                            "rectangles a third as wide as long, at random places and angles")
+                       help=f"pre-existing defects per l0^2 (a Poisson number; at most {MAX_DENSITY:g}; default "
+                            f"{own.get('defects', 0):g}): detached rectangles a third as wide as long, at random places "
+                            "and angles")
     group.add_argument("--defect-size", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
                        help=f"the defects' lengths, uniform from MIN to MAX l0 ({DEFECT_LENGTHS[0]:g} to "
                             f"{DEFECT_LENGTHS[1]:g}; default 4 10)")
@@ -251,7 +256,7 @@ def _add_ensemble_flags(parser, scene) -> None:
     ensemble = parser.add_argument_group(
         "ensembles", "the same run for several random seeds (taichi_film.runs.ensemble): the seed draws the seed "
                      "blister's height noise (Seed.noise); each run in OUT/seed_<k>/, resumable, and the mean, "
-                     "spread and 95 %% interval of every measure in OUT/ensemble.csv and ensemble.png")
+                     "spread and 95 % interval of every measure in OUT/ensemble.csv and ensemble.png")
     ensemble.add_argument("--seeds", type=int, nargs="+", default=None, metavar="N",
                           help="one number N: the seeds 1..N; several: those seeds (--out default "
                                f"renders/{scene.name}_seeds)")

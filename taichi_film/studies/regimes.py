@@ -151,6 +151,24 @@ def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, 
     return taus, fractions, last_change, reason
 
 
+def _point_law(params, gamma_over_g0, shear_ratio, rule, lam):
+    """The cohesive law of a map point at Gamma_I = gamma_over_g0 x G0 of its eps, or None."""
+    if gamma_over_g0 is None:
+        return None
+    from ..model.cohesive import CohesiveLaw
+    from .plate import G0
+
+    return CohesiveLaw(gamma=gamma_over_g0 * G0(params), shear_ratio=shear_ratio, rule=rule, lam=lam)
+
+
+def _disorder_f_max(sim, f_max: float, spread: float, length: float, random_seed: int) -> None:
+    """f_max per node from the lognormal field of .disorder, drawn from the point's seed."""
+    from .disorder import factors, gaussian_field, rng_of
+
+    g = gaussian_field(sim.anchors(), sim.box, length, rng_of(random_seed), sim.params.substrate_spacing)
+    sim.set_f_max(f_max * factors(g, spread))
+
+
 def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 120, k_b: float = 0.05,
                        seed_length: float = 24.0, seed_width: float = 8.0, seed_angle: float = 0.35,
                        stage1_tolerance: float = 1e-5, end_tau: float | None = None, random_seed: int = 1,
@@ -183,12 +201,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     seed = Seed(length=seed_length, width=seed_width, angle=seed_angle)
     if max(seed_length, seed_width) > 0.5 * size:
         raise ValueError(f"size={size} is too small for a {seed_length:g} x {seed_width:g} seed")
-    law = None
-    if gamma_over_g0 is not None:
-        from ..model.cohesive import CohesiveLaw
-        from .plate import G0
-
-        law = CohesiveLaw(gamma=gamma_over_g0 * G0(params), shear_ratio=shear_ratio, rule=rule, lam=lam)
+    law = _point_law(params, gamma_over_g0, shear_ratio, rule, lam)
     with Simulation(params, PeriodicBox(size, size), precision=precision, rest_delta=rest_delta,
                     cohesive=law) as sim:
         mask = seed_film(sim, seed, np.random.default_rng(random_seed))
@@ -196,10 +209,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
         stage1_steps, settled1 = relax_seed(sim, Stage1(tolerance=stage1_tolerance))
         start_stage2(sim, f_max)
         if disorder_spread > 0:
-            from .disorder import factors, gaussian_field, rng_of
-
-            g = gaussian_field(sim.anchors(), sim.box, disorder_length, rng_of(random_seed), params.substrate_spacing)
-            sim.set_f_max(f_max * factors(g, disorder_spread))
+            _disorder_f_max(sim, f_max, disorder_spread, disorder_length, random_seed)
         taus, fractions, last_change, reason = grow_until_settled(sim, end_tau, check_every, min_tau, complete)
         detached = sim.detached()
         morphology, measures = classify_morphology(taus, fractions, detached, sim.nx, sim.ny, seed_fraction,
