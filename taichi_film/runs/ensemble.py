@@ -33,7 +33,8 @@ __all__ = ["MEASURES", "seeds_of", "run_ensemble", "member", "measure_member", "
 MAX_SEEDS = 1000
 #: what is measured on every member (taichi-film measure's, and the attached islands')
 MEASURES = ("fraction", "detached_clusters", "attached_islands", "tips", "junctions", "skeleton_length",
-            "mean_width", "cord_wavelength", "cord_amplitude", "island_count", "island_median_area", "cell_size")
+            "mean_width", "cord_wavelength", "cord_amplitude", "island_count", "island_median_area", "cell_size",
+            "first_growth_eps", "seeds_grown", "seed_density")
 #: the record entries every member must share (all but its seed and folder)
 SHARED = ("scene", "params", "size", "end_tau", "snapshots", "seed", "stage1", "precision", "frame_every",
           "metrics_every", "rest", "material", "substrate_map", "adhesion")
@@ -150,7 +151,19 @@ def member(scene, args, prog: str, seed: int, run_one) -> dict:
     except SystemExit as exc:
         if exc.code not in (0, None):
             raise RuntimeError(f"seed {seed}: the run in {folder} exited {exc.code}") from None
-    return {"random_seed": seed, **measure_member(folder)}
+    return {"random_seed": seed, **measure_member(folder), **_growth_of(scene, args, folder)}
+
+
+def _growth_of(scene, args, folder: Path) -> dict:
+    """A member's first growth under a schedule and its grown seeds (run.growth_measures)."""
+    from .run import growth_measures
+
+    settings = settings_from_args(scene, args)
+    if settings.loading is None and not settings.defects:
+        return {}
+    with open(folder / "metrics.csv", newline="") as f:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    return growth_measures(settings, rows)
 
 
 def measure_member(folder: Path) -> dict:

@@ -273,24 +273,37 @@ def start_mask(settings: Settings) -> np.ndarray:
     return mask
 
 
-def _growth(settings: Settings, rows) -> str:
-    """Under a schedule, the strain of the first growth (5 % above the start); with defects,
-    how many of the seeds grew (to 3 times their size) and their density."""
+def growth_measures(settings: Settings, rows) -> dict:
+    """Under a schedule, the strain and time of the first growth (5 % above the start:
+    ``first_growth_eps``, ``first_growth_tau``, NaN if none); with defects, how many of the
+    seeds grew to 3 times their size (``seeds_grown`` of ``seeds``) and their density
+    per 1e4 l0^2 (``seed_density``).  {} for a run with neither."""
     from ..analysis.metrics import first_growth, grown_seeds
 
-    parts = []
+    out = {}
     if settings.loading is not None and rows:
         tau, eps = first_growth([r["tau"] for r in rows], [r["delaminated_fraction"] for r in rows],
                                 [r["eps"] for r in rows])
-        parts.append("no growth under the schedule" if tau is None else
-                     f"first growth at eps = {eps:.4g} (tau = {tau:g})")
+        out.update(first_growth_tau=math.nan if tau is None else tau, first_growth_eps=math.nan if eps is None else eps)
     if settings.defects:
         with np.load(settings.out / "final_state.npz") as d:
             detached = d["detached"].astype(bool)
         n = settings.geometry.nx
         grew, of = grown_seeds(start_mask(settings), detached, n, n)
         area = n * n * math.sqrt(3.0) / 2.0 * settings.params.substrate_spacing ** 2
-        parts.append(f"{grew} of {of} seeds grew ({1e4 * grew / area:.3g} per 1e4 l0^2)")
+        out.update(seeds_grown=grew, seeds=of, seed_density=1e4 * grew / area)
+    return out
+
+
+def _growth(settings: Settings, rows) -> str:
+    """:func:`growth_measures` in words, for the summary line."""
+    m = growth_measures(settings, rows)
+    parts = []
+    if "first_growth_eps" in m:
+        parts.append("no growth under the schedule" if math.isnan(m["first_growth_tau"]) else
+                     f"first growth at eps = {m['first_growth_eps']:.4g} (tau = {m['first_growth_tau']:g})")
+    if "seeds" in m:
+        parts.append(f"{m['seeds_grown']} of {m['seeds']} seeds grew ({m['seed_density']:.3g} per 1e4 l0^2)")
     return "".join(f"; {p}" for p in parts)
 
 
