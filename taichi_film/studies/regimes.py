@@ -151,12 +151,12 @@ def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, 
     return taus, fractions, last_change, reason
 
 
-def _point_dtau(params) -> float:
-    """The paper's dtau = 0.3 where the step is stable at it, else 0.9 of the stable step (a
-    stiffer film than the paper's, k_b > 0.096)."""
+def _point_params(params):
+    """``params`` at the paper's dtau = 0.3 where the step is stable at it, else at 0.9 of
+    the stable step (a film stiffer than the paper's, k_b > 0.096)."""
     from ..model.integrators import stable_dtau
 
-    return 0.3 if 0.3 < stable_dtau(params) else 0.9 * stable_dtau(params)
+    return params if 0.3 < stable_dtau(params) else params.replace(dtau=0.9 * stable_dtau(params))
 
 
 def _point_law(params, gamma_over_g0, shear_ratio, rule, lam):
@@ -200,8 +200,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
 
     rest_delta = REST_DELTA if rest_delta == "default" else rest_delta
     start = time.perf_counter()
-    params = Params(eps=eps, k_h=k_h, k_b=k_b, k_nu=0.0, f_max=f_max, dtau=0.3)
-    params = params.replace(dtau=_point_dtau(params))
+    params = _point_params(Params(eps=eps, k_h=k_h, k_b=k_b, k_nu=0.0, f_max=f_max, dtau=0.3))
     end_tau = float(end_tau if end_tau is not None else end_tau_for(k_h))
     if not (math.isfinite(end_tau) and end_tau > 0):
         raise ValueError(f"end_tau={end_tau!r} is out of range: a positive number")
