@@ -52,7 +52,7 @@ def test_the_study_runs_each_series_for_each_seed_and_knows_its_series():
     one = parser.parse_args(["--seeds", "1"])
     check(one, parser)
     every = points(one)
-    assert len(every) == len({tuple(sorted(p.items())) for p in every}) == 17  # the base point once
+    assert len(every) == len({tuple(sorted(p.items())) for p in every}) == 18  # the base point once
     stiff = next(p for p in todo if p.get("k_b") == 0.1)
     assert stiff["seed_scale"] == pytest.approx(math.sqrt(2)) and "random_seed" not in stiff
     assert {p.get("random_seed", 1) for p in todo} == {1, 2}

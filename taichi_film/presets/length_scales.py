@@ -6,7 +6,7 @@ random seeds, each point a run of its own (a local process pool, or Dask with --
 saved as it finishes, a rerun resumes):
 
     f_max   eps 0.08, k_b 0.05, k_h 0.01; f_max 0.042 .. 0.065      (L1 x 1.5)
-    k_b     eps 0.08, f_max 0.052, k_h 0.01; k_b 0.025 .. 0.1        (L1 x 4; the seed's sides
+    k_b     eps 0.08, f_max 0.052, k_h 0.01; k_b 0.025 .. 0.14       (L1 x 5.6; the seed's sides
             scaled as sqrt(k_b / 0.05), so that it buckles alike)
     eps     k_b 0.05, f_max 0.052, k_h 0.01; eps 0.07 .. 0.10        (L1 x 1.2)
     k_h     eps 0.09 (Fig. 8), k_b 0.05, f_max 0.052; k_h 0.0025 .. 0.04   (L2 x 4)
@@ -22,7 +22,8 @@ paper's -1/2 in k_h).  End times 1.8e4 (those of Figs. 8 and 10).
     python scenes/length_scales.py --series k_h --seeds 5
     python scenes/length_scales.py --plot-only
 
-Writes renders/length_scales/: scales.csv (every run), fits.csv, length_scales.png, sweep/.
+Writes renders/length_scales/: scales.csv (every run), means.csv (each point's mean and spread
+over its seeds, which the fits use), fits.csv, length_scales.png, sweep/.
 """
 import argparse
 import csv
@@ -36,7 +37,7 @@ from taichi_film.runs import out_folder
 #: (name, the varied key, its values, the fixed keys, lattice size)
 SERIES = {
     "f_max": ("f_max", (0.042, 0.047, 0.052, 0.058, 0.065), {"eps": 0.08, "k_b": 0.05, "k_h": 0.01}, 150),
-    "k_b": ("k_b", (0.025, 0.035, 0.05, 0.07, 0.1), {"eps": 0.08, "f_max": 0.052, "k_h": 0.01}, 150),
+    "k_b": ("k_b", (0.025, 0.035, 0.05, 0.07, 0.1, 0.14), {"eps": 0.08, "f_max": 0.052, "k_h": 0.01}, 150),
     "eps": ("eps", (0.07, 0.08, 0.09, 0.10), {"k_b": 0.05, "f_max": 0.052, "k_h": 0.01}, 150),
     "k_h": ("k_h", (0.0025, 0.005, 0.01, 0.02, 0.04), {"eps": 0.09, "k_b": 0.05, "f_max": 0.052}, 200),
 }
@@ -115,12 +116,43 @@ def series_of(row, size: int | None = None) -> list[str]:
             if all(row[k] == v for k, v in fixed.items()) and row[key] in values and row["size"] == (size or n)]
 
 
+def stripes(row) -> bool:
+    """Whether a run left stripes to measure: it grew (not no_growth: its 'stripe' is the
+    seed) and did not come off almost whole."""
+    return row["morphology"] != "no_growth" and row["fraction"] < 0.85
+
+
+def seed_means(rows) -> list[dict]:
+    """One row per parameter point: the mean over its seeds of the stripes' width, the
+    sectors' size and the fraction, and their spread (``*_std``, ddof 1) and ``seeds``.  The
+    fits use these, so that seeds that came out alike do not count as independent points."""
+    import numpy as np
+
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(tuple(r[k] for k in ("eps", "k_b", "f_max", "k_h", "size")), []).append(r)
+    out = []
+    for members in groups.values():
+        m = dict(members[0])
+        m["morphology"] = max({x["morphology"] for x in members}, key=[x["morphology"] for x in members].count)
+        m["seeds"] = len(members)
+        for k in ("stripe_width", "cell_size", "fraction"):
+            v = np.array([x[k] for x in members], float)
+            v = v[np.isfinite(v)]
+            m[k] = float(v.mean()) if v.size else float("nan")
+            m[f"{k}_std"] = float(v.std(ddof=1)) if v.size > 1 else float("nan")
+        out.append(m)
+    return out
+
+
 def fits(rows, size: int | None = None) -> list[dict]:
     """fits.csv: the width against (eps, k_b, f_max) at once and against L1; the sectors'
-    size against L2 and k_h; each exponent with its 95 % interval and the paper's."""
+    size against L2; each exponent with its 95 % interval and the paper's, fitted to the
+    seeds' means of each parameter point (:func:`seed_means`)."""
     from taichi_film.studies.scales import PAPER_EXPONENTS, exponents, power_fit
 
-    l1 = [r for r in rows if set(series_of(r, size)) & {"f_max", "k_b", "eps"} and r["fraction"] < 0.85]
+    rows = seed_means(rows)
+    l1 = [r for r in rows if set(series_of(r, size)) & {"f_max", "k_b", "eps"} and stripes(r)]
     l2 = [r for r in rows if "k_h" in series_of(r, size)]
     found = []
     if len(l1) >= 5:
@@ -163,7 +195,7 @@ def figure(rows, found, path, size: int | None = None) -> None:
                "sector size: sqrt(median island area) ($l_0$)"))
     for ax, x, y, names, fit_name, xlabel, ylabel in panels:
         for i, name in enumerate(names):
-            pts = [r for r in rows if name in series_of(r, size) and np.isfinite(r[y]) and (x == "L2" or r["fraction"] < 0.85)]
+            pts = [r for r in rows if name in series_of(r, size) and np.isfinite(r[y]) and (x == "L2" or stripes(r))]
             ax.plot([r[x] for r in pts], [r[y] for r in pts], "o", ms=4, color=f"C{i}", label=f"{name} varied")
         fit = next((f for f in found if f["fit"] == fit_name), None)
         if fit is not None:
@@ -204,6 +236,7 @@ def main(argv=None, prog: str | None = None):
         parser.exit(1, f"{parser.prog}: no point has finished in {args.out}/sweep\n")
     write_csv(args.out / "scales.csv", rows)
     found = fits(rows, args.size)
+    write_csv(args.out / "means.csv", seed_means(rows))
     if found:
         write_csv(args.out / "fits.csv", found)
     figure(rows, found, args.out / "length_scales.png", args.size)
