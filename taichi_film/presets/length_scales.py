@@ -194,12 +194,14 @@ def figure(rows, found, path, size: int | None = None) -> None:
               (axes[1], "L2", "cell_size", ["k_h"], "sector size ~ L2^b", r"$L_2 = l_0\sqrt{k_s/k_h}$ ($l_0$)",
                "sector size: sqrt(median island area) ($l_0$)"))
     for ax, x, y, names, fit_name, xlabel, ylabel in panels:
+        shown = []
         for i, name in enumerate(names):
             pts = [r for r in rows if name in series_of(r, size) and np.isfinite(r[y]) and (x == "L2" or stripes(r))]
             ax.plot([r[x] for r in pts], [r[y] for r in pts], "o", ms=4, color=f"C{i}", label=f"{name} varied")
+            shown += pts
         fit = next((f for f in found if f["fit"] == fit_name), None)
         if fit is not None:
-            xs = np.array(sorted(r[x] for r in rows if np.isfinite(r[y])))
+            xs = np.array(sorted(r[x] for r in shown))
             if xs.size:
                 ax.plot(xs, fit["prefactor"] * xs ** fit["exponent"], "k-", lw=1,
                         label=f"fit: slope {fit['exponent']:.2f} [{fit['lo']:.2f}, {fit['hi']:.2f}]")
