@@ -221,6 +221,8 @@ def ensemble_figure(rows: Sequence[dict], summary: Sequence[dict], measures: Seq
             ax.axhspan(s["lo"], s["hi"], color="C0", alpha=0.2, lw=0)
         ax.set_title(f"{name.replace('_', ' ')} (n = {s['n']})", fontsize=8)
         ax.tick_params(labelsize=7)
+        if seeds.size <= 12:  # the seeds themselves, not fractions between them
+            ax.set_xticks(seeds)
         ax.set_xlabel("random seed", fontsize=7)
     classes = [s for s in summary if str(s["measure"]).startswith("class: ")]
     ax = axes[len(shown)]
