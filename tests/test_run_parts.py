@@ -162,3 +162,34 @@ def test_preflight_draws_a_blank_frame_before_the_folder_is_touched(tmp_path):
     s = settings("--out", str(tmp_path / "run"), "--size", "60")
     preflight(s)
     assert not (tmp_path / "run").exists()
+
+
+def test_the_kernel_cache_is_empty_until_taichi_writes_a_kernel_there(tmp_path, monkeypatch):
+    """kernel_cache(): the folder of TI_OFFLINE_CACHE_FILE_PATH, empty without a .tic file
+    (a run then says it compiles its kernels), not empty with one."""
+    from taichi_film.model.backend import kernel_cache
+
+    monkeypatch.setenv("TI_OFFLINE_CACHE_FILE_PATH", str(tmp_path))
+    assert kernel_cache() == (True, str(tmp_path))
+    (tmp_path / "T0123.tic").write_bytes(b"")
+    assert kernel_cache() == (False, str(tmp_path))
+    monkeypatch.setenv("TI_OFFLINE_CACHE_FILE_PATH", str(tmp_path / "missing"))
+    assert kernel_cache()[0]
+
+
+def test_stage_1_reports_its_steps_and_the_heights_change():
+    """relax_seed's progress callback: after each batch, the steps so far and the height's
+    largest change over it, falling to below the tolerance where stage 1 ends."""
+    import numpy as np
+
+    import taichi_film as tf
+    from taichi_film.model.lattice import PeriodicBox
+    from taichi_film.studies.protocol import Seed, Stage1, relax_seed, seed_film
+
+    seen = []
+    with tf.Simulation(tf.Params(eps=0.065, k_h=0.01, f_max=0.05), PeriodicBox(50, 50), precision="f64") as sim:
+        seed_film(sim, Seed(), np.random.default_rng(1))
+        steps, settled = relax_seed(sim, Stage1(check_steps=500, tolerance=1e-4),
+                                    progress=lambda s, c: seen.append((s, c)))
+    assert settled and seen[-1][0] == steps and [s for s, _ in seen] == list(range(500, steps + 1, 500))
+    assert seen[-1][1] < 1e-4 <= seen[-2][1]

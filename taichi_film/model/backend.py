@@ -135,3 +135,18 @@ def real_type(precision: str):
     """The Taichi float type of a precision name."""
     check_precision(precision)
     return PRECISIONS[precision]
+
+
+def kernel_cache() -> tuple[bool, str]:
+    """(whether Taichi's offline kernel cache holds no kernel yet, its folder): the
+    folder of TI_OFFLINE_CACHE_FILE_PATH, else Taichi's default ~/.cache/taichi/ticache.
+    Empty, the first run compiles every kernel it launches (about a minute on two cores)."""
+    import os
+    from pathlib import Path
+
+    folder = Path(os.environ.get("TI_OFFLINE_CACHE_FILE_PATH") or Path.home() / ".cache" / "taichi" / "ticache")
+    try:
+        empty = not any(folder.glob("*.tic"))
+    except OSError:
+        empty = True
+    return empty, str(folder)

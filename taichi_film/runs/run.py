@@ -95,6 +95,22 @@ def _progress(total: float, disable: bool):
                 bar_format="{l_bar}{bar}| tau {n:,.0f}/{total:,.0f} [{elapsed}<{remaining}] {postfix}")
 
 
+def _stage1(sim, settings: Settings, stop: StopOnSignals) -> tuple[int, bool]:
+    """Stage 1 with a progress bar: the steps so far and the height's last change against
+    the tolerance that ends it (the number of steps is not known before)."""
+    from tqdm import tqdm
+
+    stage1 = settings.scene.stage1
+    with tqdm(unit="step", unit_scale=True, dynamic_ncols=True, disable=settings.args.no_progress, mininterval=1.0,
+              desc="stage 1 (the seed relaxes at f_max = inf)") as bar:
+        def progress(steps, change):
+            bar.set_postfix_str(f"height change {change:.2g} l0 per {stage1.check_steps} steps, ends below "
+                                f"{stage1.tolerance:g}", refresh=False)
+            bar.update(steps - bar.n)
+
+        return relax_seed(sim, stage1, between=lambda: stop.check_stage1(sim), progress=progress)
+
+
 def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tuple[int, int, dict]:
     """Put the film where stage 2 goes on from: (stage-1 steps, the last step whose
     events are done, the writers' counters)."""
@@ -108,7 +124,7 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
             sim.set_k_h(patterned["k_h"])  # on the attached nodes: the seed's stay at 0
         if "gamma" in patterned:
             sim.set_gamma(patterned["gamma"])  # the cohesive law's toughness per node
-        steps, settled = relax_seed(sim, settings.scene.stage1, between=lambda: stop.check_stage1(sim))
+        steps, settled = _stage1(sim, settings, stop)
         if not settled:
             print(f"warning: stage 1 did not become stationary in {steps} steps", file=sys.stderr)
         start_stage2(sim, settings.params.f_max)
@@ -185,8 +201,14 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
 
     from ..model.simulation import Simulation
 
+    from ..model.backend import kernel_cache
+
     wall = time.perf_counter()
     args = settings.args
+    empty, folder = kernel_cache()
+    if empty and checkpoint is None:
+        print(f"compiling Taichi's kernels for the first time on this machine: about a minute before stage 1 "
+              f"starts (later runs reuse them from {folder})", file=sys.stderr)
     guard = contextlib.nullcontext(stop) if stop is not None else StopOnSignals()
     with guard as stop, Simulation(settings.params, settings.geometry, precision=settings.precision,
                                    rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive) as sim:

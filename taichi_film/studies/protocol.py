@@ -149,11 +149,14 @@ def seed_defects(sim, defects, rng: np.random.Generator) -> np.ndarray:
     return union
 
 
-def relax_seed(sim, stage1: Stage1 = Stage1(), between: Callable[[], object] | None = None) -> tuple[int, bool]:
+def relax_seed(sim, stage1: Stage1 = Stage1(), between: Callable[[], object] | None = None,
+               progress: Callable[[int, float], object] | None = None) -> tuple[int, bool]:
     """Stage 1: evolve with f_max = infinity until stationary.  Returns (steps, settled).
     ``between()`` is called before each batch of ``check_steps`` steps and about every
     second within one (a scene raises there when it was told to stop); the batches'
-    steps are the same either way."""
+    steps are the same either way.  ``progress(steps, change)`` after each batch: the
+    steps so far and the largest change of height over the batch (stage 1 ends once it
+    is below the tolerance)."""
     sim.set_f_max(math.inf)
     previous = sim.heights()
     steps = 0
@@ -169,7 +172,10 @@ def relax_seed(sim, stage1: Stage1 = Stage1(), between: Callable[[], object] | N
             done += k
         steps += n
         now = sim.heights()
-        if np.abs(now - previous).max() < stage1.tolerance:
+        change = float(np.abs(now - previous).max())
+        if progress is not None:
+            progress(steps, change)
+        if change < stage1.tolerance:
             return steps, True
         previous = now
     return steps, False
