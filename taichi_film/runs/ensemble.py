@@ -184,8 +184,9 @@ def measure_member(folder: Path) -> dict:
             "skeleton_length": s.length, "mean_width": s.mean_width,
             "cord_wavelength": cord.wavelength if cord is not None else math.nan,
             "cord_amplitude": cord.lateral_amplitude if cord is not None else math.nan,
-            "island_count": islands.count, "island_median_area": islands.median_area,
-            "cell_size": islands.cell_size, "growth_ratio": float(measures.get("growth_ratio", math.nan))}
+            # a network's cells need two islands at least: one is the attached film itself
+            "island_count": islands.count, "island_median_area": islands.median_area if islands.count > 1 else math.nan,
+            "cell_size": islands.cell_size if islands.count > 1 else math.nan, "growth_ratio": float(measures.get("growth_ratio", math.nan))}
 
 
 def summary_rows(rows) -> list[dict]:
