@@ -6,6 +6,7 @@
     taichi-film export RUN_DIR_OR_NPZ ...     write finished runs as VTK (final_state.vtu) for ParaView
     taichi-film material [NAME_OR_FILE ...]   the shipped materials, or what the model makes of a film
     taichi-film material NAME --run           ... and beside plate theory's verdict, what quick runs grow
+    taichi-film reproduce [--quick]           the paper's statements, each measured, in one report
     taichi-film --version
 
 A scene writes into ``./renders/<name>/`` of the folder it is run in unless ``--out``
@@ -57,6 +58,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Without a name, list the shipped materials.  With names or TOML files: each film's inputs, "
                     "Hutchinson and Suo's plate estimates, the model's parameters and units, and the lattice and "
                     "time scale that a scene (--scene) runs it on: what --material will do, before a run.")
+    reproduce = commands.add_parser(
+        "reproduce", help="the paper's statements, each measured, in one report (taichi-film reproduce --help)",
+        description="Measure the paper's statements of Secs. II-III and write a report with a verdict each; "
+                    "`taichi-film reproduce --help` lists its flags.", add_help=False)
+    reproduce.add_argument("flags", nargs=argparse.REMAINDER, help="its flags")
     material.add_argument("materials", nargs="*", metavar="NAME_OR_FILE", help="shipped names or TOML files")
     scenes = [name for name, p in PRESETS.items() if p.kind == "delamination"]
     material.add_argument("--scene", default="telephone_cord", choices=scenes, metavar="SCENE",
@@ -84,7 +90,10 @@ def command_parsers() -> dict[str, argparse.ArgumentParser]:
     parser = build_parser()
     commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     found = {f"run {name}": preset.parser() for name, preset in PRESETS.items()}
-    found.update({name: sub for name, sub in commands.choices.items() if name != "run"})
+    found.update({name: sub for name, sub in commands.choices.items() if name not in ("run", "reproduce")})
+    from .presets.reproduce import build_parser as reproduce_parser
+
+    found["reproduce"] = reproduce_parser("taichi-film reproduce")
     return found
 
 
@@ -175,6 +184,10 @@ def main(argv=None) -> int:
             parser.exit(2, f"taichi-film run: error: {exc}\n")
         preset.run(argv[2:], prog=f"taichi-film run {preset.name}")
         return 0
+    if argv[:1] == ["reproduce"]:
+        from .presets.reproduce import main as reproduce
+
+        return reproduce(argv[1:], prog="taichi-film reproduce")
     args = parser.parse_args(argv)
     if args.command == "list":
         list_scenes()

@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KINDS = {
     "out": "folder", "params": "file", "substrate_map": "file", "material": "material",
     "runs": "file", "materials": "material", "eps1": "number_or_word", "scheduler": "address",
-    "also": "pair", "sensitivity": "pair", "cases": "name", "eps_schedule": "pair",
+    "also": "pair", "sensitivity": "pair", "cases": "name", "eps_schedule": "pair", "compare": "file",
 }
 
 #: Bad values by kind, as typed on a command line.
@@ -63,7 +63,8 @@ VALUES = {
 #: Good values for the other places of a list flag, and flags a flag needs beside it.
 BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "map_gamma": ["1.0", "2.0"], "also": ["0.01:1000"],
         "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": [], "run": ["threshold"],
-        "disorder_on": ["f_max"], "defect_size": ["4", "10"], "eps_schedule": ["0:0.05"], "series": ["k_h"]}
+        "disorder_on": ["f_max"], "defect_size": ["4", "10"], "eps_schedule": ["0:0.05"], "series": ["k_h"],
+        "compare": ["{d}/report", "{d}/report"]}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
          "map_gamma": ["--substrate-map", "{d}/grey.png", "--adhesion", "cohesive", "--gamma", "1.0"],
@@ -159,6 +160,8 @@ def scratch(d: Path) -> Path:
     (d / "garbage.toml").write_bytes(b"\x00\xff not a file of ours = [\n")
     os.mkfifo(d / "fifo")
     imageio.imwrite(d / "grey.png", np.full((8, 8), 128, np.uint8))
+    (d / "report").mkdir()  # a reproduction report, for --compare's other place
+    (d / "report" / "report.json").write_text('{"rows": [], "meta": {}}')
     (d / "mine").mkdir()
     (d / "mine" / "holiday.jpg").write_text("mine")
     return d

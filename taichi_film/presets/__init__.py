@@ -86,6 +86,8 @@ PRESETS = {p.name: p for p in (
            "delamination_map", "main"),
     Preset("detachment_window", "Sec. III", "the window of f_max in which all six of the paper's statements hold",
            "study", "detachment_window", "main"),
+    Preset("reproduce", "Secs. II-III", "the paper's statements measured, each with a verdict, in one report",
+           "study", "reproduce", "main"),
     Preset("length_scales", "Sec. III", "the stripes' width against L1 and the sectors' size against L2, with error "
            "bars", "study", "length_scales", "main"),
 )}

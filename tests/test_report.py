@@ -1,0 +1,65 @@
+"""The reproduction report (issue 30, first version): the table, the self-contained page,
+the verdicts' exit code and two reports side by side."""
+import json
+
+import numpy as np
+import pytest
+
+from taichi_film.studies.report import compare, load_report, write_comparison, write_report
+
+ROWS = [{"id": "sec2.eps1", "section": "II", "statement": "eps1 ~ 0.0032", "measured": "eps1 = 0.002914",
+         "holds": True, "tolerance": "within 15 %", "command": "python -c ..."},
+        {"id": "Fig. 7", "section": "III", "statement": "a blister | halts", "measured": "no_growth",
+         "holds": False, "tolerance": "class halted blister", "command": "python scenes/detachment_window.py"}]
+
+
+def test_the_report_has_a_row_per_statement_and_its_page_holds_its_images(tmp_path):
+    import imageio.v2 as imageio
+
+    png = tmp_path / "fig.png"
+    imageio.imwrite(png, np.zeros((4, 4, 3), np.uint8))
+    page = write_report(tmp_path / "r", ROWS, {"title": "T", "wall time": "3 s"},
+                        [{"title": "Figs", "path": png, "caption": "the paper's caption"}])
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert "1 of 2 statements hold; differ: Fig. 7." in md and md.count("\n| ") == 3  # header + 2 rows
+    assert "a blister \\| halts" in md and "The paper: the paper's caption" in md
+    text = page.read_text()
+    assert text.count("<tr class=") == 2 and "<tr class='differs'>" in text and "data:image/png;base64," in text
+    assert "src='fig.png'" not in text  # nothing the page needs lies beside it
+    assert load_report(tmp_path / "r")["rows"] == json.loads(json.dumps(ROWS))
+
+
+def test_two_reports_side_by_side_mark_the_verdicts_that_differ(tmp_path):
+    a = {"rows": ROWS}
+    b = {"rows": [dict(ROWS[0]), dict(ROWS[1], holds=True, measured="halted_blister"),
+                  dict(ROWS[0], id="Fig. 8", statement="polygons")]}
+    rows = compare(a, b)
+    assert [(r["id"], r["differs"]) for r in rows] == [("sec2.eps1", False), ("Fig. 7", True), ("Fig. 8", True)]
+    assert rows[2]["verdict_a"] == "absent" and rows[1]["verdict_b"] == "holds"
+    path = write_comparison(tmp_path, rows, "A", "B")
+    assert "2 of 3 verdicts differ: Fig. 7, Fig. 8." in path.read_text()
+    with pytest.raises(ValueError, match="holds no report"):
+        load_report(tmp_path / "nothing")
+
+
+def test_reproduce_compare_exits_1_where_a_verdict_differs(tmp_path, capsys):
+    from taichi_film.cli import main
+
+    write_report(tmp_path / "a", ROWS, {"title": "A"})
+    write_report(tmp_path / "b", [ROWS[0], dict(ROWS[1], holds=True)], {"title": "B"})
+    assert main(["reproduce", "--compare", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "c")]) == 1
+    assert "1 of 2 verdicts differ: Fig. 7" in capsys.readouterr().out
+    assert main(["reproduce", "--compare", str(tmp_path / "a"), str(tmp_path / "a"), "--out", str(tmp_path / "c")]) == 0
+
+
+def test_the_statements_wanted_classes_and_their_verdicts():
+    """stripe_rows: eps1 within 15 % of the paper's 0.0032 holds, 25 % off does not; a class
+    other than the one wanted fails its row."""
+    from taichi_film.presets.reproduce import STRIPE, stripe_rows
+
+    results = {("stripe", nu, r): {"pattern": want} for pts in STRIPE.values() for nu, r, want in pts}
+    rows = {r["id"]: r for r in stripe_rows(0.002914, results)}
+    assert all(r["holds"] for r in rows.values()) and "-8.9%" in rows["sec2.eps1"]["measured"]
+    results[("stripe", 0.0, 4.37)] = {"pattern": "varicose"}
+    rows = {r["id"]: r for r in stripe_rows(0.0024, results)}
+    assert not rows["sec2.eps1"]["holds"] and not rows["sec2.deep"]["holds"] and rows["sec2.eps2"]["holds"]
