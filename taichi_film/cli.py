@@ -182,8 +182,8 @@ def main(argv=None) -> int:
             preset = get(argv[1])
         except ValueError as exc:
             parser.exit(2, f"taichi-film run: error: {exc}\n")
-        preset.run(argv[2:], prog=f"taichi-film run {preset.name}")
-        return 0
+        result = preset.run(argv[2:], prog=f"taichi-film run {preset.name}")
+        return result if isinstance(result, int) else 0  # a study's exit code (reproduce: 1 if a statement fails)
     if argv[:1] == ["reproduce"]:
         from .presets.reproduce import main as reproduce
 
