@@ -63,3 +63,26 @@ def test_the_statements_wanted_classes_and_their_verdicts():
     results[("stripe", 0.0, 4.37)] = {"pattern": "varicose"}
     rows = {r["id"]: r for r in stripe_rows(0.0024, results)}
     assert not rows["sec2.eps1"]["holds"] and not rows["sec2.deep"]["holds"] and rows["sec2.eps2"]["holds"]
+
+
+@pytest.mark.skipif(__import__("taichi_film.studies.report", fromlist=["browser"]).browser() is None,
+                    reason="no Chromium here (.ci/run installs Debian's chromium)")
+def test_the_page_renders_in_a_real_browser_with_its_images_and_a_row_per_statement(tmp_path):
+    """Headless Chromium loads report.html from disk alone: both images load (one is the
+    figure, one a second figure), the table has a row per statement, and a screenshot is
+    written."""
+    import imageio.v2 as imageio
+
+    from taichi_film.studies.report import open_in_browser
+
+    figures = []
+    for k in range(2):
+        png = tmp_path / f"fig{k}.png"
+        imageio.imwrite(png, np.full((20, 30, 3), 80 * k, np.uint8))
+        figures.append({"title": f"Fig {k}", "path": png, "caption": "c"})
+    page = write_report(tmp_path / "r", ROWS, {"title": "T"}, figures)
+    for f in figures:
+        f["path"].unlink()  # the page must not need them
+    seen = open_in_browser(page, screenshot=tmp_path / "shot.png")
+    assert seen == {"images": 2, "images_loaded": 2, "rows": len(ROWS)}
+    assert imageio.imread(tmp_path / "shot.png").shape[1] == 1200

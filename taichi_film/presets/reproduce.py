@@ -10,7 +10,8 @@ Every statement is a run of the project's own protocols (the stripe's FIRE relax
 taichi_film.studies.stripe; the regime map's point, taichi_film.studies.regimes), through the
 sweep (a local process pool, or Dask with --scheduler; saved as they finish, so a rerun
 resumes).  The report goes to OUT: report.md, report.html (one page, its images embedded),
-report.json, and the runs in sweep/.  A statement that does not hold makes the command exit
+report.json, report.png (a screenshot of the page in headless Chromium, where one is
+installed), and the runs in sweep/.  A statement that does not hold makes the command exit
 1, so the report is an acceptance test.  --compare writes OUT/compare.md and exits 1 where
 a verdict differs.
 
@@ -24,7 +25,7 @@ The statements (the paper's words in the report):
     Fig. 6 .. below  the six delamination statements at the calibrated f_max (docs/reproduction.md)
 
 Not yet: nu_c and the phase diagram's wedge as numbers (the stripe study measures them:
-docs/stripe.md), the L1 and L2 statements (scenes/length_scales.py), a browser test.
+docs/stripe.md), the L1 and L2 statements (scenes/length_scales.py).
 """
 import argparse
 import math
@@ -182,6 +183,25 @@ def figure(results: dict, path: Path) -> dict | None:
                        "eps 0.06, the original blister is not able to grow at all"}
 
 
+def shown(page: Path, rows: int, screenshot: Path) -> None:
+    """Where a Chromium is at hand: the page opened in it, a screenshot (report.png), and
+    a warning if an image did not load or a row is missing."""
+    from taichi_film.studies.report import browser, open_in_browser
+
+    if browser() is None:
+        print("no Chromium here: report.html was not opened in a browser (Debian: apt-get install chromium)",
+              file=sys.stderr)
+        return
+    try:
+        seen = open_in_browser(page, screenshot=screenshot)
+    except (RuntimeError, OSError, ValueError) as exc:
+        print(f"warning: {exc}", file=sys.stderr)
+        return
+    if seen["images"] != seen["images_loaded"] or seen["rows"] != rows:
+        print(f"warning: in Chromium report.html showed {seen['images_loaded']} of {seen['images']} images and "
+              f"{seen['rows']} of {rows} rows", file=sys.stderr)
+
+
 def run_points(args) -> dict:
     from taichi_film.studies.sweep import load_arrays, point_key, run_sweep
 
@@ -235,6 +255,7 @@ def main(argv=None, prog: str | None = None):
             "python": platform.python_version(), "wall time": f"{time.perf_counter() - start:.0f} s",
             "worker time": f"{sum(r.get('seconds', 0.0) for r in results.values()):.0f} s"}
     page = write_report(args.out, rows, meta, [fig] if fig else [])
+    shown(page, len(rows), args.out / "report.png")
     failed = [r["id"] for r in rows if not r["holds"]]
     print(f"{len(rows) - len(failed)} of {len(rows)} statements hold" + (f"; differ: {', '.join(failed)}" if failed
                                                                          else "") + f"; wrote {page}", file=sys.stderr)

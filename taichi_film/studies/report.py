@@ -22,7 +22,8 @@ import html
 import json
 from pathlib import Path
 
-__all__ = ["write_report", "load_report", "compare", "write_comparison", "markdown", "html_page"]
+__all__ = ["write_report", "load_report", "compare", "write_comparison", "markdown", "html_page", "browser",
+           "open_in_browser"]
 
 COLUMNS = ("id", "statement", "measured", "verdict", "tolerance", "command")
 
@@ -79,7 +80,47 @@ def html_page(rows, meta: dict, figures=()) -> str:
              "tr.differs td:nth-child(4){color:#b00000;font-weight:bold}tr.holds td:nth-child(4){color:#006400}"
              "img{max-width:100%}code{font-size:12px}")
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{esc(meta.get('title', 'report'))}</title>"
-            f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
+            f"<style>{style}</style></head><body>{''.join(body)}<script>{CHECK_SCRIPT}</script></body></html>\n")
+
+
+#: what the page says of itself once loaded, as attributes of its body (a browser test reads
+#: them): its images, how many of them loaded, and the rows of its table
+CHECK_SCRIPT = ("window.addEventListener('load', () => { const imgs = [...document.images];"
+                "document.body.setAttribute('data-images', imgs.length);"
+                "document.body.setAttribute('data-images-loaded', imgs.filter(i => i.complete && i.naturalWidth > 0)"
+                ".length);"
+                "document.body.setAttribute('data-rows', document.querySelectorAll('#statements tbody tr').length); });")
+
+
+def browser() -> str | None:
+    """A headless Chromium on this machine (chromium, chromium-browser or google-chrome), or None."""
+    import shutil
+
+    return next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
+
+
+def open_in_browser(page, screenshot=None, width: int = 1200, height: int = 1600) -> dict:
+    """Load ``page`` in headless Chromium and return what it says of itself once loaded
+    (images, images_loaded, rows); with ``screenshot``, also write a PNG of it there.
+    RuntimeError if there is no browser or it fails."""
+    import re
+    import subprocess
+
+    exe = browser()
+    if exe is None:
+        raise RuntimeError("no Chromium on this machine (Debian: apt-get install chromium)")
+    url = Path(page).resolve().as_uri()
+    base = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000"]
+    done = subprocess.run(base + ["--dump-dom", url], capture_output=True, text=True, timeout=120)
+    found = re.search(r"<body([^>]*)>", done.stdout)
+    if done.returncode != 0 or found is None:
+        raise RuntimeError(f"Chromium could not render {page}: {done.stderr.strip()[-300:]}")
+    attrs = dict(re.findall(r'data-([a-z-]+)="(\d+)"', found.group(1)))
+    if screenshot is not None:
+        subprocess.run(base + [f"--screenshot={Path(screenshot).resolve()}", f"--window-size={width},{height}", url],
+                       capture_output=True, timeout=120, check=True)
+    return {"images": int(attrs.get("images", -1)), "images_loaded": int(attrs.get("images-loaded", -1)),
+            "rows": int(attrs.get("rows", -1))}
 
 
 def write_report(out, rows, meta: dict, figures=()) -> Path:
