@@ -103,6 +103,7 @@ def test_a_scene_gets_its_disorder_per_node_and_refuses_what_cannot_be():
     assert g.substrate_arrays["gamma"].mean() == pytest.approx(0.02, rel=0.05)
 
 
+@pytest.mark.slow
 def test_a_run_detaches_its_defects_and_records_its_disorder(tmp_path):
     """A short run with defects: every defect's nodes are detached at the end, params.json
     records the disorder with the number drawn, and the same seed draws the same defects."""
@@ -157,6 +158,7 @@ def test_the_deposition_scene_ramps_its_strain_on_a_disordered_interface():
         settings_from_args(dep, parser.parse_args(["--quick", "--eps", "0.05"]))
 
 
+@pytest.mark.slow
 def test_a_map_point_on_a_disordered_interface_draws_its_f_max_from_the_seed():
     """delamination_point with disorder_spread: the run records its disorder, two seeds give
     different states and the same seed the same one (a small, short point)."""

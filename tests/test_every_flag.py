@@ -484,7 +484,8 @@ TABLE_CASES = table_cases()
 #: Delamination scenes whose flags the fast tier leaves to the slow one: they share
 #: telephone_cord's parser and checks (runs/settings.py) and differ only in their defaults
 #: (guided_cords, with its default substrate map, stays in the fast tier).
-SHARED_PARSER = ("run brain_like", "run halted_blister", "run polygonal", "run branching", "run random_defects")
+SHARED_PARSER = ("run brain_like", "run halted_blister", "run polygonal", "run branching", "run random_defects",
+                 "run deposition")
 
 
 @pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.slow) if c in SHARED_PARSER else c
