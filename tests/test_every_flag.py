@@ -485,7 +485,7 @@ TABLE_CASES = table_cases()
 #: telephone_cord's parser and checks (runs/settings.py) and differ only in their defaults
 #: (guided_cords, with its default substrate map, stays in the fast tier).
 SHARED_PARSER = ("run brain_like", "run halted_blister", "run polygonal", "run branching", "run random_defects",
-                 "run deposition")
+                 "run deposition", "run reproduce")
 
 
 @pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.slow) if c in SHARED_PARSER else c
