@@ -110,7 +110,8 @@ def test_a_run_detaches_its_defects_and_records_its_disorder(tmp_path):
     from taichi_film.presets import scene
     from taichi_film.runs.scene import main
 
-    flags = ["--size", "60", "--tau", "3", "--no-progress", "--defects", "0.003", "--precision", "f64"]
+    # f64 on two threads: the session's backend (conftest), which a run must not change for the tests after it
+    flags = ["--size", "60", "--tau", "3", "--no-progress", "--defects", "0.003", "--precision", "f64", "--threads", "2"]
     out = main(scene("telephone_cord"), [*flags, "--out", str(tmp_path / "a")])
     record = json.loads((out / "params.json").read_text())["disorder"]
     s = settings_of("--size", "60", *flags[4:])

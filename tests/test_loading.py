@@ -63,7 +63,7 @@ def test_set_eps_carries_the_film_with_its_substrate_and_counts_the_work():
 
 
 FLAGS = ["--size", "50", "--tau", "900", "--frame-every", "30", "--metrics-every", "15", "--checkpoint-every",
-         "100", "--threads", "1", "--no-progress", "--precision", "f64", "--eps-schedule", "0:0.06", "600:0.075",
+         "100", "--threads", "2", "--no-progress", "--precision", "f64", "--eps-schedule", "0:0.06", "600:0.075",
          "--eps-every", "20"]
 
 
