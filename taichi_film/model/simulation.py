@@ -275,11 +275,6 @@ class Simulation:
         """Take a set of Taichi fields and put the flat film on its anchors into them."""
         params, nx, ny = self.params, self.nx, self.ny
         spacing = params.substrate_spacing
-        self.box = tuple(np.array(box_size(nx, ny, spacing)) * (1 + np.diag(strain)))
-        self._anchors = reference_positions(nx, ny, spacing)
-        ref = np.zeros((6, 3))
-        ref[:, :2] = spacing * bond_directions() @ (np.eye(2) + strain).T
-
         self._fields = fields.acquire(ny, nx, self.precision)
         self._release = weakref.finalize(self, fields.release, self._fields)
         f = self._fields
@@ -287,8 +282,7 @@ class Simulation:
         self._k_h, self._f_max, self._anchor, self._detached = f.k_h, f.f_max, f.anchor, f.detached
         self._scratch, self._vec_scratch = f.scratch, f.vec_scratch
 
-        self._ref.from_numpy(ref.astype(self._np_real))
-        self._anchor.from_numpy(self._anchors.reshape(ny, nx, 2).astype(self._np_real))
+        self._place_substrate(spacing, strain)
         self._u.fill(0)
         self._status.from_numpy(status.reshape(ny, nx))
         k_h = np.where(status == ATTACHED, params.k_h, 0.0)
@@ -313,6 +307,17 @@ class Simulation:
         self._last_good_step = 0
         self._movable = int(np.count_nonzero(status != CLAMPED))
 
+    def _place_substrate(self, spacing: float, strain: np.ndarray) -> None:
+        """The substrate of lattice constant ``spacing`` under the box strain: the box, the
+        anchors and the reference bond vectors (the step reads only the last)."""
+        nx, ny = self.nx, self.ny
+        self.box = tuple(np.array(box_size(nx, ny, spacing)) * (1 + np.diag(strain)))
+        self._anchors = reference_positions(nx, ny, spacing)
+        ref = np.zeros((6, 3))
+        ref[:, :2] = spacing * bond_directions() @ (np.eye(2) + strain).T
+        self._ref.from_numpy(ref.astype(self._np_real))
+        self._anchor.from_numpy(self._anchors.reshape(ny, nx, 2).astype(self._np_real))
+
     def set_eps(self, eps: float, count_work: bool = True) -> float:
         """Change the mismatch strain: the substrate's lattice constant becomes l0 (1 - eps)
         and the periodic box with it.  The displacements from the anchors are kept, so the
@@ -326,14 +331,8 @@ class Simulation:
         if params.eps == self.params.eps:
             return 0.0
         before = self.energy() if count_work else 0.0
-        spacing = params.substrate_spacing
         self.params = params
-        self.box = tuple(box_size(self.nx, self.ny, spacing))
-        self._anchors = reference_positions(self.nx, self.ny, spacing)
-        ref = np.zeros((6, 3))
-        ref[:, :2] = spacing * bond_directions()
-        self._ref.from_numpy(ref.astype(self._np_real))
-        self._anchor.from_numpy(self._anchors.reshape(self.ny, self.nx, 2).astype(self._np_real))
+        self._place_substrate(params.substrate_spacing, self.box_strain)
         self._rest_known = False  # every row feels the new substrate
         if not count_work:
             return 0.0

@@ -24,13 +24,13 @@ boundaries.csv, sweep/ (one JSON and one .npz per point), and with --sensitivity
 sensitivity.csv.
 """
 import argparse
-import csv
 import math
 import sys
 import time
 from pathlib import Path
 
 from taichi_film.runs import out_folder
+from taichi_film.studies.sweep import write_rows as write_csv
 
 
 K_H = (1.0, 0.1, 0.01)
@@ -271,14 +271,6 @@ def check_cohesive(args, fail, also=()) -> None:
                 law.check(args.f_max, k)
             except ValueError as exc:
                 fail(f"--adhesion cohesive at eps = {e:g}, k_h = {k:g}, Gamma/G0 = {g:g}: {exc}")
-
-
-def write_csv(path, rows):
-    fields = list(dict.fromkeys(k for r in rows for k in r))
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
 
 
 def run_sensitivity(args, parser):

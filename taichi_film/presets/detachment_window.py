@@ -159,11 +159,10 @@ def write_spread(out, windows: dict) -> list[dict]:
     std, lowest and highest over the seeds that have a window."""
     import numpy as np
 
-    with open(out / "window_spread.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=["random_seed", "lo", "hi"])
-        writer.writeheader()
-        writer.writerows({"random_seed": s, "lo": w[0] if w else None, "hi": w[1] if w else None}
-                         for s, w in windows.items())
+    from taichi_film.studies.sweep import write_rows
+
+    write_rows(out / "window_spread.csv", [{"random_seed": s, "lo": w[0] if w else None, "hi": w[1] if w else None}
+                                           for s, w in windows.items()])
     found = [w for w in windows.values() if w]
     edges = []
     for name, k in (("lo", 0), ("hi", 1)):
@@ -171,10 +170,7 @@ def write_spread(out, windows: dict) -> list[dict]:
         edges.append({"edge": name, "seeds": len(found), "of": len(windows),
                       "mean": float(e.mean()) if e.size else None, "std": float(e.std(ddof=1)) if e.size > 1 else None,
                       "min": float(e.min()) if e.size else None, "max": float(e.max()) if e.size else None})
-    with open(out / "window_edges.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(edges[0]))
-        writer.writeheader()
-        writer.writerows(edges)
+    write_rows(out / "window_edges.csv", edges)
     return edges
 
 

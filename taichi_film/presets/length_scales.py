@@ -26,13 +26,13 @@ Writes renders/length_scales/: scales.csv (every run), means.csv (each point's m
 over its seeds, which the fits use), fits.csv, length_scales.png, sweep/.
 """
 import argparse
-import csv
 import math
 import sys
 import time
 from pathlib import Path
 
 from taichi_film.runs import out_folder
+from taichi_film.studies.sweep import write_rows as write_csv
 
 #: (name, the varied key, its values, the fixed keys, lattice size)
 SERIES = {
@@ -169,14 +169,6 @@ def fits(rows, size: int | None = None) -> list[dict]:
         found.append({"fit": "stripe width ~ L2^b (the paper: order L1, not L2)", "variable": "L2",
                       **power_fit([r["L2"] for r in l2], [r["stripe_width"] for r in l2]), "paper": 0.0})
     return found
-
-
-def write_csv(path, rows) -> None:
-    fields = list(dict.fromkeys(k for r in rows for k in r))
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
 
 
 def figure(rows, found, path, size: int | None = None) -> None:

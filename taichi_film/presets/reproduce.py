@@ -28,7 +28,6 @@ Not yet: nu_c and the phase diagram's wedge as numbers (the stripe study measure
 docs/stripe.md), the L1 and L2 statements (scenes/length_scales.py).
 """
 import argparse
-import math
 import platform
 import sys
 import time
@@ -92,22 +91,19 @@ def check(args, parser) -> None:
         fail(str(exc))
 
 
-def points(quick: bool):
-    """(label, task, point) of every run: the stripe's points and the six statements'."""
+def points(quick: bool, eps1: float):
+    """(label, task, point) of every run: the stripe's points (their ratios to ``eps1``, the
+    lattice's measured threshold, as docs/stripe.md's) and the six statements'."""
     from taichi_film.model.params import CALIBRATED_F_MAX
     from taichi_film.studies.regimes import SEC3_STATEMENTS
 
     out = [(("stripe", nu, ratio), "taichi_film.studies.stripe:classify_point",
-            {"nu": nu, "ratio": ratio, "eps1": EPS1_LATTICE}) for pts in STRIPE.values() for nu, ratio, _ in pts]
+            {"nu": nu, "ratio": ratio, "eps1": eps1}) for pts in STRIPE.values() for nu, ratio, _ in pts]
     size = 120 if quick else 300
     out += [(("sec3", name), "taichi_film.studies.regimes:delamination_point",
              {"eps": s.eps, "k_h": s.k_h, "f_max": CALIBRATED_F_MAX, "size": size, "end_tau": s.end_tau})
             for name, s in SEC3_STATEMENTS.items()]
     return out
-
-
-#: the lattice's own eps1 for 24 rows (docs/stripe.md): the ratios of Figs. 2-5 refer to it
-EPS1_LATTICE = 0.002914
 
 
 def stripe_rows(eps1: float, results: dict) -> list[dict]:
@@ -202,10 +198,10 @@ def shown(page: Path, rows: int, screenshot: Path) -> None:
               f"{seen['rows']} of {rows} rows", file=sys.stderr)
 
 
-def run_points(args) -> dict:
+def run_points(args, eps1: float) -> dict:
     from taichi_film.studies.sweep import load_arrays, point_key, run_sweep
 
-    labelled = points(args.quick)
+    labelled = points(args.quick, eps1)
     results = {}
     for task in sorted({t for _, t, _ in labelled}):
         mine = [(label, p) for label, t, p in labelled if t == task]
@@ -244,7 +240,7 @@ def main(argv=None, prog: str | None = None):
 
     backend.init(precision="f64", threads=1)
     eps1 = euler_threshold(Params(k_b=0.05), 24)
-    results = run_points(args)
+    results = run_points(args, eps1)
     rows = stripe_rows(eps1, results) + delamination_rows(results, args.quick)
     fig = figure(results, args.out / "sec3_final_states.png")
     import taichi_film

@@ -210,18 +210,11 @@ def summary_text(rows) -> str:
     return "\n".join(lines)
 
 
-def _write_csv(path: Path, rows) -> None:
-    fields = list(dict.fromkeys(k for r in rows for k in r))
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
-
-
 def write_summary(out: Path, rows, title: str) -> None:
     from ..render.figures import ensemble_figure
+    from ..studies.sweep import write_rows
 
-    _write_csv(out / "members.csv", rows)
+    write_rows(out / "members.csv", rows)
     summary = summary_rows(rows)
-    _write_csv(out / "ensemble.csv", summary)
+    write_rows(out / "ensemble.csv", summary)
     ensemble_figure(rows, summary, MEASURES, out / "ensemble.png", title)

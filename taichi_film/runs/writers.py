@@ -153,9 +153,9 @@ class MetricsCsv:
         row["active_fraction"] = sim.active_fraction()  # of the rows, since the row before
         if self.loading:  # the substrate's strain, and the work its changes did: H - load_work never rises
             row["eps"], row["load_work"] = sim.params.eps, sim.load_work
-        if self.rows:
-            work = (lambda r: r["load_work"]) if self.loading else (lambda r: 0.0)
-            check_energy(self.rows[-1]["energy"] - work(self.rows[-1]), row["energy"] - work(row), sim)
+        if self.rows:  # without a schedule there is no load_work: H itself never rises
+            before = self.rows[-1]
+            check_energy(before["energy"] - before.get("load_work", 0.0), row["energy"] - row.get("load_work", 0.0), sim)
         self.rows.append(row)
         self._write(row)
         self.count += 1

@@ -483,7 +483,6 @@ def main(argv=None) -> None:
     (resumable: finished points are kept in OUT/sweep) and write OUT/plate.csv, the table."""
     import argparse
     import csv
-    import json
     from pathlib import Path
 
     from .sweep import run_sweep

@@ -148,11 +148,9 @@ def compare(a: dict, b: dict) -> list[dict]:
     """Two reports' rows side by side, by statement id (in a's order, then b's own): both
     measurements and verdicts, and ``differs`` where the verdicts are not the same (or a
     statement is in one report only)."""
-    rows_b = {r["id"]: r for r in b["rows"]}
-    ids = [r["id"] for r in a["rows"]] + [r["id"] for r in b["rows"] if r["id"] not in {x["id"] for x in a["rows"]}]
-    rows_a = {r["id"]: r for r in a["rows"]}
+    rows_a, rows_b = {r["id"]: r for r in a["rows"]}, {r["id"]: r for r in b["rows"]}
     out = []
-    for i in ids:
+    for i in [*rows_a, *(i for i in rows_b if i not in rows_a)]:
         ra, rb = rows_a.get(i), rows_b.get(i)
         va = None if ra is None else _verdict(ra)
         vb = None if rb is None else _verdict(rb)

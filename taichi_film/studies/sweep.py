@@ -28,7 +28,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["run_sweep", "point_key", "load_results", "load_arrays"]
+__all__ = ["run_sweep", "point_key", "load_results", "load_arrays", "write_rows"]
 
 
 def point_key(point: dict) -> str:
@@ -84,6 +84,17 @@ def load_arrays(out: Path, key: str) -> dict:
         return {}
     with np.load(path) as data:
         return {k: data[k] for k in data.files}
+
+
+def write_rows(path, rows) -> None:
+    """A sweep's table as CSV: a column for every key any row has, in the order they first come."""
+    import csv
+
+    fields = list(dict.fromkeys(k for r in rows for k in r))
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 def load_results(out: Path) -> dict[str, dict]:
