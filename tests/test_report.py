@@ -57,10 +57,11 @@ def test_the_statements_wanted_classes_and_their_verdicts():
     other than the one wanted fails its row."""
     from taichi_film.presets.reproduce import STRIPE, stripe_rows
 
-    results = {("stripe", nu, r): {"pattern": want} for pts in STRIPE.values() for nu, r, want in pts}
+    results = {("stripe", nu, r): {"nu": nu, "ratio": r, "pattern": want} for pts in STRIPE.values()
+               for nu, r, want in pts}
     rows = {r["id"]: r for r in stripe_rows(0.002914, results)}
     assert all(r["holds"] for r in rows.values()) and "-8.9%" in rows["sec2.eps1"]["measured"]
-    results[("stripe", 0.0, 4.37)] = {"pattern": "varicose"}
+    results[("stripe", 0.0, 4.37)] = {"nu": 0.0, "ratio": 4.37, "pattern": "varicose"}
     rows = {r["id"]: r for r in stripe_rows(0.0024, results)}
     assert not rows["sec2.eps1"]["holds"] and not rows["sec2.deep"]["holds"] and rows["sec2.eps2"]["holds"]
 

@@ -1,41 +1,47 @@
 """taichi-film reproduce: the paper's statements of Secs. II and III, each measured, with a
-verdict, in one report (a first version: the stripe's threshold and patterns, and the six
-delamination statements).
+verdict, and its figures (Figs. 2-10 and the eps = 0.06 case below Fig. 10) beside their
+captions, in one report.
 
-    taichi-film reproduce --quick                  # 120 x 120 delamination lattices; a few minutes on two cores
-    taichi-film reproduce                          # the paper's 300 x 300
+    taichi-film reproduce --quick                  # 120 x 120 delamination lattices, a coarse Fig. 2 grid; minutes
+    taichi-film reproduce                          # the paper's 300 x 300 to its end times, Fig. 2's grid, L1 and L2
+    taichi-film reproduce --only "Fig. 7" sec2.nu_c   # those statements alone (report in OUT/only/...)
     taichi-film reproduce --compare DIR_A DIR_B    # two reports side by side
 
 Every statement is a run of the project's own protocols (the stripe's FIRE relaxation,
-taichi_film.studies.stripe; the regime map's point, taichi_film.studies.regimes), through the
-sweep (a local process pool, or Dask with --scheduler; saved as they finish, so a rerun
-resumes).  The report goes to OUT: report.md, report.html (one page, its images embedded),
-report.json, report.png (a screenshot of the page in headless Chromium, where one is
-installed), and the runs in sweep/.  A statement that does not hold makes the command exit
-1, so the report is an acceptance test.  --compare writes OUT/compare.md and exits 1 where
-a verdict differs.
+taichi_film.studies.stripe; the regime map's point, taichi_film.studies.regimes; the length
+scales' series, scenes/length_scales.py), through the sweep (a local process pool, or Dask
+with --scheduler; saved as they finish, so a rerun resumes).  The report goes to OUT:
+report.md, report.html (one page, its images embedded), report.json, report.png (a
+screenshot of the page in headless Chromium, where one is installed), the figures, and the
+runs in sweep/.  A statement that does not hold makes the command exit 1, so the report is
+an acceptance test; one the measurement cannot decide (an exponent whose interval holds 0)
+is marked "undecided" and does not fail it.  --compare writes OUT/compare.md and exits 1
+where a verdict differs.
 
-The statements (the paper's words in the report):
+The statements (the paper's words are in the report):
 
-    sec2.eps1        eps1 ~ 0.0032 for 24 rows at k_b/(k_s l0^2) = 0.05        within 15 %
-    sec2.eps2        nu = 1/3: the column at eps/eps1 = 6.25, the undulated wrinkle at 7.5 (eps2/eps1 ~ 6.5)
-    sec2.symmetric   nu = 0.075 < nu_c: the column at 4.0 turns symmetric (varicose) at 4.7
-    sec2.wrinkle     nu = 0.075: at large eps the undulated wrinkle (6.9, Fig. 4e)
-    sec2.deep        nu = 0: deep valleys at 4.37 (Fig. 5c)
-    Fig. 6 .. below  the six delamination statements at the calibrated f_max (docs/reproduction.md)
-
-Not yet: nu_c and the phase diagram's wedge as numbers (the stripe study measures them:
-docs/stripe.md), the L1 and L2 statements (scenes/length_scales.py).
+    sec2.eps1          eps1 ~ 0.0032 for 24 rows at k_b/(k_s l0^2) = 0.05        within 15 %
+    sec2.eps1_formula  eps1 = 4 pi^2 k_b/(n^2 k_s l0^2) over n = 12, 24, 48 and k_b = 0.05, 0.1
+    sec2.nu_c          the column's first instability symmetric below nu_c ~ 0.25, undulating above
+    sec2.wedge         the symmetric pattern only in a narrow wedge above nu = 0.05; undulating at large eps
+    sec2.eps2          nu = 1/3: the column at eps/eps1 = 6.25, the undulated wrinkle at 7.5
+    sec2.symmetric     nu = 0.075: the column at 4.0 turns symmetric (varicose) at 4.7
+    sec2.wrinkle       nu = 0.075: the undulated wrinkle at 6.9 (Fig. 4e)
+    sec2.deep          nu = 0: deep valleys at 4.37 (Fig. 5c)
+    Fig. 6 .. below    the six delamination statements at the calibrated f_max (docs/reproduction.md)
+    sec3.L1, sec3.L2   the stripes' width with L1, the sectors' size with L2 (full report only)
 """
 import argparse
+import os
 import platform
+import re
 import sys
 import time
 from pathlib import Path
 
 from taichi_film.runs import out_folder
 
-#: the stripe's points: (id, nu, eps/eps1) -> the classes the statement wants
+#: the stripe's statements: id -> the points (nu, eps/eps1, the class the statement wants)
 STRIPE = {
     "sec2.eps2": ((1 / 3, 6.25, "euler"), (1 / 3, 7.5, "undulating")),
     "sec2.symmetric": ((0.075, 4.0, "euler"), (0.075, 4.7, "varicose")),
@@ -43,7 +49,6 @@ STRIPE = {
     "sec2.deep": ((0.0, 4.37, "varicose_deep"),),
 }
 WORDS = {
-    "sec2.eps1": "the value of the critical strain eps1 is in this case eps1 ~ 0.0032 (24 rows, k_b/(k_s l0^2) = 0.05)",
     "sec2.eps2": "the instability of the Euler column corresponds to a non-symmetric pattern for nu > nu_c ~ 0.25 "
                  "(nu = 1/3; eps2/eps1 ~ 6.5)",
     "sec2.symmetric": "... whereas it corresponds to a symmetric one for nu < nu_c (nu = 0.075)",
@@ -51,12 +56,38 @@ WORDS = {
                     "stable one (Fig. 4e)",
     "sec2.deep": "deep valleys interrupting the normal sequence of small hills and shallow valleys (Fig. 5c, nu = 0)",
 }
+#: the grid of stripe points for nu_c, the wedge and Fig. 2: --quick's (nu, ratios), and the
+#: full report's, phase_diagram.py's grid with the points around nu_c and eps2 added
+QUICK_GRID = ((0.075, 0.15, 0.22, 0.24, 0.3), (4.0, 4.7, 5.0, 5.3, 5.6, 6.0, 6.5, 7.5))
+EXTRA_NU, EXTRA_RATIOS = (0.22, 0.24), (4.7, 5.3, 6.0, 6.5, 7.5)
 #: --quick's tolerance for Fig. 8: on 120 x 120 the network closes one or two attached islands,
 #: and the classifier's polygonal/branching boundary moves with the seed there (docs/ensembles.md:
 #: 4 of 5 seeds polygonal at eps = 0.09), so a branching network over this share of the film holds
 QUICK_NETWORK = {"Fig. 8": 0.5}
-EPS1_PAPER = 0.0032
-EPS1_TOLERANCE = 0.15
+#: the paper's captions (Figs. 6-10 abridged to their times)
+CAPTIONS = {
+    "Fig. 2": "The nu-eps parameter space, with the different sectors in which different qualitative behavior is "
+              "observed. The lines separating different regimes were obtained by doing independent simulation at "
+              "different point of the eps-nu plane.",
+    "Fig. 3": "The buckled configuration of the stripe, for nu = 1/3, and eps/eps1 = 6.25, 7.5, 9.4, 12.5, and 25, "
+              "respectively from (a) to (e).",
+    "Fig. 4": "Same as Fig. 3 for nu = 0.075, and eps/eps1 = 4.0, 4.7, 5.6, 6.25, and 6.9.",
+    "Fig. 5": "Same as Fig. 3 for nu = 0, and eps/eps1 = 3.12, 3.75, 4.37, 6.25, and 6.9.",
+    "Fig. 6": "Temporal evolution of the delaminated regions for eps = 0.09, k_b/(k_s l0^2) = 0.05, "
+              "f_max/(k_s l0) = 0.03, and k_h = k_s ... tau = 5e3, 2e4, 3.5e4, and 2e5.",
+    "Fig. 7": "Same as Fig. 6 for eps = 0.085, and k_h = k_s, at times tau = 5e3, 2e4, 3.5e4, and 2e5. Note in "
+              "particular that the last panel shows a stable configuration in which the film does not delaminate "
+              "further.",
+    "Fig. 8": "Same as Fig. 6 for eps = 0.09, k_h = k_s/100, at times tau = 1.2e3, 3e3, 5.4e3, and 1.8e4.",
+    "Fig. 9": "Same as Fig. 6 for eps = 0.07, k_h = k_s/100, at times tau = 2.4e3, 5.4e3, 3.5e4, and 1e5.",
+    "Fig. 10": "Same as Fig. 6 for eps = 0.065, k_h = k_s/100, at times tau = 6e2, 3.6e3, 8.4e3, and 1.4e4. The "
+               "curvature observed is due to a residual effect of the triangular lattice that defines the model.",
+    "below": "(the text below Fig. 10) For lower values of eps (not shown) the original blister is not able to "
+             "grow at all. Here eps = 0.06, k_h = k_s/100, at Fig. 10's times.",
+}
+STRIPE_TASK = "taichi_film.studies.stripe:classify_point"
+SEC3_TASK = "taichi_film.studies.regimes:delamination_point"
+SCALES_TASK = "taichi_film.studies.scales:scale_point"
 
 
 def build_parser(prog: str | None = None):
@@ -64,13 +95,26 @@ def build_parser(prog: str | None = None):
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=out_folder, default=None,
                         help="the report's folder (default renders/reproduce; --quick: renders/reproduce_quick)")
-    parser.add_argument("--quick", action="store_true", help="120 x 120 delamination lattices (default 300 x 300)")
+    parser.add_argument("--quick", action="store_true",
+                        help="120 x 120 delamination lattices to the statements' shorter end times, a 5 x 8 stripe "
+                             "grid, no L1/L2 series (default: 300 x 300 to the paper's end times)")
+    parser.add_argument("--only", nargs="+", default=None, metavar="ID",
+                        help="these statements alone (ids as in the report, e.g. \"Fig. 7\" sec2.nu_c); the report "
+                             "goes to OUT/only/<ids>, the runs are OUT/sweep's")
     parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
     parser.add_argument("--compare", nargs=2, type=Path, default=None, metavar=("DIR_A", "DIR_B"),
                         help="put two reports side by side instead (writes OUT/compare.md)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
+
+
+def statement_ids(quick: bool) -> list[str]:
+    """Every statement's id, in the report's order."""
+    from taichi_film.studies.regimes import SEC3_STATEMENTS
+
+    return (["sec2.eps1", "sec2.eps1_formula", "sec2.nu_c", "sec2.wedge", *STRIPE, *SEC3_STATEMENTS]
+            + ([] if quick else ["sec3.L1", "sec3.L2"]))
 
 
 def check(args, parser) -> None:
@@ -84,6 +128,11 @@ def check(args, parser) -> None:
     for folder in (args.out, *args.out.parents):
         if folder.exists() and not folder.is_dir():
             fail(f"--out={str(args.out)!r} is out of range: {str(folder)!r} is a file, not a folder")
+    known = statement_ids(args.quick)
+    for i in args.only or ():
+        if i not in known:
+            fail(f"--only={i!r} is out of range: one of {', '.join(known)}"
+                 + (" (sec3.L1 and sec3.L2 are in the full report only)" if i.startswith("sec3.L") else ""))
     try:
         checks.scheduler("--scheduler", args.scheduler)
         check_sweep(120 if args.quick else 300, args.workers)
@@ -91,29 +140,84 @@ def check(args, parser) -> None:
         fail(str(exc))
 
 
-def points(quick: bool, eps1: float):
-    """(label, task, point) of every run: the stripe's points (their ratios to ``eps1``, the
-    lattice's measured threshold, as docs/stripe.md's) and the six statements'."""
+def stripe_grid(quick: bool) -> list[tuple[float, float]]:
+    """The (nu, eps/eps1) grid of nu_c, the wedge and Fig. 2."""
+    from taichi_film.presets.phase_diagram import NU, RATIOS
+
+    nus, ratios = QUICK_GRID if quick else (sorted({*NU, *EXTRA_NU}), sorted({*RATIOS, *EXTRA_RATIOS}))
+    return [(nu, r) for nu in nus for r in ratios]
+
+
+def stripe_scenes():
+    from taichi_film.presets.stripe import STRIPE_NU_0, STRIPE_NU_0075, STRIPE_NU_THIRD
+
+    return (STRIPE_NU_THIRD, STRIPE_NU_0075, STRIPE_NU_0)
+
+
+def delamination_scenes() -> dict:
+    """Statement -> the scene whose snapshot times and colour scale its figure takes."""
+    from taichi_film.presets.delamination import BRAIN_LIKE, BRANCHING, HALTED_BLISTER, POLYGONAL, TELEPHONE_CORD
+
+    return {"Fig. 6": BRAIN_LIKE, "Fig. 7": HALTED_BLISTER, "Fig. 8": POLYGONAL, "Fig. 9": BRANCHING,
+            "Fig. 10": TELEPHONE_CORD, "below": TELEPHONE_CORD}
+
+
+def end_tau(name: str, quick: bool) -> float:
+    """A statement's end time: the window scan's (--quick), else the paper's figure's."""
+    from taichi_film.studies.regimes import PAPER_CASES, SEC3_STATEMENTS
+
+    short = SEC3_STATEMENTS[name].end_tau
+    return short if quick or name not in PAPER_CASES else max(short, PAPER_CASES[name][3])
+
+
+def stripe_points(quick: bool, eps1: float, only) -> list:
+    """(label, task, point) of the stripe's runs: the grid's and Figs. 3-5's, each once."""
+    wanted = set()
+    if only is None or {"sec2.nu_c", "sec2.wedge"} & set(only):
+        wanted |= set(stripe_grid(quick))
+    if only is None:
+        wanted |= {(s.nu, r) for s in stripe_scenes() for r in s.ratios}
+    for key, pts in STRIPE.items():
+        if only is None or key in only:
+            wanted |= {(nu, r) for nu, r, _ in pts}
+    return [(("stripe", nu, r), STRIPE_TASK, {"nu": nu, "ratio": r, "eps1": eps1, "keep_heights": True})
+            for nu, r in sorted(wanted)]
+
+
+def points(quick: bool, eps1: float, only=None) -> list:
+    """(label, task, point) of every run the report (or ``only`` those statements) needs."""
     from taichi_film.model.params import CALIBRATED_F_MAX
     from taichi_film.studies.regimes import SEC3_STATEMENTS
 
-    out = [(("stripe", nu, ratio), "taichi_film.studies.stripe:classify_point",
-            {"nu": nu, "ratio": ratio, "eps1": eps1}) for pts in STRIPE.values() for nu, ratio, _ in pts]
+    out = stripe_points(quick, eps1, only)
     size = 120 if quick else 300
-    out += [(("sec3", name), "taichi_film.studies.regimes:delamination_point",
-             {"eps": s.eps, "k_h": s.k_h, "f_max": CALIBRATED_F_MAX, "size": size, "end_tau": s.end_tau})
-            for name, s in SEC3_STATEMENTS.items()]
+    for name, s in SEC3_STATEMENTS.items():
+        if only is None or name in only:
+            end = end_tau(name, quick)
+            snaps = sorted({t for t in delamination_scenes()[name].snapshots if t < end} | {end})
+            out.append((("sec3", name), SEC3_TASK, {"eps": s.eps, "k_h": s.k_h, "f_max": CALIBRATED_F_MAX,
+                                                    "size": size, "end_tau": end, "snapshots": snaps}))
+    if not quick and (only is None or {"sec3.L1", "sec3.L2"} & set(only)):
+        from taichi_film.presets import length_scales
+
+        series = argparse.Namespace(series=None, seeds=[1, 2, 3], size=None, end_tau=None)
+        out += [(("scales", k), SCALES_TASK, p) for k, p in enumerate(length_scales.points(series))]
     return out
 
 
-def stripe_rows(eps1: float, results: dict) -> list[dict]:
-    """The Sec. II rows from the measured eps1 and the stripe's classes."""
-    rel = eps1 / EPS1_PAPER - 1.0
-    rows = [{"id": "sec2.eps1", "section": "II", "statement": WORDS["sec2.eps1"],
-             "measured": f"eps1 = {eps1:.5g} (the discrete stripe's linear threshold; {rel:+.1%})",
-             "holds": abs(rel) <= EPS1_TOLERANCE, "tolerance": f"within {EPS1_TOLERANCE:.0%} of 0.0032",
-             "command": "python -c \"from taichi_film.studies.stripe import euler_threshold; "
-                        "from taichi_film import Params; print(euler_threshold(Params(k_b=0.05), 24))\""}]
+def stripe_rows(eps1: float, results: dict, thresholds: dict | None = None, quick: bool = True) -> list[dict]:
+    """The Sec. II rows: eps1 and its formula (from ``thresholds``, (rows, k_b) -> eps1; by
+    default eps1 alone), nu_c and the wedge from the grid, and the stripe's classes."""
+    from taichi_film.studies.paper import eps1_rows, nu_c_row, wedge_row
+
+    rows = eps1_rows(thresholds or {(24, 0.05): eps1})
+    if thresholds is None:
+        rows = rows[:1]
+    grid = [results[("stripe", nu, r)] for nu, r in stripe_grid(quick) if ("stripe", nu, r) in results]
+    if grid and len(grid) == len(stripe_grid(quick)):  # the whole grid, or not these rows
+        nu_c = nu_c_row(grid)
+        found = re.match(r"nu_c = ([0-9.]+)", nu_c["measured"])
+        rows += [nu_c, wedge_row(grid, float(found.group(1)) if found else 0.25)]
     for key, pts in STRIPE.items():
         found = [(nu, ratio, want, results.get(("stripe", nu, ratio), {}).get("pattern", "not run"))
                  for nu, ratio, want in pts]
@@ -125,16 +229,18 @@ def stripe_rows(eps1: float, results: dict) -> list[dict]:
     return rows
 
 
-def delamination_rows(results: dict, quick: bool) -> list[dict]:
+def delamination_rows(results: dict, quick: bool, names=None) -> list[dict]:
     """The Sec. III rows: each statement's class at the calibrated f_max."""
     from taichi_film.studies.regimes import SEC3_STATEMENTS, statement_holds
 
     rows = []
     for name, s in SEC3_STATEMENTS.items():
+        if names is not None and name not in names:
+            continue
         r = results.get(("sec3", name))
         got = "not run" if r is None else (f"{r['morphology']}, fraction {r['fraction']:.3f} at tau = {r['tau']:g} "
                                            f"({r['growth_ratio']:.2f}x the seed, {r['attached_islands']} attached "
-                                           "islands)")
+                                           f"islands; stopped: {r['stopped']})")
         holds = r is not None and statement_holds(name, r)
         loose = quick and name in QUICK_NETWORK  # a 120^2 box holds too few polygons to tell them from branches
         if loose and r is not None:
@@ -143,40 +249,102 @@ def delamination_rows(results: dict, quick: bool) -> list[dict]:
                      "measured": got, "holds": holds,
                      "tolerance": f"class {s.wanted.replace('_', ' ')}"
                                   + (f", or (--quick) a branching network over {QUICK_NETWORK[name]:.0%} of the film"
-                                     if loose else "") + f" ({120 if quick else 300}^2, to tau = {s.end_tau:g})",
-                     "command": f"python scenes/detachment_window.py --c 1.7320508075688772 --cases \"{name}\""
-                                + ("" if quick else " --size 300")})
+                                     if loose else "") + f" ({120 if quick else 300}^2, to tau = {end_tau(name, quick):g})",
+                     "command": f"taichi-film reproduce{' --quick' if quick else ''} --only \"{name}\""})
     return rows
 
 
-def figure(results: dict, path: Path) -> dict | None:
-    """The six statements' final states in one picture (attached white, height 0-8 l0)."""
-    import matplotlib
+def length_rows(results: dict) -> list[dict]:
+    """sec3.L1 and sec3.L2 from the length-scale series' fits."""
+    from taichi_film.presets.length_scales import fits
+    from taichi_film.studies.paper import length_rows as rows_of
 
-    matplotlib.use("Agg")
+    rows = [{k: v for k, v in r.items() if not isinstance(v, (list, dict))}
+            for label, r in results.items() if label[0] == "scales"]
+    return rows_of(fits(rows) if rows else [])
+
+
+def _figure(name: str, path: Path, title: str | None = None) -> dict:
+    return {"title": title or name, "path": path, "caption": CAPTIONS.get(name, "")}
+
+
+def phase_figure(results: dict, quick: bool, eps1: float, out: Path) -> list[dict]:
+    """Fig. 2 from the grid's points."""
     import matplotlib.pyplot as plt
 
-    from taichi_film.render import LatticeRaster, colourise
-    from taichi_film.studies.regimes import SEC3_STATEMENTS
+    from taichi_film.presets.phase_diagram import plot
 
-    shown = [(n, results[("sec3", n)]) for n in SEC3_STATEMENTS if ("sec3", n) in results and "_arrays" in results[("sec3", n)]]
-    if not shown:
-        return None
-    fig, axes = plt.subplots(1, len(shown), figsize=(2.2 * len(shown), 2.6), squeeze=False)
-    for ax, (name, r) in zip(axes[0], shown):
+    grid = [results[("stripe", nu, r)] for nu, r in stripe_grid(quick) if ("stripe", nu, r) in results]
+    if len(grid) < len(stripe_grid(quick)):
+        return []
+    plot(grid, out / "fig2_phase_diagram.png", eps1)
+    plt.close("all")
+    return [_figure("Fig. 2", out / "fig2_phase_diagram.png", "Fig. 2: the stripe's phase diagram")]
+
+
+def stripe_figures(results: dict, out: Path) -> list[dict]:
+    """Figs. 3-5: the stripe's heights at the paper's strains, stacked (a) to (e)."""
+    import numpy as np
+
+    from taichi_film.render import LatticeRaster, colourise
+    from taichi_film.render.figures import stripe_figure
+
+    figures = []
+    for scene in stripe_scenes():
+        found = [(r, results.get(("stripe", scene.nu, r))) for r in scene.ratios]
+        if any(f is None or "_arrays" not in f for _, f in found):
+            continue
+        images, labels = [], []
+        for k, (ratio, f) in enumerate(found):
+            band = f["_arrays"]["heights"]
+            raster = LatticeRaster(band.shape[1], band.shape[0], pixels_per_node=3)
+            images.append(colourise(raster, band.ravel(), np.zeros(band.size, bool), (0.0, scene.z_max), "viridis",
+                                    shade=0.3))
+            labels.append(f"({chr(97 + k)}) $\\varepsilon/\\varepsilon_1$ = {ratio:g}: {f['pattern'].replace('_', ' ')}")
+        path = out / f"{scene.figure.replace('. ', '')}_{scene.name}.png".lower()
+        stripe_figure(images, labels, (0.0, scene.z_max), "viridis", path,
+                      f"{scene.figure}: the detached stripe, 24 rows, $\\nu$ = {scene.nu:.3g}")
+        figures.append(_figure(scene.figure, path, f"{scene.figure}: the stripe at nu = {scene.nu:.3g}"))
+    return figures
+
+
+def delamination_figures(results: dict, out: Path) -> list[dict]:
+    """Figs. 6-10 and the case below: each statement's run at its snapshot times (a)-(d),
+    the film white where attached, as the paper draws them."""
+    from taichi_film.render import LatticeRaster, colourise
+    from taichi_film.render.figures import panel_figure
+
+    figures = []
+    for name, scene in delamination_scenes().items():
+        r = results.get(("sec3", name))
+        arrays = (r or {}).get("_arrays", {})
+        if "snap_heights" not in arrays:
+            continue
         n = int(r["size"])
-        ax.imshow(colourise(LatticeRaster(n, n, pixels_per_node=2), r["_arrays"]["heights"], r["_arrays"]["attached"],
-                            (0.0, 8.0), "viridis", shade=0.3), interpolation="nearest")
-        ax.set_title(f"{name}: {r['morphology'].replace('_', ' ')}", fontsize=7)
-        ax.set_xticks([])
-        ax.set_yticks([])
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return {"title": "Figs. 6-10 and below: the final states", "path": path,
-            "caption": "Fig. 6 eps 0.09, k_h = k_s; Fig. 7 eps 0.085, k_h = k_s, a stable configuration in which the "
-                       "film does not delaminate further; Figs. 8, 9, 10 eps 0.09, 0.07, 0.065, k_h = k_s/100; below: "
-                       "eps 0.06, the original blister is not able to grow at all"}
+        raster = LatticeRaster(n, n, pixels_per_node=2 if n <= 150 else 1)
+        images = [colourise(raster, h, a, (0.0, scene.z_max), "viridis", shade=0.3)
+                  for h, a in zip(arrays["snap_heights"], arrays["snap_attached"])]
+        taus = r["snapshot_tau"]
+        path = out / f"{name.replace('. ', '').replace(' ', '_').lower()}_panels.png"
+        panel_figure(images, taus, (0.0, scene.z_max), "viridis", path,
+                     f"{name}: eps = {r['eps']:g}, k_h = {r['k_h']:g}, {n} x {n}: {r['morphology'].replace('_', ' ')}")
+        settled = (f" (it stopped at tau = {r['tau']:,.0f}, {r['stopped']}: the panels after that show that state)"
+                   if r["stopped"] != "end_time" else "")
+        figures.append(_figure(name, path, f"{name}: the run at its snapshot times{settled}"))
+    return figures
+
+
+def length_figure(results: dict, out: Path) -> list[dict]:
+    from taichi_film.presets.length_scales import figure, fits
+
+    rows = [{k: v for k, v in r.items() if not isinstance(v, (list, dict))}
+            for label, r in results.items() if label[0] == "scales"]
+    if not rows:
+        return []
+    figure(rows, fits(rows), out / "length_scales.png")
+    return [{"title": "L1 and L2: the stripes' width and the sectors' size", "path": out / "length_scales.png",
+             "caption": "the typical size of these sectors is roughly determined by L2, whereas the typical width of "
+                        "the delaminated stripes between sectors is order L1"}]
 
 
 def shown(page: Path, rows: int, screenshot: Path) -> None:
@@ -198,61 +366,114 @@ def shown(page: Path, rows: int, screenshot: Path) -> None:
               f"{seen['rows']} of {rows} rows", file=sys.stderr)
 
 
-def run_points(args, eps1: float) -> dict:
+def run_points(args, labelled) -> tuple[dict, dict]:
+    """Every point through the sweep, one task after another (the delamination runs first:
+    they are the longest); returns (label -> result with its arrays, task -> wall seconds)."""
     from taichi_film.studies.sweep import load_arrays, point_key, run_sweep
 
-    labelled = points(args.quick, eps1)
-    results = {}
-    for task in sorted({t for _, t, _ in labelled}):
+    results, walls = {}, {}
+    for task in (SEC3_TASK, STRIPE_TASK, SCALES_TASK):
         mine = [(label, p) for label, t, p in labelled if t == task]
+        if not mine:
+            continue
         sweep = args.out / "sweep" / task.split(":")[1]
+        start = time.perf_counter()
         done = run_sweep(task, [p for _, p in mine], sweep, workers=args.workers, scheduler=args.scheduler,
-                         init={"precision": "f32" if "regimes" in task else "f64", "threads": 1},
+                         init={"precision": "f64" if task == STRIPE_TASK else "f32", "threads": 1},
                          progress=not args.no_progress)
+        walls[task.split(":")[1]] = time.perf_counter() - start
         for label, p in mine:
             key = point_key(p)
             if key in done:
                 arrays = load_arrays(sweep, key)
                 results[label] = {**done[key], **({"_arrays": arrays} if arrays else {})}
-    return results
+    return results, walls
+
+
+def thresholds() -> dict:
+    """(rows, k_b) -> the lattice's eps1, for the formula's row."""
+    from taichi_film.model.params import Params
+    from taichi_film.studies.paper import FORMULA_K_B, FORMULA_ROWS
+    from taichi_film.studies.stripe import euler_threshold
+
+    return {(n, k_b): euler_threshold(Params(k_b=k_b), n) for n in FORMULA_ROWS for k_b in FORMULA_K_B}
+
+
+def record(args, results: dict, walls: dict, start: float) -> dict:
+    """The run's versions, parameters, wall times and machine, for the report."""
+    import numpy
+    import taichi
+
+    import taichi_film
+    from taichi_film.model.backend import available_cores
+    from taichi_film.model.params import CALIBRATED_F_MAX
+
+    cpu = platform.processor() or platform.machine()
+    if os.path.exists("/proc/cpuinfo"):
+        cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
+                   cpu)
+    worker = {task: sum(r.get("seconds", 0.0) for (kind, *_), r in results.items()
+                        if {"stripe": "classify_point", "sec3": "delamination_point", "scales": "scale_point"}[kind] == task)
+              for task in walls}
+    return {"title": "Jagla, Phys. Rev. B 75, 085405 (2007): which statements hold" + (" (--quick)" if args.quick else ""),
+            "taichi_film": taichi_film.__version__, "taichi": taichi.__version__, "numpy": numpy.__version__,
+            "python": platform.python_version(), "machine": f"{cpu}, {available_cores()} cores, {platform.system()}",
+            "command": "taichi-film reproduce" + (" --quick" if args.quick else "")
+                       + (" --only " + " ".join(f'"{i}"' for i in args.only) if args.only else ""),
+            "delamination runs": f"{120 if args.quick else 300}^2, f32, f_max = {CALIBRATED_F_MAX:.5f} (calibrated), "
+                                 "end times in the tolerance column",
+            "stripe runs": "24 rows x 200 sites, k_b = 0.05, FIRE to 1e-7, f64",
+            **{f"{task}: wall": f"{walls[task]:.0f} s ({worker[task]:.0f} s of worker time)" for task in walls},
+            "wall time": f"{time.perf_counter() - start:.0f} s"}
+
+
+def report(args, results: dict, eps1: float, out: Path) -> tuple[list, list]:
+    """The rows and the figures."""
+    rows = stripe_rows(eps1, results, thresholds(), args.quick)
+    rows += delamination_rows(results, args.quick)
+    if not args.quick:
+        rows += length_rows(results)
+    if args.only:
+        rows = [r for r in rows if r["id"] in args.only]
+        return rows, []
+    figures = phase_figure(results, args.quick, eps1, out) + stripe_figures(results, out)
+    figures += delamination_figures(results, out) + length_figure(results, out)
+    return rows, figures
+
+
+def compare_reports(args, parser) -> int:
+    from taichi_film.studies.report import compare, load_report, write_comparison
+
+    try:
+        a, b = (load_report(d) for d in args.compare)
+    except ValueError as exc:
+        parser.exit(2, f"{parser.prog}: error: --compare: {exc}\n")
+    rows = compare(a, b)
+    path = write_comparison(args.out, rows, str(args.compare[0]), str(args.compare[1]))
+    changed = [r["id"] for r in rows if r["differs"]]
+    print(f"{len(changed)} of {len(rows)} verdicts differ{': ' + ', '.join(changed) if changed else ''}; wrote {path}")
+    return 1 if changed else 0
 
 
 def main(argv=None, prog: str | None = None):
     parser = build_parser(prog)
     args = parser.parse_args(argv)
     check(args, parser)
-    from taichi_film.studies.report import compare, load_report, write_comparison, write_report
-
     if args.compare:
-        try:
-            a, b = (load_report(d) for d in args.compare)
-        except ValueError as exc:
-            parser.exit(2, f"{parser.prog}: error: --compare: {exc}\n")
-        rows = compare(a, b)
-        path = write_comparison(args.out, rows, str(args.compare[0]), str(args.compare[1]))
-        changed = [r["id"] for r in rows if r["differs"]]
-        print(f"{len(changed)} of {len(rows)} verdicts differ{': ' + ', '.join(changed) if changed else ''}; wrote {path}")
-        return 1 if changed else 0
-    start = time.perf_counter()
+        return compare_reports(args, parser)
     from taichi_film.model import backend
-    from taichi_film.studies.stripe import euler_threshold
     from taichi_film.model.params import Params
+    from taichi_film.studies.report import summary, write_report
+    from taichi_film.studies.stripe import euler_threshold
 
+    start = time.perf_counter()
     backend.init(precision="f64", threads=1)
     eps1 = euler_threshold(Params(k_b=0.05), 24)
-    results = run_points(args, eps1)
-    rows = stripe_rows(eps1, results) + delamination_rows(results, args.quick)
-    fig = figure(results, args.out / "sec3_final_states.png")
-    import taichi_film
-
-    meta = {"title": "Jagla, Phys. Rev. B 75, 085405 (2007): which statements hold"
-                     + (" (--quick)" if args.quick else ""),
-            "taichi_film": taichi_film.__version__, "machine": f"{platform.machine()}, {platform.system()}",
-            "python": platform.python_version(), "wall time": f"{time.perf_counter() - start:.0f} s",
-            "worker time": f"{sum(r.get('seconds', 0.0) for r in results.values()):.0f} s"}
-    page = write_report(args.out, rows, meta, [fig] if fig else [])
-    shown(page, len(rows), args.out / "report.png")
-    failed = [r["id"] for r in rows if not r["holds"]]
-    print(f"{len(rows) - len(failed)} of {len(rows)} statements hold" + (f"; differ: {', '.join(failed)}" if failed
-                                                                         else "") + f"; wrote {page}", file=sys.stderr)
-    return 1 if failed else 0
+    results, walls = run_points(args, points(args.quick, eps1, args.only))
+    out = args.out / "only" / re.sub(r"[^A-Za-z0-9.]+", "_", "+".join(args.only)) if args.only else args.out
+    out.mkdir(parents=True, exist_ok=True)
+    rows, figures = report(args, results, eps1, out)
+    page = write_report(out, rows, record(args, results, walls, start), figures)
+    shown(page, len(rows), out / "report.png")
+    print(summary(rows) + f"; wrote {page}", file=sys.stderr)
+    return 1 if any(r["holds"] is False for r in rows) else 0

@@ -128,10 +128,22 @@ def end_tau_for(k_h: float) -> float:
     return 2e5 if k_h >= 0.5 else 1e5
 
 
-def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, complete: float):
+def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, complete: float,
+                       snapshots=(), taken=None):
     """Stage 2 until ``end_tau``, stopping early once the film is almost all detached
     ("complete") or, past ``min_tau``, no node detached over the second half of the run
-    ("quiet").  Returns (taus, fractions every ``check_every``, last growth tau, reason)."""
+    ("quiet").  Returns (taus, fractions every ``check_every``, last growth tau, reason).
+    ``snapshots``: times (tau) at which to append (tau, heights, attached) to the list
+    ``taken``, at the first check at or after each (the run is the same with or without);
+    those after an early stop get the final state."""
+    pending = sorted(snapshots)
+
+    def take():
+        while pending and (sim.tau >= pending[0] - 1e-9 or final):
+            pending.pop(0)
+            taken.append((sim.tau, sim.heights().astype(np.float32), sim.attached()))
+
+    final = False
     taus, fractions = [0.0], [sim.delaminated_fraction()]
     last_change, reason = 0.0, "end_time"
     dtau = sim.params.dtau
@@ -140,6 +152,7 @@ def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, 
         sim.step(min(step, int(math.ceil((end_tau - sim.tau) / dtau - 1e-9))))
         taus.append(sim.tau)
         fractions.append(sim.delaminated_fraction())
+        take()
         if fractions[-1] != fractions[-2]:
             last_change = sim.tau
         if fractions[-1] >= complete:
@@ -148,7 +161,28 @@ def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, 
         if sim.tau >= min_tau and sim.tau - last_change >= 0.5 * sim.tau:
             reason = "quiet"
             break
+    final = True
+    take()
     return taus, fractions, last_change, reason
+
+
+def _state_arrays(sim, taken) -> dict:
+    """The final heights and attached mask, and the snapshots ``taken`` (grow_until_settled's)."""
+    arrays = {"heights": sim.heights().astype(np.float32), "attached": sim.attached()}
+    if taken:
+        arrays.update(snap_heights=np.stack([t[1] for t in taken]), snap_attached=np.stack([t[2] for t in taken]))
+    return arrays
+
+
+def _check_point(end_tau: float, check_every: float, size: int, seed_length: float, seed_width: float) -> float:
+    """A point's end time, or ValueError naming the argument that is out of range."""
+    if not (math.isfinite(end_tau) and end_tau > 0):
+        raise ValueError(f"end_tau={end_tau!r} is out of range: a positive number")
+    if not check_every > 0:
+        raise ValueError(f"check_every={check_every!r} is out of range: a positive number")
+    if max(seed_length, seed_width) > 0.5 * size:
+        raise ValueError(f"size={size} is too small for a {seed_length:g} x {seed_width:g} seed")
+    return end_tau
 
 
 def _point_params(params):
@@ -183,7 +217,8 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
                        precision: str = "f32", check_every: float = 100.0, min_tau: float = 2000.0,
                        complete: float = 0.9, rest_delta: float | None = "default",
                        gamma_over_g0: float | None = None, shear_ratio: float = 1.0, rule: str = "bk",
-                       lam: float | None = None, disorder_spread: float = 0.0, disorder_length: float = 5.0) -> dict:
+                       lam: float | None = None, disorder_spread: float = 0.0, disorder_length: float = 5.0,
+                       snapshots=()) -> dict:
     """Run the protocol at one point and classify the final state (the sweep's task).
     ``rest_delta``: skip the film at rest (Simulation's; default simulation.REST_DELTA,
     None for the full lattice).  ``gamma_over_g0``: the cohesive law instead of the
@@ -191,7 +226,9 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     energy, studies.plate.G0), ``f_max`` its peak opening force, and ``shear_ratio``,
     ``rule``, ``lam`` as CohesiveLaw's (mode-independent by default).  ``disorder_spread``:
     f_max per node from the lognormal random field of :mod:`.disorder` (correlation length
-    ``disorder_length``), drawn from ``random_seed``."""
+    ``disorder_length``), drawn from ``random_seed``.  ``snapshots``: times (tau) whose
+    states are also kept (``snapshot_tau``, and the arrays ``snap_heights``, ``snap_attached``;
+    :func:`grow_until_settled`)."""
     from ..model.lattice import PeriodicBox
     from ..analysis.morphology import MorphologyThresholds, classify_morphology
     from ..model.params import Params
@@ -201,40 +238,35 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     rest_delta = REST_DELTA if rest_delta == "default" else rest_delta
     start = time.perf_counter()
     params = _point_params(Params(eps=eps, k_h=k_h, k_b=k_b, k_nu=0.0, f_max=f_max, dtau=0.3))
-    end_tau = float(end_tau if end_tau is not None else end_tau_for(k_h))
-    if not (math.isfinite(end_tau) and end_tau > 0):
-        raise ValueError(f"end_tau={end_tau!r} is out of range: a positive number")
-    if not check_every > 0:
-        raise ValueError(f"check_every={check_every!r} is out of range: a positive number")
-    seed = Seed(length=seed_length, width=seed_width, angle=seed_angle)
-    if max(seed_length, seed_width) > 0.5 * size:
-        raise ValueError(f"size={size} is too small for a {seed_length:g} x {seed_width:g} seed")
+    end_tau = _check_point(float(end_tau if end_tau is not None else end_tau_for(k_h)), check_every, size,
+                           seed_length, seed_width)
     law = _point_law(params, gamma_over_g0, shear_ratio, rule, lam)
     with Simulation(params, PeriodicBox(size, size), precision=precision, rest_delta=rest_delta,
                     cohesive=law) as sim:
-        mask = seed_film(sim, seed, np.random.default_rng(random_seed))
+        mask = seed_film(sim, Seed(length=seed_length, width=seed_width, angle=seed_angle),
+                         np.random.default_rng(random_seed))
         seed_fraction = float(mask.mean())
         stage1_steps, settled1 = relax_seed(sim, Stage1(tolerance=stage1_tolerance))
         start_stage2(sim, f_max)
         if disorder_spread > 0:
             _disorder_f_max(sim, f_max, disorder_spread, disorder_length, random_seed)
-        taus, fractions, last_change, reason = grow_until_settled(sim, end_tau, check_every, min_tau, complete)
-        detached = sim.detached()
-        morphology, measures = classify_morphology(taus, fractions, detached, sim.nx, sim.ny, seed_fraction,
+        taken = []
+        taus, fractions, last_change, reason = grow_until_settled(sim, end_tau, check_every, min_tau, complete,
+                                                                  snapshots, taken)
+        morphology, measures = classify_morphology(taus, fractions, sim.detached(), sim.nx, sim.ny, seed_fraction,
                                                    MorphologyThresholds(complete=complete))
-        energy, tau = sim.energy(), sim.tau
-        arrays = {"heights": sim.heights().astype(np.float32), "attached": sim.attached()}
+        energy, tau, arrays = sim.energy(), sim.tau, _state_arrays(sim, taken)
     return {
         "eps": eps, "k_h": k_h, "f_max": f_max, "size": size, "seed_length": seed_length,
         "seed_width": seed_width, "seed_angle": seed_angle, "stage1_tolerance": stage1_tolerance,
         "random_seed": random_seed, "precision": precision, "complete": complete,
         **({"disorder_spread": disorder_spread, "disorder_length": disorder_length} if disorder_spread > 0 else {}),
-        "adhesion": None if law is None else law.record(),
+        "adhesion": None if law is None else law.record(), "history_tau": taus, "history_fraction": fractions,
         "morphology": morphology, **measures, "seed_fraction": seed_fraction, "energy": energy,
         "tau": tau, "end_tau": end_tau, "stopped": reason, "last_growth_tau": last_change,
-        "stage1_steps": stage1_steps, "stage1_settled": settled1,
-        "rest_delta": rest_delta if sim.skipping else None, "active_fraction": sim.active_fraction(),
-        "history_tau": taus, "history_fraction": fractions,
+        "stage1_steps": stage1_steps, "stage1_settled": settled1, "active_fraction": sim.active_fraction(),
+        "rest_delta": rest_delta if sim.skipping else None,
+        **({"snapshots": sorted(snapshots), "snapshot_tau": [t[0] for t in taken]} if snapshots else {}),
         "seconds": time.perf_counter() - start, "_arrays": arrays,
     }
 

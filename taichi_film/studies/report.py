@@ -6,7 +6,7 @@ A report is a list of rows, one per statement of the paper, each a dict::
     section     "II" or "III"
     statement   the paper's words, or its value
     measured    what this run found (text)
-    holds       True / False
+    holds       True / False, or None where the measurement cannot tell ("undecided")
     tolerance   what counts as holding
     command     the command that reruns that row
 
@@ -22,14 +22,22 @@ import html
 import json
 from pathlib import Path
 
-__all__ = ["write_report", "load_report", "compare", "write_comparison", "markdown", "html_page", "browser",
+__all__ = ["summary", "write_report", "load_report", "compare", "write_comparison", "markdown", "html_page", "browser",
            "open_in_browser"]
 
 COLUMNS = ("id", "statement", "measured", "verdict", "tolerance", "command")
 
 
 def _verdict(row) -> str:
-    return "holds" if row["holds"] else "differs"
+    return {True: "holds", False: "differs", None: "undecided"}[row["holds"]]
+
+
+def summary(rows) -> str:
+    """'9 of 11 statements hold; differ: a, b; undecided: c'."""
+    failed = [r["id"] for r in rows if r["holds"] is False]
+    open_ = [r["id"] for r in rows if r["holds"] is None]
+    return (f"{sum(r['holds'] is True for r in rows)} of {len(rows)} statements hold"
+            + (f"; differ: {', '.join(failed)}" if failed else "") + (f"; undecided: {', '.join(open_)}" if open_ else ""))
 
 
 def _md_cell(text) -> str:
@@ -38,10 +46,7 @@ def _md_cell(text) -> str:
 
 def markdown(rows, meta: dict, figures=()) -> str:
     """The report as Markdown: the table, then each figure with its caption, then the run."""
-    failed = [r["id"] for r in rows if not r["holds"]]
-    lines = [f"# {meta.get('title', 'Reproduction report')}", "",
-             f"{len(rows) - len(failed)} of {len(rows)} statements hold"
-             + (f"; differ: {', '.join(failed)}" if failed else "") + ".", "",
+    lines = [f"# {meta.get('title', 'Reproduction report')}", "", summary(rows) + ".", "",
              "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     for r in rows:
         cells = [r["id"], r["statement"], r["measured"], _verdict(r), r["tolerance"], f"`{r['command']}`"]
@@ -59,13 +64,10 @@ def _data_uri(path) -> str:
 def html_page(rows, meta: dict, figures=()) -> str:
     """The report as one HTML page, its images embedded (it opens anywhere, alone)."""
     esc = html.escape
-    failed = [r["id"] for r in rows if not r["holds"]]
-    body = [f"<h1>{esc(meta.get('title', 'Reproduction report'))}</h1>",
-            f"<p id='summary'>{len(rows) - len(failed)} of {len(rows)} statements hold"
-            + (f"; differ: {esc(', '.join(failed))}" if failed else "") + ".</p>",
+    body = [f"<h1>{esc(meta.get('title', 'Reproduction report'))}</h1>", f"<p id='summary'>{esc(summary(rows))}.</p>",
             "<table id='statements'><thead><tr>" + "".join(f"<th>{c}</th>" for c in COLUMNS) + "</tr></thead><tbody>"]
     for r in rows:
-        cls = "holds" if r["holds"] else "differs"
+        cls = _verdict(r)
         cells = [r["id"], r["statement"], r["measured"], _verdict(r), r["tolerance"], f"<code>{esc(r['command'])}</code>"]
         body.append(f"<tr class='{cls}'>" + "".join(f"<td>{c if i == 5 else esc(str(c))}</td>" for i, c in enumerate(cells))
                     + "</tr>")
@@ -78,6 +80,7 @@ def html_page(rows, meta: dict, figures=()) -> str:
     style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse}"
              "td,th{border:1px solid #bbb;padding:4px 6px;font-size:13px;vertical-align:top}"
              "tr.differs td:nth-child(4){color:#b00000;font-weight:bold}tr.holds td:nth-child(4){color:#006400}"
+             "tr.undecided td:nth-child(4){color:#a06000;font-style:italic}"
              "img{max-width:100%}code{font-size:12px}")
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{esc(meta.get('title', 'report'))}</title>"
             f"<style>{style}</style></head><body>{''.join(body)}<script>{CHECK_SCRIPT}</script></body></html>\n")

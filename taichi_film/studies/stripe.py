@@ -227,15 +227,17 @@ def relax_stripe(params: Params, rows: int = 24, length: int = 200, start=None, 
 
 
 def classify_point(nu: float, ratio: float, eps1: float, rows: int = 24, length: int = 200, seed: int = 0,
-                   ftol: float = 1e-7, precision: str = "f64") -> dict:
+                   ftol: float = 1e-7, precision: str = "f64", keep_heights: bool = False) -> dict:
     """One point of the phase diagram: relax the stripe at (nu, eps/eps1) and classify it
-    (the task of the sweep runner; returns a JSON-able dict)."""
+    (the task of the sweep runner; returns a JSON-able dict).  ``keep_heights``: also the
+    band's heights, shape (rows, length), under ``"_arrays"`` (the sweep saves them apart)."""
     import time
     from dataclasses import asdict
 
     start = time.perf_counter()
     params = stripe_params(nu, ratio * eps1)
-    _, _, measures, pattern, steps, fmax = relax_stripe(params, rows=rows, length=length, seed=seed, ftol=ftol,
-                                                        precision=precision)
+    _, band, measures, pattern, steps, fmax = relax_stripe(params, rows=rows, length=length, seed=seed, ftol=ftol,
+                                                           precision=precision)
     return {"nu": nu, "ratio": ratio, "eps": params.eps, "pattern": pattern, **asdict(measures),
-            "iterations": steps, "max_force": fmax, "seconds": time.perf_counter() - start}
+            "iterations": steps, "max_force": fmax, "seconds": time.perf_counter() - start,
+            **({"_arrays": {"heights": band.astype(np.float32)}} if keep_heights else {})}
