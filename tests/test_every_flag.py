@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KINDS = {
     "out": "folder", "params": "file", "substrate_map": "file", "material": "material",
     "runs": "file", "materials": "material", "eps1": "number_or_word", "scheduler": "address",
-    "also": "pair", "sensitivity": "pair", "cases": "name", "eps_schedule": "pair", "compare": "file",
+    "also": "pair", "sensitivity": "pair", "cases": "name", "eps_schedule": "pair", "compare": "file", "only": "name",
 }
 
 #: Bad values by kind, as typed on a command line.
@@ -64,7 +64,7 @@ VALUES = {
 BASE = {"map_f_max": ["0.02", "0.03"], "map_k_h": ["0.01", "0.01"], "map_gamma": ["1.0", "2.0"], "also": ["0.01:1000"],
         "sensitivity": ["0.065:0.01"], "cases": ["Fig. 7"], "runs": [], "materials": [], "run": ["threshold"],
         "disorder_on": ["f_max"], "defect_size": ["4", "10"], "eps_schedule": ["0:0.05"], "series": ["k_h"],
-        "compare": ["{d}/report", "{d}/report"]}
+        "compare": ["{d}/report", "{d}/report"], "only": ["sec2.deep"]}
 NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substrate-map", "{d}/grey.png"],
          "map_resample": ["--substrate-map", "{d}/grey.png", "--map-f-max", "0.02", "0.03"],
          "map_gamma": ["--substrate-map", "{d}/grey.png", "--adhesion", "cohesive", "--gamma", "1.0"],

@@ -33,11 +33,21 @@ def test_end_time_is_the_papers_for_the_substrate():
 def test_a_seed_that_does_not_grow_stops_quietly_and_is_no_growth():
     """eps = 0.03 on a stiff substrate, 50 x 50: the seed's rim detaches (a few tens of
     nodes), then nothing for as long again: the run stops and the class is no growth."""
-    r = delamination_point(0.03, 1.0, size=50, end_tau=2e4, precision="f64")
+    r = delamination_point(0.03, 1.0, size=50, end_tau=2e4, precision="f64", snapshots=(500.0, 1000.0, 1e4))
     assert r["stopped"] == "quiet" and r["morphology"] == "no_growth", r
     assert r["tau"] >= 2 * r["last_growth_tau"] and r["tau"] >= 2000 and r["tau"] < 2e4
     assert 1.0 <= r["growth_ratio"] < 2.0
-    assert r["_arrays"]["heights"].shape == (50, 50) and r["_arrays"]["attached"].sum() > 0
+    a = r["_arrays"]
+    assert a["heights"].shape == (50, 50) and a["attached"].sum() > 0
+    # the snapshots: at the first check at or after each time (checks every ~100); the one
+    # after the early stop is the final state; and keeping them changes nothing in the run
+    first, second, late = r["snapshot_tau"]
+    assert 500 <= first < 600 and 1000 <= second < 1100 and late == r["tau"]
+    assert a["snap_heights"].shape == (3, 50, 50) and (a["snap_heights"][2] == a["heights"]).all()
+    assert (a["snap_attached"][2] == a["attached"]).all() and a["snap_attached"][0].sum() >= a["attached"].sum()
+    plain = delamination_point(0.03, 1.0, size=50, end_tau=2e4, precision="f64")
+    assert (plain["energy"], plain["history_fraction"]) == (r["energy"], r["history_fraction"])
+    assert (plain["_arrays"]["heights"] == a["heights"]).all() and "snapshot_tau" not in plain
 
 
 @pytest.mark.slow

@@ -87,3 +87,41 @@ def test_the_page_renders_in_a_real_browser_with_its_images_and_a_row_per_statem
     seen = open_in_browser(page, screenshot=tmp_path / "shot.png")
     assert seen == {"images": 2, "images_loaded": 2, "rows": len(ROWS)}
     assert imageio.imread(tmp_path / "shot.png").shape[1] == 1200
+
+
+def test_an_undecided_statement_is_shown_as_such_and_does_not_count_as_differing(tmp_path):
+    from taichi_film.studies.report import summary
+
+    rows = [ROWS[0], dict(ROWS[0], id="sec3.L2", holds=None, measured="exponent 0.26 (95 % -0.01 .. 0.53)")]
+    assert summary(rows) == "1 of 2 statements hold; undecided: sec3.L2"
+    page = write_report(tmp_path, rows, {"title": "T"})
+    assert "<tr class='undecided'>" in page.read_text() and "| undecided |" in (tmp_path / "report.md").read_text()
+    a, b = {"rows": rows}, {"rows": [ROWS[0], dict(rows[1], holds=True)]}
+    assert [r["differs"] for r in compare(a, b)] == [False, True]  # undecided -> holds is a change
+
+
+@pytest.mark.slow
+def test_two_real_quick_reports_agree_and_compare_marks_a_changed_verdict(tmp_path, capsys):
+    """Two `reproduce --quick --only` runs of the same statements (a stripe point, the eps1
+    formula, the no-growth case on 120^2) into two folders: the same rows word for word,
+    --compare exits 0; with one verdict changed in the second, it exits 1 and names it."""
+    from taichi_film.cli import main
+
+    only = ["sec2.deep", "sec2.eps1_formula", "below"]
+    folders = []
+    for name in ("a", "b"):
+        assert main(["reproduce", "--quick", "--only", *only, "--out", str(tmp_path / name), "--workers", "1",
+                     "--no-progress"]) == 0
+        folders.append(tmp_path / name / "only" / "sec2.deep_sec2.eps1_formula_below")
+    a, b = (load_report(f) for f in folders)
+    assert [r["id"] for r in a["rows"]] == ["sec2.eps1_formula", "sec2.deep", "below"]
+    assert a["rows"] == b["rows"] and all(r["holds"] for r in a["rows"])
+    assert "varicose_deep" in a["rows"][1]["measured"] and "no_growth" in a["rows"][2]["measured"]
+    assert main(["reproduce", "--compare", *map(str, folders), "--out", str(tmp_path / "c")]) == 0
+    report = json.loads((folders[1] / "report.json").read_text())
+    report["rows"][2]["holds"] = False  # as another version of the code would have found
+    (folders[1] / "report.json").write_text(json.dumps(report))
+    capsys.readouterr()
+    assert main(["reproduce", "--compare", *map(str, folders), "--out", str(tmp_path / "c")]) == 1
+    assert "1 of 3 verdicts differ: below" in capsys.readouterr().out
+    assert "| below |" in (tmp_path / "c" / "compare.md").read_text()

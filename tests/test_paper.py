@@ -1,0 +1,67 @@
+"""The Sec. II statements' verdicts (taichi_film.studies.paper) on made-up measurements: each
+holds where the numbers say what the paper says, and fails (or stays undecided) where not."""
+import math
+
+import pytest
+
+from taichi_film.studies.paper import eps1_rows, first_instabilities, length_rows, nu_c_row, wedge_row
+
+
+def formula(n, k_b, delta):
+    return 4 * math.pi ** 2 * k_b / (n + delta) ** 2
+
+
+def test_eps1_formula_holds_for_one_width_offset_and_fails_for_another_law():
+    exact = {(n, k): formula(n, k, 2.0) for n in (12, 24, 48) for k in (0.05, 0.1)}
+    value, law = eps1_rows(exact)
+    assert law["holds"] and "n + 2.00 rows" in law["measured"] and "within 0.00%" in law["measured"]
+    assert value["holds"] and value["id"] == "sec2.eps1"  # 4 pi^2 0.05 / 26^2 = 0.00292, -8.8 % from 0.0032
+    # a threshold that goes as 1/n (not 1/n^2): no single offset fits
+    wrong = {(n, k): formula(24, k, 2.0) * 24 / n for n in (12, 24, 48) for k in (0.05, 0.1)}
+    assert not eps1_rows(wrong)[1]["holds"]
+    # the formula exact, but with a stripe 6 rows wider than its detached rows: out of [0, 3]
+    assert not eps1_rows({(n, k): formula(n, k, 6.0) for n in (12, 24) for k in (0.05,)})[1]["holds"]
+    assert not eps1_rows({(24, 0.05): 0.0024})[0]["holds"]  # 25 % below 0.0032
+
+
+def grid(first_class):
+    """A stripe grid: at each nu the column holds to 5.0, then breaks into first_class(nu)."""
+    return [{"nu": nu, "ratio": r, "pattern": "euler" if r <= 5.0 else first_class(nu) if r <= 6.0 else "undulating"}
+            for nu in (0.1, 0.2, 0.24, 0.3) for r in (4.0, 5.0, 5.5, 6.0, 7.0)]
+
+
+def test_nu_c_lies_between_the_last_symmetric_and_the_first_undulating_line():
+    row = nu_c_row(grid(lambda nu: "varicose" if nu < 0.22 else "undulating"))
+    assert row["holds"] and row["measured"].startswith("nu_c = 0.220 +- 0.020")
+    assert first_instabilities(grid(lambda nu: "varicose"))[0.1] == ("varicose", 5.5)
+    # the boundary at 0.15: further from 0.25 than 0.05
+    assert not nu_c_row(grid(lambda nu: "varicose" if nu < 0.15 else "undulating"))["holds"]
+    # the order reversed (undulating below, symmetric above): no such boundary
+    assert not nu_c_row(grid(lambda nu: "undulating" if nu < 0.22 else "varicose"))["holds"]
+    # every line symmetric first: no boundary on the grid at all
+    assert "no boundary" in nu_c_row(grid(lambda nu: "varicose_deep"))["measured"]
+
+
+def test_the_wedge_is_narrow_and_the_wrinkle_wins_at_large_strain():
+    narrow = grid(lambda nu: "varicose" if nu < 0.22 else "undulating")
+    row = wedge_row(narrow, 0.22)
+    assert row["holds"] and "5.5 to below 7 at nu = 0.1 (x 1.27)" in row["measured"]
+    # symmetric at nu = 0.1 from 4.0 to below 7: x 1.75, the bound itself, still holds ...
+    bound = [dict(p, pattern="varicose") if p["nu"] == 0.1 and 4.0 <= p["ratio"] <= 6.0 else p for p in narrow]
+    assert wedge_row(bound, 0.22)["holds"]
+    # ... from 3.0: x 2.33, not a narrow wedge
+    wide = bound + [{"nu": 0.1, "ratio": 3.0, "pattern": "varicose"}]
+    assert not wedge_row(wide, 0.22)["holds"]
+    # below nu = 0.05 the paper says nothing of the wedge: a wide symmetric range there is allowed
+    low = [{"nu": 0.0, "ratio": r, "pattern": "varicose_deep" if r < 7 else "undulating"} for r in (3.0, 5.0, 6.0, 7.0)]
+    assert wedge_row(narrow + low, 0.22)["holds"]
+    late = [dict(p, pattern="varicose_deep") if p["ratio"] == 7.0 and p["nu"] == 0.2 else p for p in narrow]
+    assert not wedge_row(late, 0.22)["holds"]  # symmetric at the largest strain: the wrinkle does not win
+
+
+@pytest.mark.parametrize("lo, hi, verdict", [(0.33, 0.56, True), (-0.01, 0.53, None), (-0.6, -0.1, False)])
+def test_a_scaling_statement_holds_fails_or_is_undecided_by_its_interval(lo, hi, verdict):
+    found = [{"fit": "stripe width ~ L1^b", "variable": "L1", "exponent": (lo + hi) / 2, "lo": lo, "hi": hi, "n": 12}]
+    l1, l2 = length_rows(found)
+    assert l1["holds"] is verdict and l1["id"] == "sec3.L1"
+    assert l2["measured"] == "not measured" and l2["holds"] is False
