@@ -125,3 +125,13 @@ def test_two_real_quick_reports_agree_and_compare_marks_a_changed_verdict(tmp_pa
     assert main(["reproduce", "--compare", *map(str, folders), "--out", str(tmp_path / "c")]) == 1
     assert "1 of 3 verdicts differ: below" in capsys.readouterr().out
     assert "| below |" in (tmp_path / "c" / "compare.md").read_text()
+
+
+def test_eps2_is_bracketed_by_the_last_column_and_the_first_wrinkle_at_nu_one_third():
+    from taichi_film.presets.reproduce import eps2_bracket
+
+    line = [{"nu": 1 / 3, "ratio": r, "pattern": "euler" if r < 6.6 else "undulating"} for r in (6.0, 6.5, 7.0, 7.5)]
+    assert eps2_bracket(line + [{"nu": 0.3, "ratio": 6.5, "pattern": "undulating"}]) == \
+        "; on the grid eps2/eps1 lies in (6.5, 7] at nu = 1/3"
+    assert eps2_bracket([dict(p, pattern="undulating") for p in line]) == ""  # no column below: no bracket
+    assert eps2_bracket([]) == ""

@@ -222,11 +222,22 @@ def stripe_rows(eps1: float, results: dict, thresholds: dict | None = None, quic
         found = [(nu, ratio, want, results.get(("stripe", nu, ratio), {}).get("pattern", "not run"))
                  for nu, ratio, want in pts]
         rows.append({"id": key, "section": "II", "statement": WORDS[key],
-                     "measured": "; ".join(f"nu = {nu:.3g}, eps/eps1 = {r:g}: {got}" for nu, r, _, got in found),
+                     "measured": "; ".join(f"nu = {nu:.3g}, eps/eps1 = {r:g}: {got}" for nu, r, _, got in found)
+                                 + (eps2_bracket(grid) if key == "sec2.eps2" else ""),
                      "holds": all(got == want for *_, want, got in found),
                      "tolerance": "; ".join(f"{want} at {r:g}" for _, r, want, _ in found),
                      "command": f"python scenes/stripe_nu_{'third' if pts[0][0] > 0.3 else '0075' if pts[0][0] else '0'}.py"})
     return rows
+
+
+def eps2_bracket(grid) -> str:
+    """'; on the grid eps2/eps1 lies in (a, b]' at nu = 1/3: the last Euler column and the
+    first undulating strain above it (empty where the grid has no such line)."""
+    line = sorted((p for p in grid if abs(p["nu"] - 1 / 3) < 1e-9), key=lambda p: p["ratio"])
+    first = next((k for k, p in enumerate(line) if p["pattern"] == "undulating"), None)
+    if not first or line[first - 1]["pattern"] != "euler":
+        return ""
+    return f"; on the grid eps2/eps1 lies in ({line[first - 1]['ratio']:g}, {line[first]['ratio']:g}] at nu = 1/3"
 
 
 def delamination_rows(results: dict, quick: bool, names=None) -> list[dict]:
