@@ -36,10 +36,21 @@ def test_nu_c_lies_between_the_last_symmetric_and_the_first_undulating_line():
     assert first_instabilities(grid(lambda nu: "varicose"))[0.1] == ("varicose", 5.5)
     # the boundary at 0.15: further from 0.25 than 0.05
     assert not nu_c_row(grid(lambda nu: "varicose" if nu < 0.15 else "undulating"))["holds"]
+    # a line in between whose column turns symmetric first, above one that undulates first: the
+    # two modes are nearly degenerate there, and the boundary is the zone between the clean lines
+    line = [{"nu": 0.26, "ratio": r, "pattern": "euler" if r <= 5.0 else "varicose"} for r in (4.0, 5.0, 5.5)]
+    zone = grid(lambda nu: "varicose" if nu < 0.22 else "undulating") + line
+    row = nu_c_row(zone)
+    assert row["holds"] and row["measured"].startswith("nu_c = 0.250 +- 0.050") and "between them 0.24, 0.26" in \
+        row["measured"]
+    # the same with the zone reaching 0.4 (a symmetric-first line at 0.3): 0.2 wide, too wide to be one boundary
+    wide = [dict(p, pattern="varicose") if p["nu"] == 0.3 and p["ratio"] == 5.5 else p for p in zone]
+    wide += [{"nu": 0.4, "ratio": r, "pattern": "euler" if r <= 5.0 else "undulating"} for r in (4.0, 5.0, 5.5)]
+    assert not nu_c_row(wide)["holds"] and "nu_c = 0.300 +- 0.100" in nu_c_row(wide)["measured"]
     # the order reversed (undulating below, symmetric above): no such boundary
     assert not nu_c_row(grid(lambda nu: "undulating" if nu < 0.22 else "varicose"))["holds"]
     # every line symmetric first: no boundary on the grid at all
-    assert "no boundary" in nu_c_row(grid(lambda nu: "varicose_deep"))["measured"]
+    assert "no such boundary" in nu_c_row(grid(lambda nu: "varicose_deep"))["measured"]
 
 
 def test_the_wedge_is_narrow_and_the_wrinkle_wins_at_large_strain():

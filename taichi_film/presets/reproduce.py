@@ -332,7 +332,7 @@ def delamination_figures(results: dict, out: Path) -> list[dict]:
         if "snap_heights" not in arrays:
             continue
         n = int(r["size"])
-        raster = LatticeRaster(n, n, pixels_per_node=2 if n <= 150 else 1)
+        raster = LatticeRaster(n, n, pixels_per_node=2)
         images = [colourise(raster, h, a, (0.0, scene.z_max), "viridis", shade=0.3)
                   for h, a in zip(arrays["snap_heights"], arrays["snap_attached"])]
         taus = r["snapshot_tau"]
@@ -379,7 +379,8 @@ def shown(page: Path, rows: int, screenshot: Path) -> None:
 
 def run_points(args, labelled) -> tuple[dict, dict]:
     """Every point through the sweep, one task after another (the delamination runs first:
-    they are the longest); returns (label -> result with its arrays, task -> wall seconds)."""
+    they are the longest); returns (label -> result with its arrays, task -> (wall seconds,
+    points run now, points))."""
     from taichi_film.studies.sweep import load_arrays, point_key, run_sweep
 
     results, walls = {}, {}
@@ -388,11 +389,12 @@ def run_points(args, labelled) -> tuple[dict, dict]:
         if not mine:
             continue
         sweep = args.out / "sweep" / task.split(":")[1]
+        before = sum((sweep / "points" / f"{point_key(p)}.json").exists() for _, p in mine)
         start = time.perf_counter()
         done = run_sweep(task, [p for _, p in mine], sweep, workers=args.workers, scheduler=args.scheduler,
                          init={"precision": "f64" if task == STRIPE_TASK else "f32", "threads": 1},
                          progress=not args.no_progress)
-        walls[task.split(":")[1]] = time.perf_counter() - start
+        walls[task.split(":")[1]] = (time.perf_counter() - start, len(mine) - before, len(mine))
         for label, p in mine:
             key = point_key(p)
             if key in done:
@@ -434,7 +436,8 @@ def record(args, results: dict, walls: dict, start: float) -> dict:
             "delamination runs": f"{120 if args.quick else 300}^2, f32, f_max = {CALIBRATED_F_MAX:.5f} (calibrated), "
                                  "end times in the tolerance column",
             "stripe runs": "24 rows x 200 sites, k_b = 0.05, FIRE to 1e-7, f64",
-            **{f"{task}: wall": f"{walls[task]:.0f} s ({worker[task]:.0f} s of worker time)" for task in walls},
+            **{f"{task}": f"{wall:.0f} s for the {ran} of {n} points run now ({n - ran} resumed from sweep/); "
+                          f"{worker[task]:.0f} s of worker time in all" for task, (wall, ran, n) in walls.items()},
             "wall time": f"{time.perf_counter() - start:.0f} s"}
 
 

@@ -30,6 +30,8 @@ FORMULA_TOLERANCE = 0.01
 FORMULA_DELTA = (0.0, 3.0)
 NU_C_PAPER = 0.25
 NU_C_TOLERANCE = 0.05
+#: the widest zone of nu where either mode may come first (the modes are degenerate at nu_c)
+NU_C_ZONE = 0.1
 #: "a rather small wedge": the symmetric pattern's range, from its lowest strain to the first
 #: undulating one above it, spans at most this factor in eps at every nu >= WEDGE_NU
 WEDGE_FACTOR = 1.75
@@ -88,26 +90,29 @@ def _grid_command(points) -> str:
 
 
 def nu_c_row(points) -> dict:
-    """nu_c: between the largest nu whose column first turns symmetric and the smallest whose
-    column first undulates; holds if every nu below the boundary is symmetric-first, every nu
-    above undulating-first, and the boundary lies within NU_C_TOLERANCE of 0.25."""
+    """nu_c: the boundary between the lines whose Euler column first turns symmetric (all
+    nu up to ``lo``) and those whose column first undulates (all nu from ``hi`` on); lines
+    in between, where the two modes are nearly degenerate and either comes first, are the
+    boundary's zone.  Holds if lo < hi, the zone is at most NU_C_ZONE wide and its middle
+    lies within NU_C_TOLERANCE of 0.25."""
     first = first_instabilities(points)
-    symmetric = [nu for nu, (c, _) in first.items() if c in SYMMETRIC]
-    undulating = [nu for nu, (c, _) in first.items() if c == "undulating"]
     words = ("by increasing eps, the instability of the Euler column corresponds to a non-symmetric pattern for "
              "nu > nu_c ~ 0.25, whereas it corresponds to a symmetric one for nu < nu_c")
     seen = "; ".join(f"nu = {nu:.3g}: {c or 'none'}" + (f" at {r:g}" if r else "") for nu, (c, r) in first.items())
     row = {"id": "sec2.nu_c", "section": "II", "statement": words,
-           "tolerance": f"symmetric first below, undulating first above, nu_c within {NU_C_TOLERANCE:g} of "
-                        f"{NU_C_PAPER:g}", "command": _grid_command(points)}
-    if not symmetric or not undulating:
-        return {**row, "measured": f"no boundary on the grid ({seen})", "holds": False}
-    lo, hi = max(symmetric), min(undulating)
-    nu_c = 0.5 * (lo + hi)
-    clean = lo < hi and all(c in SYMMETRIC for nu, (c, _) in first.items() if nu < hi and c) \
-        and all(c == "undulating" for nu, (c, _) in first.items() if nu > lo and c)
-    return {**row, "measured": f"nu_c = {nu_c:.3f} +- {abs(hi - lo) / 2:.3f} (first instabilities: {seen})",
-            "holds": clean and abs(nu_c - NU_C_PAPER) <= NU_C_TOLERANCE}
+           "tolerance": f"symmetric first at every nu up to lo, undulating first from hi on, hi - lo <= {NU_C_ZONE:g}, "
+                        f"nu_c = (lo + hi)/2 within {NU_C_TOLERANCE:g} of {NU_C_PAPER:g}", "command": _grid_command(points)}
+    lines = [(nu, c) for nu, (c, _) in first.items() if c]
+    lo = next((lines[k - 1][0] for k in range(len(lines), 0, -1)
+               if all(c in SYMMETRIC for _, c in lines[:k])), None)
+    hi = next((lines[k][0] for k in range(len(lines)) if all(c == "undulating" for _, c in lines[k:])), None)
+    if lo is None or hi is None or lo >= hi:
+        return {**row, "measured": f"no such boundary on the grid ({seen})", "holds": False}
+    nu_c, zone = 0.5 * (lo + hi), [nu for nu, _ in lines if lo < nu < hi]
+    mixed = (f"; between them {', '.join(f'{nu:.3g}' for nu in zone)} (either mode first)" if zone else "")
+    return {**row, "measured": f"nu_c = {nu_c:.3f} +- {(hi - lo) / 2:.3f}: symmetric first up to nu = {lo:.3g}, "
+                               f"undulating from {hi:.3g}{mixed} (first instabilities: {seen})",
+            "holds": hi - lo <= NU_C_ZONE + 1e-12 and abs(nu_c - NU_C_PAPER) <= NU_C_TOLERANCE}
 
 
 def wedge_row(points, nu_c: float = NU_C_PAPER) -> dict:
