@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from taichi_film.studies.paper import eps1_rows, first_instabilities, length_rows, nu_c_row, wedge_row
+from taichi_film.studies.paper import deep_spacing_row, eps1_rows, first_instabilities, length_rows, nu_c_row, wedge_row
 
 
 def formula(n, k_b, delta):
@@ -76,3 +76,31 @@ def test_a_scaling_statement_holds_fails_or_is_undecided_by_its_interval(lo, hi,
     l1, l2 = length_rows(found)
     assert l1["holds"] is verdict and l1["id"] == "sec3.L1"
     assert l2["measured"] == "not measured" and l2["holds"] is False
+
+
+def band(valleys: int, length: int = 200, rows: int = 24):
+    """A varicose band whose crest dips to 0.1 of its height at ``valleys`` evenly spaced places."""
+    import numpy as np
+
+    x = np.arange(length)
+    crest = 1.0 - 0.9 * (np.cos(2 * np.pi * valleys * x / length) > 0.95)
+    return np.sin(np.pi * (np.arange(rows)[:, None] + 0.5) / rows) * crest[None, :]
+
+
+def test_deep_valleys_are_counted_along_the_stripe_and_their_crowding_is_the_statement():
+    import numpy as np
+
+    from taichi_film.studies.stripe import deep_valleys
+
+    assert [deep_valleys(band(n)) for n in (1, 2, 5)] == [1, 2, 5]
+    assert deep_valleys(np.roll(band(3), 3, axis=1)) == 3  # a valley across the stripe's periodic seam counts once
+    assert deep_valleys(np.zeros((24, 200))) == 0 and deep_valleys(np.ones((24, 200))) == 0
+
+    def point(nu, ratio, n):
+        return {"nu": nu, "ratio": ratio, "pattern": "varicose_deep", "_arrays": {"heights": band(n)}}
+
+    closer = [point(0.0, 4.4, 3), point(0.0, 5.0, 4), point(-0.1, 4.0, 4), point(-0.1, 5.0, 6)]
+    row = deep_spacing_row(closer)
+    assert row["holds"] is True and "nu = 0: 3 at 4.4, 4 at 5" in row["measured"]
+    assert deep_spacing_row(closer + [point(0.0, 5.5, 2)])["holds"] is False  # fewer valleys at a larger eps
+    assert deep_spacing_row(closer[:1] + closer[2:3])["holds"] is None  # one deep point per line: cannot tell

@@ -24,6 +24,7 @@ The statements (the paper's words are in the report):
     sec2.eps1_formula  eps1 = 4 pi^2 k_b/(n^2 k_s l0^2) over n = 12, 24, 48 and k_b = 0.05, 0.1
     sec2.nu_c          the column's first instability symmetric below nu_c ~ 0.25, undulating above
     sec2.wedge         the symmetric pattern only in a narrow wedge above nu = 0.05; undulating at large eps
+    sec2.deep_spacing  the deep valleys (nu <= 0) closer together as eps rises
     sec2.eps2          nu = 1/3: the column at eps/eps1 = 6.25, the undulated wrinkle at 7.5
     sec2.symmetric     nu = 0.075: the column at 4.0 turns symmetric (varicose) at 4.7
     sec2.wrinkle       nu = 0.075: the undulated wrinkle at 6.9 (Fig. 4e)
@@ -58,7 +59,7 @@ WORDS = {
 }
 #: the grid of stripe points for nu_c, the wedge and Fig. 2: --quick's (nu, ratios), and the
 #: full report's, phase_diagram.py's grid with the points around nu_c and eps2 added
-QUICK_GRID = ((0.075, 0.15, 0.22, 0.24, 0.3), (4.0, 4.7, 5.0, 5.3, 5.6, 6.0, 6.5, 7.5))
+QUICK_GRID = ((0.0, 0.075, 0.15, 0.22, 0.24, 0.3), (4.0, 4.7, 5.0, 5.3, 5.6, 6.0, 6.5, 7.5))
 EXTRA_NU, EXTRA_RATIOS = (0.22, 0.24), (4.7, 5.3, 6.0, 6.5, 7.5)
 #: --quick's tolerance for Fig. 8: on 120 x 120 the network closes one or two attached islands,
 #: and the classifier's polygonal/branching boundary moves with the seed there (docs/ensembles.md:
@@ -96,7 +97,7 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--out", type=out_folder, default=None,
                         help="the report's folder (default renders/reproduce; --quick: renders/reproduce_quick)")
     parser.add_argument("--quick", action="store_true",
-                        help="120 x 120 delamination lattices to the statements' shorter end times, a 5 x 8 stripe "
+                        help="120 x 120 delamination lattices to the statements' shorter end times, a 6 x 8 stripe "
                              "grid, no L1/L2 series (default: 300 x 300 to the paper's end times)")
     parser.add_argument("--only", nargs="+", default=None, metavar="ID",
                         help="these statements alone (ids as in the report, e.g. \"Fig. 7\" sec2.nu_c); the report "
@@ -113,7 +114,7 @@ def statement_ids(quick: bool) -> list[str]:
     """Every statement's id, in the report's order."""
     from taichi_film.studies.regimes import SEC3_STATEMENTS
 
-    return (["sec2.eps1", "sec2.eps1_formula", "sec2.nu_c", "sec2.wedge", *STRIPE, *SEC3_STATEMENTS]
+    return (["sec2.eps1", "sec2.eps1_formula", "sec2.nu_c", "sec2.wedge", "sec2.deep_spacing", *STRIPE, *SEC3_STATEMENTS]
             + ([] if quick else ["sec3.L1", "sec3.L2"]))
 
 
@@ -173,7 +174,7 @@ def end_tau(name: str, quick: bool) -> float:
 def stripe_points(quick: bool, eps1: float, only) -> list:
     """(label, task, point) of the stripe's runs: the grid's and Figs. 3-5's, each once."""
     wanted = set()
-    if only is None or {"sec2.nu_c", "sec2.wedge"} & set(only):
+    if only is None or {"sec2.nu_c", "sec2.wedge", "sec2.deep_spacing"} & set(only):
         wanted |= set(stripe_grid(quick))
     if only is None:
         wanted |= {(s.nu, r) for s in stripe_scenes() for r in s.ratios}
@@ -208,7 +209,7 @@ def points(quick: bool, eps1: float, only=None) -> list:
 def stripe_rows(eps1: float, results: dict, thresholds: dict | None = None, quick: bool = True) -> list[dict]:
     """The Sec. II rows: eps1 and its formula (from ``thresholds``, (rows, k_b) -> eps1; by
     default eps1 alone), nu_c and the wedge from the grid, and the stripe's classes."""
-    from taichi_film.studies.paper import eps1_rows, nu_c_row, wedge_row
+    from taichi_film.studies.paper import deep_spacing_row, eps1_rows, nu_c_row, wedge_row
 
     rows = eps1_rows(thresholds or {(24, 0.05): eps1})
     if thresholds is None:
@@ -218,6 +219,9 @@ def stripe_rows(eps1: float, results: dict, thresholds: dict | None = None, quic
         nu_c = nu_c_row(grid)
         found = re.match(r"nu_c = ([0-9.]+)", nu_c["measured"])
         rows += [nu_c, wedge_row(grid, float(found.group(1)) if found else 0.25)]
+    stripes = [r for (kind, *_), r in results.items() if kind == "stripe"]
+    if grid and len(grid) == len(stripe_grid(quick)):
+        rows.append(deep_spacing_row(stripes))
     for key, pts in STRIPE.items():
         found = [(nu, ratio, want, results.get(("stripe", nu, ratio), {}).get("pattern", "not run"))
                  for nu, ratio, want in pts]

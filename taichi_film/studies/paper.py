@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["eps1_rows", "first_instabilities", "nu_c_row", "wedge_row", "length_rows", "EPS1_PAPER", "NU_C_PAPER"]
+__all__ = ["eps1_rows", "first_instabilities", "nu_c_row", "wedge_row", "deep_spacing_row", "length_rows", "EPS1_PAPER", "NU_C_PAPER"]
 
 EPS1_PAPER = 0.0032
 EPS1_TOLERANCE = 0.15
@@ -142,6 +142,29 @@ def wedge_row(points, nu_c: float = NU_C_PAPER) -> dict:
             "tolerance": f"the symmetric range spans at most x {WEDGE_FACTOR:g} in eps at every nu in "
                          f"[{WEDGE_NU:g}, nu_c); undulating at the largest eps/eps1 for every nu >= {WEDGE_NU:g}",
             "command": _grid_command([p for p in points if p["nu"] >= WEDGE_NU - 1e-12])}
+
+
+def deep_spacing_row(points) -> dict:
+    """"When moving to larger values of eps [the deep valleys] become closer": along every nu
+    line with two or more varicose_deep points, the number of deep valleys along the stripe
+    (studies.stripe.deep_valleys of each point's ``_arrays["heights"]``) never falls as eps
+    rises.  Undecided where no line has two such points."""
+    from .stripe import deep_valleys
+
+    lines = {}
+    for p in sorted(points, key=lambda p: (p["nu"], p["ratio"])):
+        if p["pattern"] == "varicose_deep" and "heights" in p.get("_arrays", {}):
+            lines.setdefault(p["nu"], []).append((p["ratio"], deep_valleys(p["_arrays"]["heights"])))
+    usable = {nu: line for nu, line in lines.items() if len(line) >= 2}
+    closer = all(b >= a for line in usable.values() for (_, a), (_, b) in zip(line, line[1:]))
+    seen = "; ".join(f"nu = {nu:.3g}: " + ", ".join(f"{n} at {r:g}" for r, n in line) for nu, line in lines.items())
+    return {"id": "sec2.deep_spacing", "section": "II",
+            "statement": "close to the dotted line of the phase diagram deep valleys are well separated from each "
+                         "other, whereas when moving to larger values of eps they become closer",
+            "measured": (f"deep valleys along the 200 sites: {seen}" if lines else "no deep valleys on the grid"),
+            "holds": closer if usable else None,
+            "tolerance": "their number never falls with eps along any nu line with two or more deep-valley points "
+                         "(undecided with fewer)", "command": _grid_command(points)}
 
 
 def _exponent_verdict(fit) -> bool | None:

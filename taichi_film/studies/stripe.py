@@ -28,7 +28,7 @@ from ..model.integrators import stable_dtau
 from ..model.lattice import Stripe
 from ..model.params import Params
 
-__all__ = ["stripe_params", "resolve_eps1", "euler_threshold", "effective_width", "euler_amplitude", "PATTERNS", "PatternMeasures",
+__all__ = ["deep_valleys", "stripe_params", "resolve_eps1", "euler_threshold", "effective_width", "euler_amplitude", "PATTERNS", "PatternMeasures",
            "PatternThresholds", "pattern_measures", "classify_pattern", "stripe_band", "relax_stripe"]
 
 
@@ -142,6 +142,19 @@ def pattern_measures(heights: np.ndarray) -> PatternMeasures:
     return PatternMeasures(amplitude=amplitude, asymmetry=asymmetry,
                            modulation=float((crest.max() - crest.min()) / crest.max()),
                            valley_ratio=float(crest.min() / crest.max()))
+
+
+def deep_valleys(heights: np.ndarray, deep: float = PatternThresholds.deep) -> int:
+    """The number of deep valleys along a stripe: runs of columns (periodic along the
+    stripe) whose crest is below ``deep`` of the highest crest, as the classifier's
+    varicose_deep (heights of the detached band, shape (rows, length))."""
+    crest = np.clip(np.asarray(heights, dtype=np.float64), 0.0, None).max(axis=0)
+    if crest.size == 0 or crest.max() <= 0:
+        return 0
+    low = crest < deep * crest.max()
+    if low.all():
+        return 1
+    return int(np.count_nonzero(low & ~np.roll(low, 1)))  # the first column of each run
 
 
 def classify_pattern(measures: PatternMeasures, thresholds: PatternThresholds = PatternThresholds()) -> str:
