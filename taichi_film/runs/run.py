@@ -22,7 +22,7 @@ import numpy as np
 from ..studies.protocol import relax_seed, run_schedule, seed_defects, seed_film, start_stage2
 from .folder import write_final_state
 from .settings import Settings
-from .writers import Checkpoints, FramesAndMovie, Loading, MetricsCsv, Picture, Snapshots, VtkFrames, every
+from .writers import Checkpoints, default_writers
 
 __all__ = ["Stopped", "FiguresFailed", "StopOnSignals", "Outcome", "preflight", "execute", "finish",
            "default_writers"]
@@ -140,21 +140,6 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
     return extra["stage1_steps"], extra.get("events_done_to", sim.steps), extra["counters"]
 
 
-def default_writers(settings: Settings, nx: int, ny: int) -> list:
-    """Frames and movie, metrics rows, snapshots: the outputs of every delamination scene."""
-    out, end = settings.out, settings.end_tau
-    picture = Picture(nx, ny, settings.z_range, settings.scene.cmap, (settings.substrate_arrays or {}).get("map"))
-    writers = [FramesAndMovie(out, picture, settings.title, settings.args.fps, every(settings.frame_every, end),
-                              scale=settings.scale),
-               MetricsCsv(out, every(settings.metrics_every, end), loading=settings.loading is not None),
-               Snapshots(out, picture, settings.snapshots)]
-    if settings.args.vtk:
-        writers.append(VtkFrames(out, every(settings.frame_every, end), settings.params.substrate_spacing))
-    if settings.loading is not None:  # first: the events of a step see the substrate of that step
-        writers.insert(0, Loading(settings.loading, end))
-    return writers
-
-
 def _run_stage2(sim, settings: Settings, writers, checkpoints: Checkpoints, after: int, stop) -> None:
     bar = _progress(settings.end_tau, settings.args.no_progress)
     bar.update(min(sim.tau, settings.end_tau))
@@ -185,7 +170,7 @@ def preflight(settings: Settings, make_writers=default_writers) -> None:
     except RuntimeError as exc:
         raise UsageError(f"no ffmpeg for the movie ({exc}); reinstall imageio-ffmpeg") from None
     n = settings.geometry.nx
-    frames = next((w for w in make_writers(settings, n, n) if isinstance(w, FramesAndMovie)), None)
+    frames = next((w for w in make_writers(settings, n, n) if w.name == "frames"), None)
     if frames is not None:
         blank = np.zeros(frames.picture.raster.shape + (3,), np.uint8)
         shape = frames.still.render(blank, 0.0).shape
@@ -199,9 +184,9 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     state.  ``stop``: the signal guard of the caller (default: one for this call)."""
     import contextlib
 
-    from ..model.simulation import Simulation
-
     from ..model.backend import kernel_cache
+    from ..model.simulation import Simulation
+    from .offload import offload, use_worker
 
     wall = time.perf_counter()
     args = settings.args
@@ -213,7 +198,9 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     with guard as stop, Simulation(settings.params, settings.geometry, precision=settings.precision,
                                    rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive) as sim:
         stage1_steps, after, counters = start_film(sim, settings, checkpoint, stop)
-        writers = make_writers(settings, sim.nx, sim.ny)
+        writers, channel = make_writers(settings, sim.nx, sim.ny), None
+        if make_writers is default_writers and use_worker(args.writers, sim.nx * sim.ny):
+            writers, channel = offload(settings, writers, sim.nx, sim.ny)  # frames and rows beside the step
         try:
             for w in writers:
                 w.open(counters)
@@ -224,7 +211,10 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
             _run_stage2(sim, settings, writers, checkpoints, after, stop)
         except BaseException:
             for w in writers:
-                w.close(finished=False)
+                try:
+                    w.close(finished=False)
+                except Exception:  # noqa: BLE001 - the first error is the one to report
+                    pass
             raise
         write_final_state(settings.out / "final_state.npz", sim, sim.params)  # eps: the substrate's at the end
         if args.vtk:
@@ -233,8 +223,8 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
             to_vtk(settings.out / "final_state.npz")
         for w in writers:
             w.close(finished=True)  # the movie is movie.mp4 only once the final state is written
-        rows = next((w.rows for w in writers if isinstance(w, MetricsCsv)), [])
-        frames = next((w.count for w in writers if isinstance(w, FramesAndMovie)), 0)
+        rows = next((w.rows for w in writers if w.name == "rows"), [])
+        frames = next((w.count for w in writers if w.name == "frames"), 0)
         return Outcome(sim.delaminated_fraction(), stage1_steps, frames, rows, wall,
                        on_pattern(settings, sim.detached()))
 

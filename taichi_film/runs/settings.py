@@ -191,6 +191,11 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                         help="also write each frame as vtk/frame_NNNNN.vtu (the film's triangles in 3D with height, "
                              "attached, k_h, f_max, node energy) and vtk/run.pvd (tau as time) for ParaView, and "
                              "final_state.vtu")
+    parser.add_argument("--writers", choices=("auto", "process", "inline"), default="auto",
+                        help="where the frames, metrics rows and snapshots are drawn and written: 'process' in a "
+                             "worker process beside the step (the same files, byte for byte; the step does not wait "
+                             "for them), 'inline' between steps, 'auto' (default) a process from 200 x 200 nodes "
+                             "up, where it pays for the worker's start")
     parser.add_argument("--z-max", type=float, default=None, metavar="Z",
                         help=f"top of the colour scale of height, l0 (default {scene.z_max:g})")
     default = (f"this scene's default: rows at rest are skipped (--rest-delta {REST_DELTA:g})"

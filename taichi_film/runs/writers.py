@@ -228,6 +228,21 @@ class VtkFrames:
         pass
 
 
+def default_writers(settings, nx: int, ny: int) -> list:
+    """Frames and movie, metrics rows, snapshots: the outputs of every delamination scene."""
+    out, end = settings.out, settings.end_tau
+    picture = Picture(nx, ny, settings.z_range, settings.scene.cmap, (settings.substrate_arrays or {}).get("map"))
+    writers = [FramesAndMovie(out, picture, settings.title, settings.args.fps, every(settings.frame_every, end),
+                              scale=settings.scale),
+               MetricsCsv(out, every(settings.metrics_every, end), loading=settings.loading is not None),
+               Snapshots(out, picture, settings.snapshots)]
+    if settings.args.vtk:
+        writers.append(VtkFrames(out, every(settings.frame_every, end), settings.params.substrate_spacing))
+    if settings.loading is not None:  # first: the events of a step see the substrate of that step
+        writers.insert(0, Loading(settings.loading, end))
+    return writers
+
+
 class Checkpoints:
     """checkpoint-<step>.npz every ``minutes`` of wall time, and every ``every_tau`` if given."""
 
@@ -243,6 +258,8 @@ class Checkpoints:
 
     def write(self, sim, events_done_to: int | None = None) -> Path:
         """``events_done_to``: the last step whose events fired (default: this one; -1: none yet)."""
+        for w in self.writers:  # every file the counters count is on disk (offload.Channel.sync)
+            getattr(w, "sync", lambda: None)()
         counters = {w.name: w.count for w in self.writers}
         path = save_checkpoint(sim, self.out, {"counters": counters, "stage1_steps": self.stage1_steps,
                                                "events_done_to": sim.steps if events_done_to is None
