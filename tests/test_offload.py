@@ -77,3 +77,12 @@ def test_a_run_stopped_by_sigint_and_resumed_with_the_worker_ends_as_the_straigh
     assert (straight / "metrics.csv").read_bytes() == (out / "metrics.csv").read_bytes()
     frames_a, frames_b = sorted((straight / "frames").glob("*.png")), sorted((out / "frames").glob("*.png"))
     assert len(frames_a) == 31 and [p.read_bytes() for p in frames_a] == [p.read_bytes() for p in frames_b]
+
+
+def test_auto_takes_a_process_only_where_the_step_leaves_a_core_idle_on_a_large_film():
+    from taichi_film.runs.offload import AUTO_NODES, use_worker
+
+    assert use_worker("process", 100, threads=2, cores=2) and not use_worker("inline", AUTO_NODES, 1, 8)
+    assert use_worker("auto", AUTO_NODES, threads=2, cores=4)
+    assert not use_worker("auto", AUTO_NODES, threads=2, cores=2)  # the worker would take the second band's core
+    assert not use_worker("auto", AUTO_NODES - 1, threads=1, cores=4)  # too small to pay for its start

@@ -18,18 +18,24 @@ main process's next event, with the worker's message; nothing is written after i
 """
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import queue
+import sys
 import traceback
 from types import SimpleNamespace
 
-__all__ = ["OFFLOADED", "AUTO_NODES", "StateCopy", "Channel", "Offloaded", "offload", "use_worker"]
+__all__ = ["OFFLOADED", "AUTO_NODES", "StateCopy", "Channel", "Offloaded", "WritersFailed", "offload", "use_worker"]
+
+
+class WritersFailed(RuntimeError):
+    """The writers' process stopped or failed (its message, or its traceback)."""
 
 #: the writers the worker takes (by name); the others (the loading, VTK frames) stay in the main process
 OFFLOADED = ("frames", "rows", "snapshots")
-#: ``--writers auto`` uses a worker from this many nodes up: below it the worker's start
-#: (spawning Python, importing NumPy, SciPy and matplotlib: about a second) costs more than
-#: the writing it takes off the step
+#: ``--writers auto`` uses a worker from this many nodes up (and only with a core to spare):
+#: below it the worker's start (spawning Python, importing NumPy, SciPy and matplotlib: about
+#: a second) costs more than the writing it takes off the step
 AUTO_NODES = 200 * 200
 #: copies waiting for the worker at most; the main process waits beyond it
 QUEUE_SIZE = 4
@@ -37,9 +43,16 @@ QUEUE_SIZE = 4
 TIMEOUT = 600.0
 
 
-def use_worker(choice: str, nodes: int) -> bool:
-    """``--writers``: "process", "inline" or "auto" (a process from AUTO_NODES nodes up)."""
-    return choice == "process" or (choice == "auto" and nodes >= AUTO_NODES)
+def use_worker(choice: str, nodes: int, threads: int, cores: int) -> bool:
+    """``--writers``: "process", "inline", or "auto": a process where the step leaves a core
+    idle (``threads`` of the step below the ``cores`` this process may use) and the lattice
+    has AUTO_NODES nodes or more.  On two cores with the step on both (the default), a worker
+    takes the second band's core: Fig. 10 took 45.5 s against 35.6 s inline (docs/speed.md),
+    so auto is inline there.  A daemonic process (a Dask or multiprocessing pool's worker)
+    may not start one: inline."""
+    if multiprocessing.current_process().daemon:
+        return False
+    return choice == "process" or (choice == "auto" and nodes >= AUTO_NODES and cores > threads)
 
 
 class StateCopy:
@@ -131,6 +144,24 @@ def _picklable(exc) -> bool:
         return False
 
 
+@contextlib.contextmanager
+def _main_not_imported():
+    """Spawn runs the parent's main script again in the child unless it is guarded by
+    ``if __name__ == "__main__"``; the worker needs nothing of it (its target and arguments
+    are the package's), so while it starts, the script's path is hidden from spawn (which
+    reads ``__main__.__file__`` when the script was not run with -m)."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if path is None or getattr(main, "__spec__", None) is not None:
+        yield
+        return
+    del main.__file__
+    try:
+        yield
+    finally:
+        main.__file__ = path
+
+
 class Channel:
     """The main process's end: the worker, its two queues, and what came back."""
 
@@ -139,7 +170,8 @@ class Channel:
         self.inbox, self.outbox = ctx.Queue(QUEUE_SIZE), ctx.Queue()
         self.process = ctx.Process(target=_serve, args=(settings, nx, ny, self.inbox, self.outbox), daemon=True,
                                    name="taichi-film writers")
-        self.process.start()
+        with _main_not_imported():
+            self.process.start()
         self.closed, self.opened, self.pending, self.rows, self.counts, self._token = False, False, False, [], {}, 0
 
     def open(self, counters: dict) -> None:
@@ -155,7 +187,7 @@ class Channel:
         self.close(False, wait=False)
         if exc is not None:
             raise exc
-        raise RuntimeError(f"the writers' process failed:\n{message[1]}")
+        raise WritersFailed(f"the writers' process failed:\n{message[1]}")
 
     def poll(self) -> None:
         """Raise the worker's error, if it sent one."""
@@ -168,13 +200,27 @@ class Channel:
 
     def send(self, *message) -> None:
         self.poll()
-        self.inbox.put(message, timeout=TIMEOUT)
+        waited = 0.0
+        while True:  # a full queue waits for the worker, as long as it lives
+            try:
+                self.inbox.put(message, timeout=1.0)
+                break
+            except queue.Full:
+                waited += 1.0
+                self._check_alive()
+                if waited >= TIMEOUT:
+                    raise WritersFailed(f"the writers' process took no copy for {TIMEOUT:.0f} s") from None
         self.pending = self.pending or message[0] == "event"
+
+    def _check_alive(self) -> None:
+        if not self.process.is_alive() and self.outbox.empty():
+            self.closed = True
+            raise WritersFailed(f"the writers' process stopped (exit code {self.process.exitcode}); "
+                                "--writers inline writes between the steps instead")
 
     def _wait_for(self, kind: str):
         while True:
-            if not self.process.is_alive() and self.outbox.empty():
-                raise RuntimeError(f"the writers' process stopped (exit code {self.process.exitcode})")
+            self._check_alive()
             try:
                 message = self.outbox.get(timeout=1.0)
             except queue.Empty:

@@ -184,7 +184,8 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     state.  ``stop``: the signal guard of the caller (default: one for this call)."""
     import contextlib
 
-    from ..model.backend import kernel_cache
+    from ..model import backend
+    from ..model.backend import available_cores, kernel_cache
     from ..model.simulation import Simulation
     from .offload import offload, use_worker
 
@@ -199,7 +200,9 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
                                    rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive) as sim:
         stage1_steps, after, counters = start_film(sim, settings, checkpoint, stop)
         writers, channel = make_writers(settings, sim.nx, sim.ny), None
-        if make_writers is default_writers and use_worker(args.writers, sim.nx * sim.ny):
+        cores = available_cores()
+        if make_writers is default_writers and use_worker(args.writers, sim.nx * sim.ny,
+                                                          backend.ensure_initialized().threads or cores, cores):
             writers, channel = offload(settings, writers, sim.nx, sim.ny)  # frames and rows beside the step
         try:
             for w in writers:

@@ -95,6 +95,7 @@ def run_parsed(scene: DelaminationScene, parser, args, argv) -> Path:
 def exit_code(exc: BaseException, settings) -> int | None:
     """Say what went wrong and return the exit code; None for what is not ours to handle."""
     from ..model.simulation import SimulationDiverged
+    from .offload import WritersFailed
 
     out, prog = settings.out, settings.prog
     if isinstance(exc, Stopped):
@@ -114,6 +115,9 @@ def exit_code(exc: BaseException, settings) -> int | None:
         print(f"{prog}: error: cannot write the run's files in {out}: {exc.strerror or exc}"
               f"{f' ({exc.filename})' if exc.filename else ''}; free space or fix the folder, then resume with: "
               f"{resume_command(settings)}", file=sys.stderr)
+        return 2
+    if isinstance(exc, WritersFailed):
+        print(f"{prog}: error: {exc}; resume with: {resume_command(settings)}", file=sys.stderr)
         return 2
     if isinstance(exc, SimulationDiverged):
         kept = ("The last good checkpoint is kept in this folder." if any(out.glob("checkpoint-*.npz"))

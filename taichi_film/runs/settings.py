@@ -194,8 +194,9 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
     parser.add_argument("--writers", choices=("auto", "process", "inline"), default="auto",
                         help="where the frames, metrics rows and snapshots are drawn and written: 'process' in a "
                              "worker process beside the step (the same files, byte for byte; the step does not wait "
-                             "for them), 'inline' between steps, 'auto' (default) a process from 200 x 200 nodes "
-                             "up, where it pays for the worker's start")
+                             "for them, but the worker needs a core of its own), 'inline' between steps, 'auto' "
+                             "(default) a process where --threads leaves a core idle and the film has 200 x 200 "
+                             "nodes or more, else inline")
     parser.add_argument("--z-max", type=float, default=None, metavar="Z",
                         help=f"top of the colour scale of height, l0 (default {scene.z_max:g})")
     default = (f"this scene's default: rows at rest are skipped (--rest-delta {REST_DELTA:g})"
