@@ -135,3 +135,21 @@ def test_eps2_is_bracketed_by_the_last_column_and_the_first_wrinkle_at_nu_one_th
         "; on the grid eps2/eps1 lies in (6.5, 7] at nu = 1/3"
     assert eps2_bracket([dict(p, pattern="undulating") for p in line]) == ""  # no column below: no bracket
     assert eps2_bracket([]) == ""
+
+
+def test_the_figures_come_from_the_kept_arrays_beside_the_papers_captions(tmp_path):
+    """Figs. 3-5 from the stripe points' heights, Figs. 6-10 from the runs' snapshots, each
+    with the paper's caption; a statement whose arrays are missing gets no figure."""
+    from taichi_film.presets.reproduce import CAPTIONS, delamination_figures, stripe_figures, stripe_scenes
+
+    third = stripe_scenes()[0]
+    band = np.abs(np.sin(np.linspace(0, 6, 200)))[None, :] * np.ones((24, 1), np.float32)
+    results = {("stripe", third.nu, r): {"pattern": "euler", "_arrays": {"heights": band}} for r in third.ratios}
+    n, k = 60, 3
+    snaps = {"snap_heights": np.zeros((k, n * n), np.float32), "snap_attached": np.ones((k, n * n), bool)}
+    results[("sec3", "Fig. 10")] = {"size": n, "eps": 0.065, "k_h": 0.01, "morphology": "single_cord", "tau": 300.0,
+                                    "stopped": "quiet", "snapshot_tau": [100.0, 200.0, 300.0], "_arrays": snaps}
+    figs = stripe_figures(results, tmp_path) + delamination_figures(results, tmp_path)
+    assert [f["caption"] for f in figs] == [CAPTIONS["Fig. 3"], CAPTIONS["Fig. 10"]]
+    assert all(f["path"].stat().st_size > 1000 for f in figs)
+    assert "stopped at tau = 300, quiet" in figs[1]["title"]
