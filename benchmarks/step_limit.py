@@ -151,10 +151,19 @@ def mca(asm: str, cpu: str) -> dict:
             "spills": asm.count("(%rsp)"), "zmm": asm.count("zmm"), "ymm": asm.count("ymm")}
 
 
+def lscpu() -> str:
+    return subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+
+
+def clock(text: str) -> float:
+    """The nominal clock in GHz from lscpu's model name (2.0 if it names none)."""
+    return float((re.search(r"@ ([\d.]+)GHz", text) or [0, 2.0])[1])
+
+
 def peak(threads: int, precision: str) -> tuple[float, str]:
     """GFLOP/s: cores x clock (lscpu's nominal) x 2 FMA ports x lanes x 2 flops."""
-    text = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-    ghz = float((re.search(r"@ ([\d.]+)GHz", text) or [0, 2.0])[1])
+    text = lscpu()
+    ghz = clock(text)
     width = 512 if "avx512f" in text else 256 if "avx2" in text else 128
     lanes = width // (32 if precision == "f32" else 64)
     model = (re.search(r"Model name:\s+(.+)", text) or [0, "?"])[1].strip()
@@ -194,6 +203,7 @@ def report(args, found: dict, ir_path: Path, keep: Path) -> None:
 
 def mca_report(args, loops, ir_path: Path, keep: Path, L: int, rate: float) -> None:
     cpu = args.cpu or host_cpu()
+    ghz = clock(lscpu())
     cycles_total = {}
     for label, extra in (("as Taichi compiles it", []), ("with fused multiply-adds", ["-fp-contract=fast"])):
         asm_path = keep / f"step{'_fma' if extra else ''}.s"
@@ -214,8 +224,6 @@ def mca_report(args, loops, ir_path: Path, keep: Path, L: int, rate: float) -> N
                   f"stack operands {m['spills']}, ymm {m['ymm']} zmm {m['zmm']}; busiest: {top}; "
                   f"register dependencies {m['dependencies']:.0f} %")
         per_node = cycles_total[label] / L
-        ghz = float((re.search(r"@ ([\d.]+)GHz", subprocess.run(["lscpu"], capture_output=True, text=True).stdout)
-                     or [0, 2.0])[1])
         bound = args.threads * ghz * 1e3 / per_node
         print(f"  the cell loops: {per_node:.1f} cycles per node-step -> at most {bound:.0f} M node-steps/s on "
               f"{args.threads} cores at {ghz} GHz" + (f"; measured {rate:.1f} ({rate / bound:.0%})" if rate else ""))

@@ -206,28 +206,37 @@ def points(quick: bool, eps1: float, only=None) -> list:
     return out
 
 
+def grid_results(results: dict, quick: bool) -> list[dict] | None:
+    """The results of the whole stripe grid (nu_c, the wedge, Fig. 2), or None if a point is missing."""
+    grid = [results.get(("stripe", nu, r)) for nu, r in stripe_grid(quick)]
+    return None if any(g is None for g in grid) else grid
+
+
+def scale_results(results: dict) -> list[dict]:
+    """The length-scale series' runs, their scalar entries (the fits' and the figure's rows)."""
+    return [{k: v for k, v in r.items() if not isinstance(v, (list, dict))}
+            for (kind, *_), r in results.items() if kind == "scales"]
+
+
 def stripe_rows(eps1: float, results: dict, thresholds: dict | None = None, quick: bool = True) -> list[dict]:
     """The Sec. II rows: eps1 and its formula (from ``thresholds``, (rows, k_b) -> eps1; by
     default eps1 alone), nu_c and the wedge from the grid, and the stripe's classes."""
-    from taichi_film.studies.paper import deep_spacing_row, eps1_rows, nu_c_row, wedge_row
+    from taichi_film.studies.paper import NU_C_PAPER, deep_spacing_row, eps1_rows, nu_c_boundary, nu_c_row, wedge_row
 
     rows = eps1_rows(thresholds or {(24, 0.05): eps1})
     if thresholds is None:
         rows = rows[:1]
-    grid = [results[("stripe", nu, r)] for nu, r in stripe_grid(quick) if ("stripe", nu, r) in results]
-    if grid and len(grid) == len(stripe_grid(quick)):  # the whole grid, or not these rows
-        nu_c = nu_c_row(grid)
-        found = re.match(r"nu_c = ([0-9.]+)", nu_c["measured"])
-        rows += [nu_c, wedge_row(grid, float(found.group(1)) if found else 0.25)]
-    stripes = [r for (kind, *_), r in results.items() if kind == "stripe"]
-    if grid and len(grid) == len(stripe_grid(quick)):
-        rows.append(deep_spacing_row(stripes))
+    grid = grid_results(results, quick)
+    if grid is not None:  # the whole grid, or not these rows
+        boundary = nu_c_boundary(grid)
+        rows += [nu_c_row(grid), wedge_row(grid, 0.5 * sum(boundary) if boundary else NU_C_PAPER),
+                 deep_spacing_row([r for (kind, *_), r in results.items() if kind == "stripe"])]
     for key, pts in STRIPE.items():
         found = [(nu, ratio, want, results.get(("stripe", nu, ratio), {}).get("pattern", "not run"))
                  for nu, ratio, want in pts]
         rows.append({"id": key, "section": "II", "statement": WORDS[key],
                      "measured": "; ".join(f"nu = {nu:.3g}, eps/eps1 = {r:g}: {got}" for nu, r, _, got in found)
-                                 + (eps2_bracket(grid) if key == "sec2.eps2" else ""),
+                                 + (eps2_bracket(grid or []) if key == "sec2.eps2" else ""),
                      "holds": all(got == want for *_, want, got in found),
                      "tolerance": "; ".join(f"{want} at {r:g}" for _, r, want, _ in found),
                      "command": f"python scenes/stripe_nu_{'third' if pts[0][0] > 0.3 else '0075' if pts[0][0] else '0'}.py"})
@@ -244,14 +253,12 @@ def eps2_bracket(grid) -> str:
     return f"; on the grid eps2/eps1 lies in ({line[first - 1]['ratio']:g}, {line[first]['ratio']:g}] at nu = 1/3"
 
 
-def delamination_rows(results: dict, quick: bool, names=None) -> list[dict]:
+def delamination_rows(results: dict, quick: bool) -> list[dict]:
     """The Sec. III rows: each statement's class at the calibrated f_max."""
     from taichi_film.studies.regimes import SEC3_STATEMENTS, statement_holds
 
     rows = []
     for name, s in SEC3_STATEMENTS.items():
-        if names is not None and name not in names:
-            continue
         r = results.get(("sec3", name))
         got = "not run" if r is None else (f"{r['morphology']}, fraction {r['fraction']:.3f} at tau = {r['tau']:g} "
                                            f"({r['growth_ratio']:.2f}x the seed, {r['attached_islands']} attached "
@@ -274,8 +281,7 @@ def length_rows(results: dict) -> list[dict]:
     from taichi_film.presets.length_scales import fits
     from taichi_film.studies.paper import length_rows as rows_of
 
-    rows = [{k: v for k, v in r.items() if not isinstance(v, (list, dict))}
-            for label, r in results.items() if label[0] == "scales"]
+    rows = scale_results(results)
     return rows_of(fits(rows) if rows else [])
 
 
@@ -289,8 +295,8 @@ def phase_figure(results: dict, quick: bool, eps1: float, out: Path) -> list[dic
 
     from taichi_film.presets.phase_diagram import plot
 
-    grid = [results[("stripe", nu, r)] for nu, r in stripe_grid(quick) if ("stripe", nu, r) in results]
-    if len(grid) < len(stripe_grid(quick)):
+    grid = grid_results(results, quick)
+    if grid is None:
         return []
     plot(grid, out / "fig2_phase_diagram.png", eps1)
     plt.close("all")
@@ -352,8 +358,7 @@ def delamination_figures(results: dict, out: Path) -> list[dict]:
 def length_figure(results: dict, out: Path) -> list[dict]:
     from taichi_film.presets.length_scales import figure, fits
 
-    rows = [{k: v for k, v in r.items() if not isinstance(v, (list, dict))}
-            for label, r in results.items() if label[0] == "scales"]
+    rows = scale_results(results)
     if not rows:
         return []
     figure(rows, fits(rows), out / "length_scales.png")
@@ -384,7 +389,7 @@ def shown(page: Path, rows: int, screenshot: Path) -> None:
 def run_points(args, labelled) -> tuple[dict, dict]:
     """Every point through the sweep, one task after another (the delamination runs first:
     they are the longest); returns (label -> result with its arrays, task -> (wall seconds,
-    points run now, points))."""
+    points run now, points, worker seconds of its finished points))."""
     from taichi_film.studies.sweep import load_arrays, point_key, run_sweep
 
     results, walls = {}, {}
@@ -398,12 +403,14 @@ def run_points(args, labelled) -> tuple[dict, dict]:
         done = run_sweep(task, [p for _, p in mine], sweep, workers=args.workers, scheduler=args.scheduler,
                          init={"precision": "f64" if task == STRIPE_TASK else "f32", "threads": 1},
                          progress=not args.no_progress)
-        walls[task.split(":")[1]] = (time.perf_counter() - start, len(mine) - before, len(mine))
+        wall = time.perf_counter() - start
         for label, p in mine:
             key = point_key(p)
             if key in done:
                 arrays = load_arrays(sweep, key)
                 results[label] = {**done[key], **({"_arrays": arrays} if arrays else {})}
+        worker = sum(done[point_key(p)].get("seconds", 0.0) for _, p in mine if point_key(p) in done)
+        walls[task.split(":")[1]] = (wall, len(mine) - before, len(mine), worker)
     return results, walls
 
 
@@ -429,9 +436,6 @@ def record(args, results: dict, walls: dict, start: float) -> dict:
     if os.path.exists("/proc/cpuinfo"):
         cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
                    cpu)
-    worker = {task: sum(r.get("seconds", 0.0) for (kind, *_), r in results.items()
-                        if {"stripe": "classify_point", "sec3": "delamination_point", "scales": "scale_point"}[kind] == task)
-              for task in walls}
     return {"title": "Jagla, Phys. Rev. B 75, 085405 (2007): which statements hold" + (" (--quick)" if args.quick else ""),
             "taichi_film": taichi_film.__version__, "taichi": taichi.__version__, "numpy": numpy.__version__,
             "python": platform.python_version(), "machine": f"{cpu}, {available_cores()} cores, {platform.system()}",
@@ -441,13 +445,14 @@ def record(args, results: dict, walls: dict, start: float) -> dict:
                                  "end times in the tolerance column",
             "stripe runs": "24 rows x 200 sites, k_b = 0.05, FIRE to 1e-7, f64",
             **{f"{task}": f"{wall:.0f} s for the {ran} of {n} points run now ({n - ran} resumed from sweep/); "
-                          f"{worker[task]:.0f} s of worker time in all" for task, (wall, ran, n) in walls.items()},
+                          f"{worker:.0f} s of worker time in all" for task, (wall, ran, n, worker) in walls.items()},
             "wall time": f"{time.perf_counter() - start:.0f} s"}
 
 
-def report(args, results: dict, eps1: float, out: Path) -> tuple[list, list]:
-    """The rows and the figures."""
-    rows = stripe_rows(eps1, results, thresholds(), args.quick)
+def report(args, results: dict, threshold: dict, out: Path) -> tuple[list, list]:
+    """The rows and the figures (``threshold``: (rows, k_b) -> the lattice's eps1)."""
+    eps1 = threshold[(24, 0.05)]
+    rows = stripe_rows(eps1, results, threshold, args.quick)
     rows += delamination_rows(results, args.quick)
     if not args.quick:
         rows += length_rows(results)
@@ -480,17 +485,15 @@ def main(argv=None, prog: str | None = None):
     if args.compare:
         return compare_reports(args, parser)
     from taichi_film.model import backend
-    from taichi_film.model.params import Params
     from taichi_film.studies.report import summary, write_report
-    from taichi_film.studies.stripe import euler_threshold
 
     start = time.perf_counter()
     backend.init(precision="f64", threads=1)
-    eps1 = euler_threshold(Params(k_b=0.05), 24)
-    results, walls = run_points(args, points(args.quick, eps1, args.only))
+    threshold = thresholds()  # the stripe's ratios refer to the lattice's eps1 of 24 rows
+    results, walls = run_points(args, points(args.quick, threshold[(24, 0.05)], args.only))
     out = args.out / "only" / re.sub(r"[^A-Za-z0-9.]+", "_", "+".join(args.only)) if args.only else args.out
     out.mkdir(parents=True, exist_ok=True)
-    rows, figures = report(args, results, eps1, out)
+    rows, figures = report(args, results, threshold, out)
     page = write_report(out, rows, record(args, results, walls, start), figures)
     shown(page, len(rows), out / "report.png")
     print(summary(rows) + f"; wrote {page}", file=sys.stderr)

@@ -126,8 +126,7 @@ def _serve(settings, nx: int, ny: int, inbox, outbox) -> None:
             elif kind == "close":
                 for w in writers.values():
                     w.close(finished=body[0] and failed is None)
-                rows = writers["rows"].rows if "rows" in writers else []
-                outbox.put(("closed", {n: w.count for n, w in writers.items()}, rows))
+                outbox.put(("closed", writers["rows"].rows if "rows" in writers else []))
                 return
         except BaseException as exc:  # noqa: BLE001
             failed = traceback.format_exc()
@@ -172,7 +171,7 @@ class Channel:
                                    name="taichi-film writers")
         with _main_not_imported():
             self.process.start()
-        self.closed, self.opened, self.pending, self.rows, self.counts, self._token = False, False, False, [], {}, 0
+        self.closed, self.opened, self.pending, self.rows, self._token = False, False, False, [], 0
 
     def open(self, counters: dict) -> None:
         """The worker's writers open with the checkpoint's counters (once)."""
@@ -245,7 +244,7 @@ class Channel:
         try:
             self.inbox.put(("close", finished), timeout=TIMEOUT)
             if wait:
-                _, self.counts, self.rows = self._wait_for("closed")
+                _, self.rows = self._wait_for("closed")
         finally:
             self.process.join(timeout=TIMEOUT if wait else 5.0)
             if self.process.is_alive():
@@ -278,8 +277,8 @@ class Offloaded:
         self.channel.close(finished)
 
 
-def offload(settings, writers, nx: int, ny: int) -> tuple[list, Channel]:
-    """The writers with the offloaded ones replaced by stand-ins (which open the worker's
-    writers with their first ``open(counters)``), and the channel."""
+def offload(settings, writers, nx: int, ny: int) -> list:
+    """The writers with the offloaded ones replaced by stand-ins on one worker (the first
+    stand-in's ``open(counters)`` opens the worker's writers)."""
     channel = Channel(settings, nx, ny)
-    return [Offloaded(w.name, w.times, channel) if w.name in OFFLOADED else w for w in writers], channel
+    return [Offloaded(w.name, w.times, channel) if w.name in OFFLOADED else w for w in writers]

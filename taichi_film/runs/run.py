@@ -199,11 +199,11 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     with guard as stop, Simulation(settings.params, settings.geometry, precision=settings.precision,
                                    rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive) as sim:
         stage1_steps, after, counters = start_film(sim, settings, checkpoint, stop)
-        writers, channel = make_writers(settings, sim.nx, sim.ny), None
+        writers = make_writers(settings, sim.nx, sim.ny)
         cores = available_cores()
         if make_writers is default_writers and use_worker(args.writers, sim.nx * sim.ny,
                                                           backend.ensure_initialized().threads or cores, cores):
-            writers, channel = offload(settings, writers, sim.nx, sim.ny)  # frames and rows beside the step
+            writers = offload(settings, writers, sim.nx, sim.ny)  # frames and rows beside the step
         try:
             for w in writers:
                 w.open(counters)

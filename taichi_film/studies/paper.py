@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["eps1_rows", "first_instabilities", "nu_c_row", "wedge_row", "deep_spacing_row", "length_rows", "EPS1_PAPER", "NU_C_PAPER"]
+__all__ = ["eps1_rows", "first_instabilities", "nu_c_boundary", "nu_c_row", "wedge_row", "deep_spacing_row", "length_rows", "EPS1_PAPER", "NU_C_PAPER"]
 
 EPS1_PAPER = 0.0032
 EPS1_TOLERANCE = 0.15
@@ -89,6 +89,16 @@ def _grid_command(points) -> str:
     return STRIPE_COMMAND.format(nu=nus, ratios=" ".join(f"{r:g}" for r in sorted({p["ratio"] for p in points})))
 
 
+def nu_c_boundary(points) -> tuple[float, float] | None:
+    """(lo, hi): every grid nu up to lo turns symmetric first, every nu from hi on undulates
+    first; None where the grid has no such pair with lo < hi."""
+    lines = [(nu, c) for nu, (c, _) in first_instabilities(points).items() if c]
+    lo = next((lines[k - 1][0] for k in range(len(lines), 0, -1)
+               if all(c in SYMMETRIC for _, c in lines[:k])), None)
+    hi = next((lines[k][0] for k in range(len(lines)) if all(c == "undulating" for _, c in lines[k:])), None)
+    return None if lo is None or hi is None or lo >= hi else (lo, hi)
+
+
 def nu_c_row(points) -> dict:
     """nu_c: the boundary between the lines whose Euler column first turns symmetric (all
     nu up to ``lo``) and those whose column first undulates (all nu from ``hi`` on); lines
@@ -102,13 +112,11 @@ def nu_c_row(points) -> dict:
     row = {"id": "sec2.nu_c", "section": "II", "statement": words,
            "tolerance": f"symmetric first at every nu up to lo, undulating first from hi on, hi - lo <= {NU_C_ZONE:g}, "
                         f"nu_c = (lo + hi)/2 within {NU_C_TOLERANCE:g} of {NU_C_PAPER:g}", "command": _grid_command(points)}
-    lines = [(nu, c) for nu, (c, _) in first.items() if c]
-    lo = next((lines[k - 1][0] for k in range(len(lines), 0, -1)
-               if all(c in SYMMETRIC for _, c in lines[:k])), None)
-    hi = next((lines[k][0] for k in range(len(lines)) if all(c == "undulating" for _, c in lines[k:])), None)
-    if lo is None or hi is None or lo >= hi:
+    found = nu_c_boundary(points)
+    if found is None:
         return {**row, "measured": f"no such boundary on the grid ({seen})", "holds": False}
-    nu_c, zone = 0.5 * (lo + hi), [nu for nu, _ in lines if lo < nu < hi]
+    lo, hi = found
+    nu_c, zone = 0.5 * (lo + hi), [nu for nu, (c, _) in first.items() if c and lo < nu < hi]
     mixed = (f"; between them {', '.join(f'{nu:.3g}' for nu in zone)} (either mode first)" if zone else "")
     return {**row, "measured": f"nu_c = {nu_c:.3f} +- {(hi - lo) / 2:.3f}: symmetric first up to nu = {lo:.3g}, "
                                f"undulating from {hi:.3g}{mixed} (first instabilities: {seen})",

@@ -138,12 +138,11 @@ def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, 
     those after an early stop get the final state."""
     pending = sorted(snapshots)
 
-    def take():
-        while pending and (sim.tau >= pending[0] - 1e-9 or final):
+    def take(every_left: bool = False):
+        while pending and (every_left or sim.tau >= pending[0] - 1e-9):
             pending.pop(0)
             taken.append((sim.tau, sim.heights().astype(np.float32), sim.attached()))
 
-    final = False
     taus, fractions = [0.0], [sim.delaminated_fraction()]
     last_change, reason = 0.0, "end_time"
     dtau = sim.params.dtau
@@ -161,8 +160,7 @@ def grow_until_settled(sim, end_tau: float, check_every: float, min_tau: float, 
         if sim.tau >= min_tau and sim.tau - last_change >= 0.5 * sim.tau:
             reason = "quiet"
             break
-    final = True
-    take()
+    take(every_left=True)
     return taus, fractions, last_change, reason
 
 
