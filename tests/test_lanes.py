@@ -111,7 +111,7 @@ def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
         lf.edges.from_numpy(np.array([0, 5, 10] if bands == 2 else [0, 10, 10], np.int32)[:lf.bands + 1])
         lf.changed.fill(1)
         sim._l.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
-                     lf.changed, lf.edges, lf.work, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 0.0, 30, bands, 0,
+                     lf.changed, lf.edges, lf.work, lf.moved, lf.touched, lf.bad, 1e6, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 0.0, 30, bands, 0,
                      sim._step_terms, True, False, lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire, False, 0)
         assert lf.barrier[None] == bands * 61  # the ghost fill's barrier and two per step
         results.append((lf.u.to_numpy(), lf.status.to_numpy()))

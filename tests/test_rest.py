@@ -66,6 +66,28 @@ def test_skipping_with_delta_zero_is_bitwise_the_full_lattice(make_sim):
     assert_same(state(skip), state(full))
 
 
+def test_a_film_wholly_at_rest_skips_every_band_and_clears_the_flags_it_would_write(make_sim):
+    """The step's quiet path: with no row flagged in the step before, a band skips its sweep
+    whole.  Flags set in the other buffer (a step two steps back) must be cleared by the
+    quiet step, as a sweep would clear them; left, the next step would update those rows."""
+    sim = film(make_sim, 0.0)
+    sim.step(1)
+    lf = sim._fields.lanes(sim.lanes)
+    before = state(sim)
+    sim.active_fraction()
+    stale = np.zeros((2, NY), np.int32)
+    stale[1, 10:14] = 1  # buffer 1 is read by the launch's second step
+    lf.changed.from_numpy(stale)
+    sim.step(2)
+    assert sim.active_fraction() == 0.0
+    assert not lf.changed.to_numpy().any()
+    assert_same(state(sim), before)  # the seed has forces on it: only a skipped sweep leaves it so
+    stale[0, 10] = 1  # one row flagged in the step before: the sweeps run again
+    lf.changed.from_numpy(stale)
+    sim.step(1)
+    assert sim.active_fraction() == 5 / NY  # rows 8 .. 12
+
+
 @pytest.mark.parametrize("change", ["set_displacements", "set_positions", "detach", "clamp", "set_k_h",
                                     "set_f_max", "load_state_arrays"])
 def test_a_state_changed_from_python_wakes_the_rows_at_rest(make_sim, change):

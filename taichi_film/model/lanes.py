@@ -134,6 +134,11 @@ class LaneFields:
     changed (2, ny) i32       whether row j moved (more than the rest tolerance) or had a
                               node detach in the last step: buffer 0 between launches,
                               the two taking turns within one (see ``steps``)
+    moved   (2, bands) i32    how many of band t's rows ``changed`` flags in each buffer
+                              (recounted at each launch: the bands' edges may move)
+    touched (ny,) i32         whether row j was updated in this launch (or came in from
+                              the per-node fields): the rows the launch's check reads
+    bad     ()  i32           non-finite or runaway components the launches' checks found
     edges   (bands + 1,) i32  the first row of each band (and ny): set before each launch
     work    ()  i32           row updates made by the last launch (the active rows' count)
     """
@@ -152,6 +157,9 @@ class LaneFields:
         self.changed = ti.field(ti.i32)
         self.edges = ti.field(ti.i32)
         self.work = ti.field(ti.i32)
+        self.moved = ti.field(ti.i32)
+        self.touched = ti.field(ti.i32)
+        self.bad = ti.field(ti.i32)
         for field in (self.status, self.k_h, self.f_max):
             fb.dense(ti.ij, (ny, self.width)).place(field)
         # u and grad with a ghost column on each side (-1 and W): the block edges' rotated
@@ -159,8 +167,10 @@ class LaneFields:
         fb.dense(ti.ij, (ny, self.width + 2)).place(self.u, offset=(0, -1))
         self.bands = band_count(ny, available_cores())  # the most bands a step can take
         fb.dense(ti.ijkl, (self.bands, SLOTS, self.width + 2, 6)).place(self.grad, offset=(0, 0, -1, 0))
-        fb.place(self.barrier, self.work)
+        fb.place(self.barrier, self.work, self.bad)
         fb.dense(ti.ij, (2, ny)).place(self.changed)
+        fb.dense(ti.i, ny).place(self.touched)
+        fb.dense(ti.ij, (2, self.bands)).place(self.moved)
         fb.dense(ti.i, self.bands + 1).place(self.edges)
         self._tree = fb.finalize()
         self._real = real
@@ -449,6 +459,30 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             change = ti.select(gone, ti.cast(HUGE, real), change)
         return change
 
+    int_type, exponent = (ti.u32, 0x7F800000) if ti.static(real == ti.f32) else (ti.u64, 0x7FF0000000000000)
+
+    @ti.func
+    def unsound_row(u: ti.template(), j, width, limit):
+        """How many displacement components of row j are non-finite (all exponent bits set:
+        a bit test, which fast math cannot assume away) or larger than ``limit`` in magnitude."""
+        bad = 0
+        mask = int_type(exponent)
+        for b in range(width):
+            M = u[j, b]
+            for d in ti.static(range(3)):
+                for l in ti.static(range(L)):
+                    x = M[d, l]
+                    if (ti.bit_cast(x, int_type) & mask) == mask or ti.abs(x) > limit:
+                        bad += 1
+        return bad
+
+    @ti.func
+    def count_changed(changed: ti.template(), p, j0, j1):
+        c = 0
+        for j in range(j0, j1):
+            c += changed[p, j]
+        return c
+
     @ti.func
     def band_barrier(barrier: ti.template(), target, zero):
         """Wait until every band has arrived ``target`` times in all (a spin barrier).
@@ -469,10 +503,70 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             c |= changed[p, wrap(r + d, ny)]
         return c
 
+    @ti.func
+    def sweep(u: ti.template(), ref: ti.template(), grad: ti.template(), status: ti.template(),
+              k_h: ti.template(), f_max: ti.template(), detached: ti.template(), barrier: ti.template(),
+              changed: ti.template(), moved: ti.template(), touched: ti.template(), k_s, k_b, k_nu, l0, h, delta,
+              bands, zero, terms: ti.template(), implicit: ti.template(), track: ti.template(),
+              damage: ti.template(), k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
+              law: ti.template(), cohesive: ti.template(), rule: ti.template(), t, j0, j1, p, arrived):
+        """One step of band t (rows j0 .. j1-1; ``changed[p]`` the step before), meeting the
+        other bands once (the barrier after the four rows they share, at ``arrived + bands``);
+        returns the rows updated.
+
+        Items 0-3: the gradients of the rows that need another band's displacements (j0-1,
+        j0, j1-1, j1), then the barrier: before any band moves a node.  Items 4...: a sweep,
+        the gradients of row j + 1 (into the ring) and the update of row j.  One loop, so
+        that the bond pass is compiled once."""
+        ny, width = status.shape[0], status.shape[1]
+        updates = 0
+        moving = 0
+        for item in range(4 + j1 - j0):
+            j = j0 + item - 4
+            r = j + 1
+            if item < 2:
+                r = j0 - 1 + item
+            elif item < 4:
+                r = j1 - 3 + item
+            if item < 4 or r < j1 - 1:
+                # row r's gradients are read by the updates of rows r - 1 .. r + 1
+                if ti.static(not track) or any_changed(changed, p, r, 3, ny):
+                    gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t, slot_of(r, j0, j1))
+            if item == 3:
+                band_barrier(barrier, arrived + bands, zero)
+            elif item >= 4:
+                if ti.static(not track) or any_changed(changed, p, j, 2, ny):
+                    below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
+                    biggest = vl(0)
+                    for b in range(width):
+                        change = vl(0)
+                        if ti.static(cohesive):
+                            change = update_cell_cohesive(u, grad, status, k_h, f_max, detached, damage, k_h0,
+                                                          dissipated, scale, law, j, b, h, t, below, here, above,
+                                                          track, rule)
+                        else:
+                            change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit, t,
+                                                 below, here, above, track)
+                        if ti.static(track):
+                            biggest = ti.max(biggest, change)
+                    fill_ghosts(u, j, width)
+                    updates += 1
+                    if ti.static(track):
+                        flag = ti.select((biggest > delta).any(), 1, 0)
+                        changed[1 - p, j] = flag
+                        moving += flag
+                        touched[j] = 1
+                elif ti.static(track):
+                    changed[1 - p, j] = 0
+        if ti.static(track):
+            moved[1 - p, t] = moving
+        return updates
+
     @ti.kernel
     def steps(u: ti.template(), ref: ti.template(), grad: ti.template(), status: ti.template(),
               k_h: ti.template(), f_max: ti.template(), detached: ti.template(), barrier: ti.template(),
-              changed: ti.template(), edges: ti.template(), work: ti.template(),
+              changed: ti.template(), edges: ti.template(), work: ti.template(), moved: ti.template(),
+              touched: ti.template(), bad: ti.template(), limit: real,
               k_s: real, k_b: real, k_nu: real, l0: real, h: real, delta: real, n: ti.i32, bands: ti.i32,
               zero: ti.i32, terms: ti.template(), implicit: ti.template(), track: ti.template(),
               damage: ti.template(), k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
@@ -489,7 +583,13 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         went in: with ``delta = 0`` skipping it is exact (bitwise the full step).
         Without ``track`` every row is updated every step and nothing is measured (the
         full lattice: the measurement costs the step about 8 %, see ``update_cell``), no
-        flag is read or written.  ``work`` counts the row updates.
+        flag is read or written.  ``work`` counts the row updates.  A band none of whose
+        rows nor its neighbour bands' rows changed (``moved``) skips its sweep whole: what
+        the sweep would do there is nothing, and then the flags it would write are zeros.
+
+        At the end each band counts, in its rows updated in the launch (``touched``, all
+        rows without ``track``), the displacement components :func:`unsound_row` finds,
+        into ``bad``: rows at rest are as the last check found them.
 
         One launch for many steps, because waking the pool's threads is slow on virtual
         machines (measured: two 1 ms tasks on 2 vCPUs ran one after the other; a launch per
@@ -508,58 +608,44 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 j0, j1 = edges[t], edges[t + 1]
                 for j in range(j0, j1):
                     fill_ghosts(u, j, width)
+                if ti.static(track):
+                    for q in ti.static(range(2)):
+                        moved[q, t] = count_changed(changed, q, j0, j1)
                 arrived = bands
                 band_barrier(barrier, arrived, zero)
                 updates = 0
                 for s in range(n):
                     p = s % 2  # changed[p]: the step before; changed[1 - p]: this one
-                    # items 0-3: the gradients of the rows that need another band's
-                    # displacements (j0-1, j0, j1-1, j1), then the barrier: before any band
-                    # moves a node.  Items 4...: a sweep, the gradients of row j + 1 (into
-                    # the ring) and the update of row j.  One loop, so that the bond pass
-                    # is compiled once.
-                    for item in range(4 + j1 - j0):
-                        j = j0 + item - 4
-                        r = j + 1
-                        if item < 2:
-                            r = j0 - 1 + item
-                        elif item < 4:
-                            r = j1 - 3 + item
-                        if item < 4 or r < j1 - 1:
-                            # row r's gradients are read by the updates of rows r - 1 .. r + 1
-                            if ti.static(not track) or any_changed(changed, p, r, 3, ny):
-                                gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t,
-                                             slot_of(r, j0, j1))
-                        if item == 3:
-                            arrived += bands
-                            band_barrier(barrier, arrived, zero)
-                        elif item >= 4:
-                            if ti.static(not track) or any_changed(changed, p, j, 2, ny):
-                                below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
-                                biggest = vl(0)
-                                for b in range(width):
-                                    change = vl(0)
-                                    if ti.static(cohesive):
-                                        change = update_cell_cohesive(u, grad, status, k_h, f_max, detached, damage,
-                                                                      k_h0, dissipated, scale, law, j, b, h, t,
-                                                                      below, here, above, track, rule)
-                                    else:
-                                        change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h,
-                                                             implicit, t, below, here, above, track)
-                                    if ti.static(track):
-                                        biggest = ti.max(biggest, change)
-                                fill_ghosts(u, j, width)
-                                updates += 1
-                                if ti.static(track):
-                                    changed[1 - p, j] = ti.select((biggest > delta).any(), 1, 0)
-                            elif ti.static(track):
+                    quiet = 0
+                    if ti.static(track):
+                        quiet = ti.select(moved[p, t] + moved[p, (t + 1) % bands] + moved[p, (t + bands - 1) % bands]
+                                          == 0, 1, 0)
+                    if quiet == 1:  # a band of at least 4 rows: every row a sweep would read is at rest
+                        if moved[1 - p, t] != 0:
+                            for j in range(j0, j1):
                                 changed[1 - p, j] = 0
+                            moved[1 - p, t] = 0
+                        arrived += bands
+                        band_barrier(barrier, arrived, zero)
+                    else:
+                        updates += sweep(u, ref, grad, status, k_h, f_max, detached, barrier, changed, moved,
+                                         touched, k_s, k_b, k_nu, l0, h, delta, bands, zero, terms, implicit,
+                                         track, damage, k_h0, dissipated, scale, law, cohesive, rule, t, j0, j1, p,
+                                         arrived)
+                        arrived += bands
                     arrived += bands
                     band_barrier(barrier, arrived, zero)
                 if ti.static(track):
                     if n % 2 == 1:  # the last step's flags into buffer 0, for the next launch
                         for j in range(j0, j1):
                             changed[0, j] = changed[1, j]
+                found = 0
+                for j in range(j0, j1):
+                    if ti.static(not track) or touched[j] != 0:
+                        found += unsound_row(u, j, width, limit)
+                    if ti.static(track):
+                        touched[j] = 0
+                ti.atomic_add(bad[None], found)
                 ti.atomic_add(work[None], updates)
 
     @ti.kernel
@@ -627,21 +713,12 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 damage[j, i] = d[l]
                 dissipated[j, i] = q[l]
 
-    int_type, exponent = (ti.u32, 0x7F800000) if ti.static(real == ti.f32) else (ti.u64, 0x7FF0000000000000)
-
     @ti.kernel
     def unsound(u: ti.template(), status: ti.template(), limit: real) -> ti.i32:
-        """How many displacement components are non-finite (all exponent bits set: a bit
-        test, which fast math cannot assume away) or larger than ``limit`` in magnitude."""
+        """How many displacement components of the lane fields :func:`unsound_row` counts."""
         bad = 0
-        mask = int_type(exponent)
-        for j, b in status:
-            M = u[j, b]
-            for d in ti.static(range(3)):
-                for l in ti.static(range(L)):
-                    x = M[d, l]
-                    if (ti.bit_cast(x, int_type) & mask) == mask or ti.abs(x) > limit:
-                        bad += 1
+        for j in range(status.shape[0]):
+            bad += unsound_row(u, j, status.shape[1], limit)
         return bad
 
     return SimpleNamespace(steps=steps, pack=pack, unpack=unpack, unsound=unsound, pack_cohesive=pack_cohesive,

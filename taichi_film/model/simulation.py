@@ -268,6 +268,8 @@ class Simulation:
         #: whether rows at rest are skipped (rest_delta given and the lane layout in use)
         self.skipping = self.rest_delta is not None and self.lanes is not None
         self._rest_known = False  # the lane fields' row flags describe this state
+        self._edges_for = None  # the band count the lane fields' edges were set for
+        self._launches = 0
         self._row_updates = self._row_steps = 0
         self._fill_fields(status, strain)
 
@@ -517,18 +519,25 @@ class Simulation:
         if self.skipping and not self._rest_known:  # a new state: every row counts as moving
             lf.changed.fill(1)
             self._rest_known = True
+            self._edges_for = None
+        lf.touched.fill(1)  # what came in from the per-node fields is checked by the first launch
         delta = 0.0 if self.rest_delta is None else self.rest_delta
+        limit = self.RUNAWAY * max(self.box)
         done = 0
         try:
             while done < n:
                 chunk = min(self._chunk(n - done), most)
                 bands = min(BANDS.bands(self.ny, threads), lf.bands)  # lf holds gradient rows for lf.bands
-                lf.edges.from_numpy(self._band_edges(bands, lf))
+                if bands != self._edges_for or self._launches % self.REBALANCE_LAUNCHES == 0:
+                    lf.edges.from_numpy(self._band_edges(bands, lf))
+                    self._edges_for = bands
+                self._launches += 1
                 lf.barrier[None] = 0
                 lf.work[None] = 0
                 wall, cpu = time.perf_counter(), time.process_time()
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
-                         lf.changed, lf.edges, lf.work, p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, 0,
+                         lf.changed, lf.edges, lf.work, lf.moved, lf.touched, lf.bad, limit,
+                         p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, 0,
                          self._step_terms, implicit, self.skipping, *law, self.cohesive is not None, rule)
                 self._row_updates += int(lf.work[None])
                 self._row_steps += chunk * self.ny
@@ -545,6 +554,10 @@ class Simulation:
 
     #: In balancing the bands, a row at rest costs this fraction of a moving row (its flags' test).
     REST_ROW_COST = 0.02
+    #: The bands are rebalanced every this many launches (and when their number changes):
+    #: reading the flags and writing the edges cost ~0.25 ms, a launch at rest ~1 ms; where
+    #: the edges lie changes no result (the step is bitwise the same in any bands).
+    REBALANCE_LAUNCHES = 10
 
     def _band_edges(self, bands: int, lf) -> np.ndarray:
         """The first row of each band and ny: equal shares of the rows that will move
@@ -614,11 +627,12 @@ class Simulation:
 
     def _check_finite(self, u_field) -> None:
         limit = self.RUNAWAY * max(self.box)
-        if u_field is not self._u:  # the lane fields: count on the machine, read only to report
+        if u_field is not self._u:  # the lane fields: counted by the step's launches, read only to report
             lf = self._fields.lanes(self.lanes)
-            if self._l.unsound(u_field, lf.status, limit) == 0:
+            if lf.bad[None] == 0:
                 self._last_good_step = self._steps
                 return
+            lf.bad[None] = 0
         u = u_field.to_numpy()
         if not np.all(np.isfinite(u)) or np.max(np.abs(u)) > limit:
             bad = "non-finite" if not np.all(np.isfinite(u)) else f"runaway (|u| > {limit:g})"
@@ -877,6 +891,7 @@ class Simulation:
             lf = self._fields.lanes(self.lanes)
             lf.changed.from_numpy(np.stack([moving, moving]).astype(np.int32))
             self._rest_known = True
+            self._edges_for = None
         counts = arrays.get("row_updates")
         if self.skipping and counts is not None and np.shape(counts) == (2,):
             self._row_updates, self._row_steps = (int(c) for c in counts)
