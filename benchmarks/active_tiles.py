@@ -75,7 +75,8 @@ def speed(args) -> None:
     for width in args.widths:
         rates = {}
         for label, delta in (("full", None), ("skip", args.delta)):
-            with tf.Simulation(params, tf.PeriodicBox(n, n), precision="f32", rest_delta=delta) as sim:
+            with tf.Simulation(params, tf.PeriodicBox(n, n), precision="f32", rest_delta=delta,
+                               layout=args.layout) as sim:
                 band_film(sim, width)
                 sim.step(args.warmup)
                 sim.active_fraction()
@@ -103,7 +104,7 @@ def tracking(args) -> None:
     print(f"f32, {args.threads} threads, {args.seconds:g} s per measurement, M node-steps/s")
     for n in args.sizes:
         with tf.Simulation(tf.Params(eps=0.07, k_h=0.01), tf.PeriodicBox(n, n), precision="f32",
-                           rest_delta=0.0) as sim:
+                           rest_delta=0.0, layout=args.layout) as sim:
             seed_film(sim, Seed(), np.random.default_rng(1))
             rates = {True: [], False: []}
             for _ in range(args.repeats):
@@ -206,6 +207,10 @@ def main(argv=None) -> None:
     k.add_argument("--repeats", type=int, default=4)
     k.add_argument("--seconds", type=float, default=3.0)
     k.add_argument("--threads", type=int, default=2)
+    for sub_parser in (s, k):
+        sub_parser.add_argument("--layout", choices=["lanes", "tiles"], default="lanes",
+                                help="the step's layout: strided lanes (rows at rest skipped) or consecutive "
+                                     "lanes (tiles at rest skipped)")
     c = sub.add_parser("compare", help="Figs. 7, 9, 10: skipping against the full lattice")
     c.add_argument("--scenes", nargs="+", default=list(COMPARED), choices=sorted(COMPARED))
     c.add_argument("--deltas", type=float, nargs="+", default=[0.0, 1e-6, 1e-5])

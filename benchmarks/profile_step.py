@@ -89,7 +89,8 @@ def profile_lanes(args, params):
             def run():
                 lf.barrier[None] = 0
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier, lf.changed,
-                         lf.edges, lf.work, lf.moved, lf.touched, lf.bad, 1e6, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 0.0, args.steps, bands, 0,
+                         lf.edges, lf.work, lf.moved, lf.touched, lf.bad, 1e6, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s,
+                         0.0, args.steps, bands, 1, lf.width, 0,
                          terms, True, False, lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire, False, 0)
             return run
 

@@ -101,7 +101,7 @@ def main(argv=None):
     parser.add_argument("--precisions", nargs="+", default=["f32", "f64"])
     parser.add_argument("--seconds", type=float, default=2.0, help="wall time per measurement")
     parser.add_argument("--no-peers", action="store_true")
-    parser.add_argument("--layout", choices=["auto", "nodes", "lanes"], default="auto",
+    parser.add_argument("--layout", choices=["auto", "nodes", "lanes", "tiles"], default="auto",
                         help="the step's layout (Simulation's layout; default auto: lanes where they apply)")
     parser.add_argument("--peer-sizes", type=int, nargs="+", default=[64, 300])
     parser.add_argument("--json", type=Path, default=Path(__file__).parent / "results" / "throughput.json")

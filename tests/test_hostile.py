@@ -43,6 +43,8 @@ SCENE = [
     ("--rest-delta negative", "telephone_cord", ["--rest-delta=-1e-6"], "--rest-delta=-1e-06 is out of range"),
     ("--rest-delta with --full-lattice", "telephone_cord", ["--rest-delta", "0", "--full-lattice"],
      "exclude each other"),
+    ("--skip-by with --full-lattice", "telephone_cord", ["--skip-by", "rows", "--full-lattice"],
+     "--skip-by and --full-lattice exclude each other"),
     ("--resume with --overwrite", "telephone_cord", ["--resume", "--overwrite"], "exclude each other"),
     ("--arch unknown", "telephone_cord", ["--arch", "tpu"], "invalid choice: 'tpu'"),
     ("--precision f16", "telephone_cord", ["--precision", "f16"], "invalid choice: 'f16'"),

@@ -1,7 +1,8 @@
 """The lane-packed step (taichi_film/lanes.py) against the per-node step it replaces on the CPU.
 
-Lane l of cell (j, b) is node (j, l W + b); the lattices below put W = 1 (one cell per row:
-both x-neighbours are the same cell, rotated), odd W and W > 2 under test, with rows of
+Lane l of cell (j, b) is node (j, l W + b) (layout "lanes") or (j, b L + l) ("tiles"); the
+lattices below put W = 1 (one cell per row: both x-neighbours are the same cell, rotated,
+or its own lanes shifted), odd W and W > 2 under test, with rows of
 both parities, clamped nodes, per-node k_h and f_max, Poisson and bending on, and nodes
 detaching during the steps.
 """
@@ -36,20 +37,24 @@ def run(make_sim, layout, nx, ny, precision, scheme, k_nu, steps=30):
 # k_nu = 0 (the paper's nu = 1/3) leaves the Poisson term out of the compiled step, which
 # cut the lane tests' compile time from ~125 s to ~57 s on a cold cache; the two W = 3
 # cases in f64 keep it in
-@pytest.mark.parametrize("precision, nx, ny, scheme, k_nu", [
-    ("f64", 4, 6, "semi-implicit", 0.0),    # L = 4, W = 1
-    pytest.param("f64", 12, 8, "semi-implicit", 0.1, marks=pytest.mark.slow),   # W = 3
-    pytest.param("f64", 12, 8, "explicit", 0.1, marks=pytest.mark.slow),
-    pytest.param("f32", 24, 8, "semi-implicit", 0.0, marks=pytest.mark.slow),   # L = 8, W = 3
-], ids=["f64-W1", "f64-W3", "f64-W3-explicit", "f32-W3"])
-def test_the_lane_step_is_the_per_node_step(make_sim, precision, nx, ny, scheme, k_nu):
+@pytest.mark.parametrize("layout, precision, nx, ny, scheme, k_nu", [
+    ("lanes", "f64", 4, 6, "semi-implicit", 0.0),    # L = 4, W = 1
+    ("tiles", "f64", 4, 6, "semi-implicit", 0.0),
+    pytest.param("lanes", "f64", 12, 8, "semi-implicit", 0.1, marks=pytest.mark.slow),   # W = 3
+    pytest.param("tiles", "f64", 12, 8, "semi-implicit", 0.1, marks=pytest.mark.slow),
+    pytest.param("lanes", "f64", 12, 8, "explicit", 0.1, marks=pytest.mark.slow),
+    pytest.param("lanes", "f32", 24, 8, "semi-implicit", 0.0, marks=pytest.mark.slow),   # L = 8, W = 3
+], ids=["f64-W1", "tiles-f64-W1", "f64-W3", "tiles-f64-W3", "f64-W3-explicit", "f32-W3"])
+def test_the_lane_step_is_the_per_node_step(make_sim, layout, precision, nx, ny, scheme, k_nu):
     """Defects this catches (each put in once): the block-edge rotation the wrong way,
     the odd-row shift dropped in the interior cells, a lane that detaches without its
     k_h set to zero, the explicit and implicit updates swapped; and in either step, a
-    detachment counted 0 or 2 times."""
-    lanes_sim, lanes_detached = run(make_sim, "lanes", nx, ny, precision, scheme, k_nu)
+    detachment counted 0 or 2 times.  In the tiles layout, a diagonal neighbour's shift
+    taken for the wrong parity of row, or the lanes shifted the wrong way."""
+    lanes_sim, lanes_detached = run(make_sim, layout, nx, ny, precision, scheme, k_nu)
     nodes_sim, nodes_detached = run(make_sim, "nodes", nx, ny, precision, scheme, k_nu)
     assert lanes_sim.lanes == lanes.lane_width(nx, precision) and nodes_sim.lanes is None
+    assert lanes_sim.tiled == (layout == "tiles")
     assert nodes_detached > 0, "the case must detach nodes during the steps"
     assert lanes_detached == nodes_detached
     np.testing.assert_array_equal(lanes_sim.status(), nodes_sim.status())
@@ -63,6 +68,20 @@ def test_auto_takes_lanes_above_the_serial_size_only(make_sim):
     assert make_sim(tf.Params(), tf.PeriodicBox(96, 96)).lanes == 4  # f64: 96 = 24 x 4
     assert make_sim(tf.Params(), tf.PeriodicBox(8, 8)).lanes is None  # serial per-node kernel
     assert make_sim(tf.Params(), tf.PeriodicBox(98, 98)).lanes is None  # no lane count divides 98 in f64
+
+
+def test_auto_takes_tiles_where_the_film_at_rest_is_skipped(make_sim):
+    assert not make_sim(tf.Params(), tf.PeriodicBox(96, 96)).tiled
+    assert make_sim(tf.Params(), tf.PeriodicBox(96, 96), rest_delta=0.0).tiled
+    assert not make_sim(tf.Params(), tf.PeriodicBox(96, 96), rest_delta=0.0, layout="lanes").tiled
+    assert not make_sim(tf.Params(), tf.PeriodicBox(98, 98), rest_delta=0.0).tiled  # by node: neither
+
+
+def test_a_row_is_cut_into_at_most_30_tiles():
+    assert lanes.tiling(25, False) == (1, 25)  # strided: a cell spans the row
+    assert lanes.tiling(25, True) == (25, 1)
+    assert lanes.tiling(256, True) == (29, 9)  # the last tile 4 cells
+    assert lanes.tiling(1, True) == (1, 1)
 
 
 @pytest.mark.parametrize("layout, message", [("rows", "layout='rows' is not known"),
@@ -111,7 +130,8 @@ def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
         lf.edges.from_numpy(np.array([0, 5, 10] if bands == 2 else [0, 10, 10], np.int32)[:lf.bands + 1])
         lf.changed.fill(1)
         sim._l.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
-                     lf.changed, lf.edges, lf.work, lf.moved, lf.touched, lf.bad, 1e6, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 0.0, 30, bands, 0,
+                     lf.changed, lf.edges, lf.work, lf.moved, lf.touched, lf.bad, 1e6, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 0.0, 30, bands,
+                     1, lf.width, 0,
                      sim._step_terms, True, False, lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire, False, 0)
         assert lf.barrier[None] == bands * 61  # the ghost fill's barrier and two per step
         results.append((lf.u.to_numpy(), lf.status.to_numpy()))

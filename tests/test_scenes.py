@@ -116,8 +116,10 @@ def test_skipping_the_film_at_rest_is_recorded_and_can_be_turned_off(tmp_path):
 
     scene = tiny(load("telephone_cord"))
     runs = {}
-    for name, flags, rest in [("default", [], {"skipping": True, "rest_delta": REST_DELTA}),
-                              ("exact", ["--rest-delta", "0"], {"skipping": True, "rest_delta": 0.0}),
+    for name, flags, rest in [("default", [], {"skipping": True, "rest_delta": REST_DELTA, "skip_by": "tiles"}),
+                              ("exact", ["--rest-delta", "0"], {"skipping": True, "rest_delta": 0.0, "skip_by": "tiles"}),
+                              ("rows", ["--skip-by", "rows"], {"skipping": True, "rest_delta": REST_DELTA,
+                                                               "skip_by": "rows"}),
                               ("full", ["--full-lattice"], {"skipping": False, "rest_delta": None})]:
         out = main(scene, FLAGS + flags + ["--out", str(tmp_path / name)])
         assert json.loads((out / "params.json").read_text())["rest"] == rest
@@ -131,7 +133,7 @@ def test_skipping_the_film_at_rest_is_recorded_and_can_be_turned_off(tmp_path):
         network = load(name)
         assert rest_setting(network, build_parser(network).parse_args([]))["skipping"] is skips
         assert rest_setting(network, build_parser(network).parse_args(["--rest-delta", "0"])) == \
-            {"skipping": True, "rest_delta": 0.0}
+            {"skipping": True, "rest_delta": 0.0, "skip_by": "tiles"}
     # 24^2 is below the lane layout's size: every row is updated, and the runs agree
     assert [r["delaminated_fraction"] for r in runs["exact"]] == [r["delaminated_fraction"] for r in runs["full"]]
     with pytest.raises(SystemExit) as exit_:

@@ -52,7 +52,7 @@ from .film import BEND, POISSON, STRETCH
 from .integrators import toughness
 from .lattice import ATTACHED, CLAMPED, DETACHED, DI_EVEN, DI_ODD, DJ
 
-__all__ = ["LANE_WIDTHS", "lane_width", "band_count", "BandPolicy", "BANDS", "LaneFields", "lane_kernels"]
+__all__ = ["LANE_WIDTHS", "lane_width", "tiling", "band_count", "BandPolicy", "BANDS", "LaneFields", "lane_kernels"]
 
 #: Loop indices per band in the step kernel (see ``steps``): at least Taichi's 512.
 BAND_STRIDE = 512
@@ -81,6 +81,20 @@ def lane_width(nx: int, precision: str) -> int | None:
         if nx % lanes == 0:
             return lanes
     return None
+
+
+#: The most tiles a row is cut into: a row's flags in the step are a mask of its tiles.
+MAX_TILES = 30
+
+
+def tiling(width: int, tiled: bool) -> tuple[int, int]:
+    """(tiles, cells per tile) of a row of ``width`` cells: the whole row in the strided
+    layout (its cells span the row), tiles of cells in the consecutive one, at most
+    MAX_TILES (the last may be shorter)."""
+    if not tiled:
+        return 1, width
+    cells = -(-width // MAX_TILES)
+    return -(-width // cells), cells
 
 
 def band_count(ny: int, threads: int) -> int:
@@ -200,8 +214,11 @@ class LaneFields:
 
 
 @functools.cache
-def lane_kernels(real, lanes: int) -> SimpleNamespace:
-    """Pack, unpack and step kernels for ``lanes`` lanes of the Taichi float type ``real``."""
+def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
+    """Pack, unpack and step kernels for ``lanes`` lanes of the Taichi float type ``real``:
+    lane l of cell (j, b) is node (j, l W + b) (strided), or with ``tiled`` node
+    (j, b L + l) (consecutive: a cell is L neighbouring nodes, so that a tile of cells is a
+    patch of the film the step can skip)."""
     L = lanes
     vl = ti.types.vector(L, real)
     ml = ti.types.matrix(3, L, real)
@@ -220,25 +237,68 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         return R
 
     @ti.func
+    def shifted(left, centre, right, di: ti.template()):
+        """Consecutive lanes: lane l of the result is node l + di of the cell ``centre``,
+        reaching into the lanes of ``left`` (its last) and ``right`` (its first)."""
+        R = ml(0)
+        for d in ti.static(range(3)):
+            for l in ti.static(range(L)):
+                if ti.static(l + di < 0):
+                    R[d, l] = left[d, L - 1]
+                elif ti.static(l + di >= L):
+                    R[d, l] = right[d, 0]
+                else:
+                    R[d, l] = centre[d, l + di]
+        return R
+
+    @ti.func
+    def by_parity(j, k: ti.template(), left, centre, right):
+        """Consecutive lanes: the lanes of neighbour k of row j's cell ``centre``, from the
+        cells of the neighbour's row at columns b - 1, b, b + 1 (the x offset of a diagonal
+        neighbour depends on the row's parity)."""
+        R = shifted(left, centre, right, DI_EVEN[k])
+        if ti.static(DI_ODD[k] != DI_EVEN[k]):
+            odd = shifted(left, centre, right, DI_ODD[k])
+            for d in ti.static(range(3)):
+                for l in ti.static(range(L)):
+                    R[d, l] = ti.select(j & 1, odd[d, l], R[d, l])
+        return R
+
+    @ti.func
     def neighbour(u: ti.template(), j, b, k: ti.template(), ny):
         """Displacements of neighbour k of the lanes of cell (j, b): the cell at the
-        neighbour's column, a ghost column (-1 or W) at the block edges."""
-        return u[row_of(j, k, ny), b + column_shift(j, k)]
+        neighbour's column, a ghost column (-1 or W) at the block edges (strided lanes), or
+        the lanes shifted across the cells either side (consecutive lanes)."""
+        R = ml(0)
+        if ti.static(tiled):
+            jj = row_of(j, k, ny)
+            R = by_parity(j, k, u[jj, b - 1], u[jj, b], u[jj, b + 1])
+        else:
+            R = u[row_of(j, k, ny), b + column_shift(j, k)]
+        return R
 
     @ti.func
     def fill_ghosts(u: ti.template(), j, width):
-        """Ghost columns of row j: column W is cell 0 rotated by one lane (lane l is node
-        (l + 1) W, the last lane wraps to node 0: the periodic wrap), column -1 is cell W-1
-        rotated the other way."""
-        u[j, width] = rotated(u[j, 0], 1)
-        u[j, -1] = rotated(u[j, width - 1], L - 1)
+        """Ghost columns of row j.  Strided lanes: column W is cell 0 rotated by one lane
+        (lane l is node (l + 1) W, the last lane wraps to node 0: the periodic wrap), column
+        -1 is cell W-1 rotated the other way.  Consecutive lanes: copies of cells W-1 and 0."""
+        if ti.static(tiled):
+            u[j, width] = u[j, 0]
+            u[j, -1] = u[j, width - 1]
+        else:
+            u[j, width] = rotated(u[j, 0], 1)
+            u[j, -1] = rotated(u[j, width - 1], L - 1)
 
     @ti.func
     def fill_gradient_ghosts(grad: ti.template(), t, slot, width):
         """The ghost columns of band t's gradient slot, as :func:`fill_ghosts`."""
         for k in ti.static(range(6)):
-            grad[t, slot, width, k] = rotated(grad[t, slot, 0, k], 1)
-            grad[t, slot, -1, k] = rotated(grad[t, slot, width - 1, k], L - 1)
+            if ti.static(tiled):
+                grad[t, slot, width, k] = grad[t, slot, 0, k]
+                grad[t, slot, -1, k] = grad[t, slot, width - 1, k]
+            else:
+                grad[t, slot, width, k] = rotated(grad[t, slot, 0, k], 1)
+                grad[t, slot, -1, k] = rotated(grad[t, slot, width - 1, k], L - 1)
 
     @ti.func
     def slot_of(r, j0, j1):
@@ -257,11 +317,29 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
 
     @ti.func
     def gradient_row(u: ti.template(), ref: ti.template(), grad: ti.template(), r, width, k_s, k_b, k_nu, l0,
-                     terms: ti.template(), t, slot):
+                     terms: ti.template(), t, slot, tiles, tile_cells, mask):
+        """The bond gradients of row r's tiles in ``mask`` (bit T: cells T C .. T C + C - 1)."""
         j = wrap(r, u.shape[0])
-        for b in range(width):
-            store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, t, slot)
+        for T in range(tiles):
+            if (mask >> T) & 1:
+                for b in range(T * tile_cells, ti.min((T + 1) * tile_cells, width)):
+                    store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, t, slot)
         fill_gradient_ghosts(grad, t, slot, width)
+
+    @ti.func
+    def spread(m, tiles, reach: ti.template()):
+        """The tiles of mask m and those within ``reach`` of them (cyclic: the periodic
+        wrap joins the last tile to the first)."""
+        full = (1 << tiles) - 1
+        r = m
+        if m != 0:
+            if tiles <= 2 * reach + 1:
+                r = full
+            else:
+                for d in ti.static(range(1, reach + 1)):
+                    r |= ((m << d) | (m >> (tiles - d))) & full
+                    r |= ((m >> d) | (m << (tiles - d))) & full
+        return r
 
     @ti.func
     def row_of(j, k: ti.template(), ny):
@@ -343,7 +421,12 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 slot = above
             elif ti.static(DJ[k] == -1):
                 slot = below
-            f += grad[t, here, b, k] - grad[t, slot, b + column_shift(j, k), (k + 3) % 6]
+            if ti.static(tiled):
+                k3 = ti.static((k + 3) % 6)
+                f += grad[t, here, b, k] - by_parity(j, k, grad[t, slot, b - 1, k3], grad[t, slot, b, k3],
+                                                     grad[t, slot, b + 1, k3])
+            else:
+                f += grad[t, here, b, k] - grad[t, slot, b + column_shift(j, k), (k + 3) % 6]
         return f
 
     @ti.func
@@ -480,7 +563,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
     def count_changed(changed: ti.template(), p, j0, j1):
         c = 0
         for j in range(j0, j1):
-            c += changed[p, j]
+            c += ti.select(changed[p, j] != 0, 1, 0)
         return c
 
     @ti.func
@@ -497,7 +580,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
 
     @ti.func
     def any_changed(changed: ti.template(), p, r, reach: ti.template(), ny):
-        """Whether a row within ``reach`` of row r changed in the last step (buffer p)."""
+        """The tiles that changed in the last step (buffer p) in the rows within ``reach``
+        of row r (a mask; 0: none)."""
         c = 0
         for d in ti.static(range(-reach, reach + 1)):
             c |= changed[p, wrap(r + d, ny)]
@@ -509,16 +593,18 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
               changed: ti.template(), moved: ti.template(), touched: ti.template(), k_s, k_b, k_nu, l0, h, delta,
               bands, zero, terms: ti.template(), implicit: ti.template(), track: ti.template(),
               damage: ti.template(), k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
-              law: ti.template(), cohesive: ti.template(), rule: ti.template(), t, j0, j1, p, arrived):
+              law: ti.template(), cohesive: ti.template(), rule: ti.template(), t, j0, j1, p, arrived, tiles,
+              tile_cells):
         """One step of band t (rows j0 .. j1-1; ``changed[p]`` the step before), meeting the
         other bands once (the barrier after the four rows they share, at ``arrived + bands``);
-        returns the rows updated.
+        returns the cells updated.
 
         Items 0-3: the gradients of the rows that need another band's displacements (j0-1,
         j0, j1-1, j1), then the barrier: before any band moves a node.  Items 4...: a sweep,
         the gradients of row j + 1 (into the ring) and the update of row j.  One loop, so
         that the bond pass is compiled once."""
         ny, width = status.shape[0], status.shape[1]
+        full = (1 << tiles) - 1
         updates = 0
         moving = 0
         for item in range(4 + j1 - j0):
@@ -529,32 +615,45 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             elif item < 4:
                 r = j1 - 3 + item
             if item < 4 or r < j1 - 1:
-                # row r's gradients are read by the updates of rows r - 1 .. r + 1
-                if ti.static(not track) or any_changed(changed, p, r, 3, ny):
-                    gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t, slot_of(r, j0, j1))
+                # row r's gradients are read by the updates of rows r - 1 .. r + 1 (and a
+                # tile's by its neighbour tiles')
+                mask = full
+                if ti.static(track):
+                    mask = spread(any_changed(changed, p, r, 3, ny), tiles, 2)
+                if mask != 0:
+                    gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t, slot_of(r, j0, j1),
+                                 tiles, tile_cells, mask)
             if item == 3:
                 band_barrier(barrier, arrived + bands, zero)
             elif item >= 4:
-                if ti.static(not track) or any_changed(changed, p, j, 2, ny):
+                mask = full
+                if ti.static(track):
+                    mask = spread(any_changed(changed, p, j, 2, ny), tiles, 1)
+                if mask != 0:
                     below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
-                    biggest = vl(0)
-                    for b in range(width):
-                        change = vl(0)
-                        if ti.static(cohesive):
-                            change = update_cell_cohesive(u, grad, status, k_h, f_max, detached, damage, k_h0,
-                                                          dissipated, scale, law, j, b, h, t, below, here, above,
-                                                          track, rule)
-                        else:
-                            change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit, t,
-                                                 below, here, above, track)
-                        if ti.static(track):
-                            biggest = ti.max(biggest, change)
+                    flags = 0
+                    for T in range(tiles):
+                        if (mask >> T) & 1:
+                            biggest = vl(0)
+                            b1 = ti.min((T + 1) * tile_cells, width)
+                            for b in range(T * tile_cells, b1):
+                                change = vl(0)
+                                if ti.static(cohesive):
+                                    change = update_cell_cohesive(u, grad, status, k_h, f_max, detached, damage,
+                                                                  k_h0, dissipated, scale, law, j, b, h, t, below,
+                                                                  here, above, track, rule)
+                                else:
+                                    change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
+                                                         t, below, here, above, track)
+                                if ti.static(track):
+                                    biggest = ti.max(biggest, change)
+                            updates += b1 - T * tile_cells
+                            if ti.static(track):
+                                flags |= ti.select((biggest > delta).any(), 1 << T, 0)
                     fill_ghosts(u, j, width)
-                    updates += 1
                     if ti.static(track):
-                        flag = ti.select((biggest > delta).any(), 1, 0)
-                        changed[1 - p, j] = flag
-                        moving += flag
+                        changed[1 - p, j] = flags
+                        moving += ti.select(flags != 0, 1, 0)
                         touched[j] = 1
                 elif ti.static(track):
                     changed[1 - p, j] = 0
@@ -568,7 +667,8 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
               changed: ti.template(), edges: ti.template(), work: ti.template(), moved: ti.template(),
               touched: ti.template(), bad: ti.template(), limit: real,
               k_s: real, k_b: real, k_nu: real, l0: real, h: real, delta: real, n: ti.i32, bands: ti.i32,
-              zero: ti.i32, terms: ti.template(), implicit: ti.template(), track: ti.template(),
+              tiles: ti.i32, tile_cells: ti.i32, zero: ti.i32, terms: ti.template(), implicit: ti.template(),
+              track: ti.template(),
               damage: ti.template(), k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
               law: ti.template(), cohesive: ti.template(), rule: ti.template()):
         """``n`` overdamped steps in one launch: band t (rows ``edges[t]`` .. ``edges[t+1]-1``)
@@ -631,7 +731,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                         updates += sweep(u, ref, grad, status, k_h, f_max, detached, barrier, changed, moved,
                                          touched, k_s, k_b, k_nu, l0, h, delta, bands, zero, terms, implicit,
                                          track, damage, k_h0, dissipated, scale, law, cohesive, rule, t, j0, j1, p,
-                                         arrived)
+                                         arrived, tiles, tile_cells)
                         arrived += bands
                     arrived += bands
                     band_barrier(barrier, arrived, zero)
@@ -648,17 +748,25 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
                 ti.atomic_add(bad[None], found)
                 ti.atomic_add(work[None], updates)
 
+    @ti.func
+    def node_column(l, b, width):
+        """The column of lane l of cell b: l W + b (strided) or b L + l (consecutive)."""
+        i = l * width + b
+        if ti.static(tiled):
+            i = b * L + l
+        return i
+
     @ti.kernel
     def pack(u: ti.template(), status: ti.template(), k_h: ti.template(), f_max: ti.template(),
              lu: ti.template(), lstatus: ti.template(), lk_h: ti.template(), lf_max: ti.template()):
-        """Per-node fields -> lanes: lane l of cell (j, b) is node (j, l W + b)."""
+        """Per-node fields -> lanes: lane l of cell (j, b) is node (j, node_column(l, b, W))."""
         width = lstatus.shape[1]
         for j, b in lstatus:
             M = ml(0)
             s = ti.Vector.zero(ti.i32, L)
             kh, fm = vl(0), vl(0)
             for l in ti.static(range(L)):
-                i = l * width + b
+                i = node_column(l, b, width)
                 for d in ti.static(range(3)):
                     M[d, l] = u[j, i][d]
                 s[l] = ti.cast(status[j, i], ti.i32)
@@ -679,7 +787,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
             s = lstatus[j, b]
             kh = lk_h[j, b]
             for l in ti.static(range(L)):
-                i = l * width + b
+                i = node_column(l, b, width)
                 u[j, i] = ti.Vector([M[0, l], M[1, l], M[2, l]])
                 status[j, i] = ti.cast(s[l], ti.i8)
                 k_h[j, i] = kh[l]
@@ -692,7 +800,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         for j, b in ld:
             d, k, q, c = vl(0), vl(0), vl(0), vl(0)
             for l in ti.static(range(L)):
-                i = l * width + b
+                i = node_column(l, b, width)
                 d[l] = damage[j, i]
                 k[l] = k_h0[j, i]
                 q[l] = dissipated[j, i]
@@ -709,7 +817,7 @@ def lane_kernels(real, lanes: int) -> SimpleNamespace:
         for j, b in ld:
             d, q = ld[j, b], lq[j, b]
             for l in ti.static(range(L)):
-                i = l * width + b
+                i = node_column(l, b, width)
                 damage[j, i] = d[l]
                 dissipated[j, i] = q[l]
 

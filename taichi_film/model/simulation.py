@@ -20,7 +20,7 @@ from . import backend
 from . import fields
 from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, kernels
 from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
-from .lanes import BANDS, LANE_WIDTHS, lane_kernels, lane_width
+from .lanes import BANDS, LANE_WIDTHS, lane_kernels, lane_width, tiling
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
 from .params import Params
 
@@ -126,7 +126,7 @@ def _terms_mask(terms) -> int:
 
 
 #: Values of Simulation's ``layout``.
-LAYOUTS = ("auto", "lanes", "nodes")
+LAYOUTS = ("auto", "lanes", "tiles", "nodes")
 
 #: Node-steps per launch of the lane step at most (~0.3 s on 2 cores), so that Ctrl-C
 #: is heard between launches on a large lattice.
@@ -145,10 +145,10 @@ def _choose_lanes(layout: str, nx: int, ny: int, precision: str, arch: str) -> i
     if layout == "nodes" or (layout == "auto" and nx * ny <= SERIAL_NODES):
         return None
     lanes = lane_width(nx, precision) if arch == "cpu" else None
-    if layout == "lanes" and lanes is None:
+    if layout in ("lanes", "tiles") and lanes is None:
         why = (f"the {arch} backend steps node by node (lanes are for the CPU)" if arch != "cpu" else
                f"no lane count of {LANE_WIDTHS[precision]} divides nx={nx}")
-        raise ValueError(f"layout='lanes' is not possible here: {why}; use layout='auto' or 'nodes'")
+        raise ValueError(f"layout={layout!r} is not possible here: {why}; use layout='auto' or 'nodes'")
     return lanes
 
 
@@ -202,20 +202,25 @@ class Simulation:
         substrate springs (elastic-constant measurements).
     check_every : int
         Steps between checks for non-finite or runaway displacements (default 100).
-    layout : "auto" (default), "lanes" or "nodes"
+    layout : "auto" (default), "lanes", "tiles" or "nodes"
         How the step walks the lattice: ``"lanes"`` packs L nodes of a row into one
         SIMD vector (:mod:`taichi_film.lanes`; the CPU only, nx a multiple of a lane
-        count of :data:`taichi_film.lanes.LANE_WIDTHS`), ``"nodes"`` steps node by
-        node; ``"auto"`` takes lanes where they apply, for lattices of more than
-        ``SERIAL_NODES`` nodes.  Same physics either way
-        (forces equal to rounding); the choice is :attr:`lanes` (None: by node).
+        count of :data:`taichi_film.lanes.LANE_WIDTHS`), strided across the row (nodes
+        i, i + W, ...); ``"tiles"`` packs L consecutive nodes, so that skipping the film
+        at rest skips tiles of L nodes of a row, not whole rows (about 10 % slower where
+        everything moves); ``"nodes"`` steps node by node; ``"auto"`` takes lanes where
+        they apply, for lattices of more than ``SERIAL_NODES`` nodes, and tiles where
+        ``rest_delta`` is given.  Same physics either way (forces equal to rounding); the
+        choice is :attr:`lanes` (None: by node) and :attr:`tiled`.
     rest_delta : float or None
-        Skip the film at rest (lane layout only; :attr:`skipping` says whether it is in
-        effect).  A row of the lattice is updated in a step only if a row within two of
-        it moved in the step before (a displacement component changed by more than
-        ``rest_delta`` l0, or a node detached).  ``0`` skips only rows that would not
-        change at all: bitwise the full-lattice step.  ``None`` (default): every row,
-        every step.  :meth:`active_fraction` says how much of the lattice was updated.
+        Skip the film at rest (lane layouts only; :attr:`skipping` says whether it is in
+        effect).  A tile of a row (the whole row in the ``"lanes"`` layout) is updated
+        in a step only if a tile within two rows and one tile of it moved in the step
+        before (a displacement component changed by more than ``rest_delta`` l0, or a
+        node detached).  ``0`` skips only tiles that would not change at all: bitwise
+        the step that updates every tile (in the ``"lanes"`` layout bitwise the
+        full-lattice step; in ``"tiles"`` the compiled full-lattice step differs from the
+        tracking one by an ulp at some nodes).  ``None`` (default): every row, every step.  :meth:`active_fraction` says how much of the lattice was updated.
 
     Use it as a context manager, or call :meth:`close`, to free its fields at once.
     """
@@ -262,7 +267,10 @@ class Simulation:
         ny, nx = geometry.ny, geometry.nx
         self.nx, self.ny = nx, ny
         self.lanes = _choose_lanes(layout, nx, ny, self.precision, cfg.arch)
-        self._l = lane_kernels(self._real, self.lanes) if self.lanes else None
+        #: whether the lanes are consecutive nodes (layout "tiles", or "auto" where rows at
+        #: rest are skipped: then tiles of a row at rest are skipped too) rather than strided
+        self.tiled = self.lanes is not None and (layout == "tiles" or (layout == "auto" and rest_delta is not None))
+        self._l = lane_kernels(self._real, self.lanes, self.tiled) if self.lanes else None
         self._lanes_warm = False
         self.rest_delta = None if rest_delta is None else float(rest_delta)
         #: whether rows at rest are skipped (rest_delta given and the lane layout in use)
@@ -516,8 +524,9 @@ class Simulation:
             law, rule = (lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire), 0
         threads = backend.config().threads or backend.available_cores()
         most = max(1, LAUNCH_NODE_STEPS // self.nodes)
-        if self.skipping and not self._rest_known:  # a new state: every row counts as moving
-            lf.changed.fill(1)
+        tiles, tile_cells = tiling(lf.width, self.tiled)
+        if self.skipping and not self._rest_known:  # a new state: every tile counts as moving
+            lf.changed.fill((1 << tiles) - 1)
             self._rest_known = True
             self._edges_for = None
         lf.touched.fill(1)  # what came in from the per-node fields is checked by the first launch
@@ -537,10 +546,10 @@ class Simulation:
                 wall, cpu = time.perf_counter(), time.process_time()
                 lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
                          lf.changed, lf.edges, lf.work, lf.moved, lf.touched, lf.bad, limit,
-                         p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, 0,
+                         p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, tiles, tile_cells, 0,
                          self._step_terms, implicit, self.skipping, *law, self.cohesive is not None, rule)
                 self._row_updates += int(lf.work[None])
-                self._row_steps += chunk * self.ny
+                self._row_steps += chunk * self.ny * lf.width  # cells
                 if self._lanes_warm:  # a first launch may have compiled the kernel, on one core
                     BANDS.record(bands, time.perf_counter() - wall, time.process_time() - cpu)
                 self._lanes_warm = True
@@ -841,7 +850,8 @@ class Simulation:
         """Everything that evolves, in the fields' own precision (for checkpoints):
         displacements, status, k_h, f_max, the step counter, the substrate's eps and the
         work its changes did (``load``: set_eps) and, when skipping rows at
-        rest, which rows moved in the last step (``moving``) and the count of
+        rest, which tiles of each row moved in the last step (``moving``: a mask per row
+        over ``moving_tiles`` tiles, 1 a whole row in the strided layout) and the count of
         :meth:`active_fraction` (``row_updates``)."""
         self._alive()
         f = self._fields
@@ -853,8 +863,11 @@ class Simulation:
             arrays.update(damage=c.damage.to_numpy(), k_h0=c.k_h0.to_numpy(), dissipated=c.dissipated.to_numpy(),
                           gamma_scale=c.scale.to_numpy())
         if self.skipping:
-            moving = f.lanes(self.lanes).changed.to_numpy()[0] if self._rest_known else np.ones(self.ny)
-            arrays["moving"] = moving.astype(np.int8)
+            lf = f.lanes(self.lanes)
+            tiles = tiling(lf.width, self.tiled)[0]
+            moving = lf.changed.to_numpy()[0] if self._rest_known else np.full(self.ny, (1 << tiles) - 1)
+            arrays["moving"] = moving.astype(np.int32)
+            arrays["moving_tiles"] = np.array(tiles, dtype=np.int32)
             # the count behind active_fraction, so that a resumed run reports what the straight one does
             arrays["row_updates"] = np.array([self._row_updates, self._row_steps], dtype=np.int64)
         return arrays
@@ -886,9 +899,15 @@ class Simulation:
         self._rest_known = False
         moving = arrays.get("moving")
         if self.skipping and moving is not None:
-            if moving.shape != (self.ny,) or not np.isin(moving, (0, 1)).all():
-                raise ValueError(f"state moving of shape {moving.shape} must be {self.ny} flags 0 or 1")
             lf = self._fields.lanes(self.lanes)
+            tiles = tiling(lf.width, self.tiled)[0]
+            saved = int(arrays.get("moving_tiles", 1))  # states written before the tiles: row flags
+            moving = np.asarray(moving).astype(np.int64)
+            if moving.shape != (self.ny,) or saved < 1 or np.any((moving < 0) | (moving >= 1 << saved)):
+                raise ValueError(f"state moving of shape {moving.shape} must be {self.ny} masks of "
+                                 f"{saved} tile(s), 0 .. {(1 << saved) - 1}")
+            if saved != tiles:  # written in the other layout: a row that moved moves whole
+                moving = np.where(moving != 0, (1 << tiles) - 1, 0)
             lf.changed.from_numpy(np.stack([moving, moving]).astype(np.int32))
             self._rest_known = True
             self._edges_for = None

@@ -31,6 +31,20 @@ __all__ = ["Stopped", "FiguresFailed", "StopOnSignals", "Outcome", "preflight", 
 CHUNK = 2000
 
 
+def step_layout(settings: Settings) -> str:
+    """The Simulation layout of the run: "auto" (lanes where they apply, skipping tiles at
+    rest), or strided "lanes" for --skip-by rows where lanes apply (the CPU, a lattice
+    above the per-node size and a lane count dividing its width)."""
+    from ..model.lanes import lane_width
+    from ..model.simulation import SERIAL_NODES
+
+    g = settings.geometry
+    if (settings.rest.get("skip_by") == "rows" and settings.args.arch == "cpu" and g.nx * g.ny > SERIAL_NODES
+            and lane_width(g.nx, settings.precision) is not None):
+        return "lanes"
+    return "auto"
+
+
 class Stopped(Exception):
     """SIGINT or SIGTERM arrived; ``in_stage1``: before stage 2's first checkpoint."""
 
@@ -197,7 +211,8 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
               f"starts (later runs reuse them from {folder})", file=sys.stderr)
     guard = contextlib.nullcontext(stop) if stop is not None else StopOnSignals()
     with guard as stop, Simulation(settings.params, settings.geometry, precision=settings.precision,
-                                   rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive) as sim:
+                                   rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive,
+                                   layout=step_layout(settings)) as sim:
         stage1_steps, after, counters = start_film(sim, settings, checkpoint, stop)
         writers = make_writers(settings, sim.nx, sim.ny)
         cores = available_cores()

@@ -199,15 +199,20 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                              "nodes or more, else inline")
     parser.add_argument("--z-max", type=float, default=None, metavar="Z",
                         help=f"top of the colour scale of height, l0 (default {scene.z_max:g})")
-    default = (f"this scene's default: rows at rest are skipped (--rest-delta {REST_DELTA:g})"
+    default = (f"this scene's default: the film at rest is skipped (--rest-delta {REST_DELTA:g})"
                if scene.skip_rest else "this scene's default: the full lattice (" + FULL_LATTICE_REASON + ")")
     parser.add_argument("--full-lattice", action="store_true",
                         help="update every row of the lattice every step; " + default)
     parser.add_argument("--rest-delta", type=float, default=None, metavar="DELTA",
-                        help=f"skip the rows at rest: a row is at rest, and skipped until a row within two "
-                             f"moves, once no displacement in it changes by more than DELTA l0 in a step "
-                             f"({REST_DELTA:g} where the scene skips by default; 0: only rows that would not "
-                             f"change at all, bitwise the full lattice)")
+                        help=f"skip the film at rest: a tile of a row is at rest, and skipped until a tile "
+                             f"within two rows and one tile moves, once no displacement in it changes by more "
+                             f"than DELTA l0 in a step ({REST_DELTA:g} where the scene skips by default; 0: only "
+                             f"tiles that would not change at all)")
+    parser.add_argument("--skip-by", choices=SKIP_BY, default=None,
+                        help="what is skipped at rest: 'tiles' (default) of L consecutive nodes of a row (L = 12 "
+                             "at 300 nodes across), or whole 'rows' (the step of taichi_film 0.x before the "
+                             "tiles: about 10 %% faster where everything moves, much slower where a cord or "
+                             "blister crosses rows it leaves mostly at rest)")
     _add_ensemble_flags(parser, scene)
     _add_disorder_flags(parser, scene)
     _add_loading_flags(parser, scene)
@@ -280,13 +285,19 @@ FULL_LATTICE_REASON = ("the network soon covers every row, so skipping saves not
                        "over union of 0.73-0.81 with the full lattice's")
 
 
+#: Values of --skip-by: the Simulation layout each selects.
+SKIP_BY = ("tiles", "rows")
+
+
 def rest_setting(scene: DelaminationScene, args) -> dict:
-    """What params.json records of skipping the film at rest: whether, and the tolerance."""
+    """What params.json records of skipping the film at rest: whether, the tolerance and
+    what is skipped (``skip_by``: tiles, or rows as before the tiles)."""
+    by = args.skip_by or "tiles"
     if args.rest_delta is not None:
-        return {"skipping": True, "rest_delta": args.rest_delta}
+        return {"skipping": True, "rest_delta": args.rest_delta, "skip_by": by}
     if args.full_lattice or not scene.skip_rest:
         return {"skipping": False, "rest_delta": None}
-    return {"skipping": True, "rest_delta": REST_DELTA}
+    return {"skipping": True, "rest_delta": REST_DELTA, "skip_by": by}
 
 
 
@@ -458,6 +469,8 @@ def _check_flags(args) -> None:
             raise UsageError(f"--rest-delta={args.rest_delta!r} is out of range: a finite number >= 0 (l0)")
         checks.at_most("--rest-delta", args.rest_delta, 1.0, "no step moves a node by a lattice constant: "
                        "above it every row would count as at rest from the first step")
+    if args.skip_by is not None and args.full_lattice:
+        raise UsageError("--skip-by and --full-lattice exclude each other: --skip-by says what is skipped at rest")
     checks.at_most("--fps", args.fps, checks.MAX_FPS, "no player shows more")
 
 
