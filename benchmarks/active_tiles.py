@@ -3,6 +3,7 @@
     python benchmarks/active_tiles.py speed                  # speed-up against active fraction
     python benchmarks/active_tiles.py compare                # Figs. 7, 9, 10 at 200^2, full vs skipping
     python benchmarks/active_tiles.py compare --deltas 0 1e-6 1e-5 --scenes telephone_cord
+    python benchmarks/active_tiles.py compare --size 300 --deltas 3e-7   # the scenes' default, tiles and rows
     python benchmarks/active_tiles.py tracking               # what measuring the change costs
 
 ``speed``: a 300^2 f32 film, attached and compressed, with a detached band of rows
@@ -19,7 +20,8 @@ constructor's back, so that nothing is skipped) and the untracked step of
 ``--full-lattice``; prints M node-steps/s of each repetition and the ratio of medians.
 
 ``compare``: runs each scene at --size (default 200) to its paper's end time, once on
-the full lattice and once per rest tolerance, through the scene's own command line
+the full lattice and once per rest tolerance and per --skip-by (tiles of a row, or whole
+rows), through the scene's own command line
 (so what is compared is what a user runs), and prints, for each tolerance: the largest
 relative difference of the delaminated-fraction curve from the full run's over the
 metrics rows (rows where the full fraction is above twice the seed's), the morphology
@@ -168,11 +170,11 @@ def compare(args) -> None:
         floor = 2 * full["fraction"][0]  # the seed's fraction: early rows are all seed
         print(f"\n{COMPARED.get(name, name)} ({name}), {args.size}^2: full lattice {full_wall:.0f} s, "
               f"class {full['class']}, final fraction {full['fraction'][-1]:.4f}")
-        print(f"{'rest_delta':>10} {'max rel dF':>10} {'class':>18} {'IoU':>7} {'active':>7} {'wall s':>7} "
-              f"{'speed-up':>8}")
-        for delta in args.deltas:
-            folder = out / f"{name}_{args.size}_delta{delta:g}"
-            wall = run_scene(name, folder, args.size, args.threads, ["--rest-delta", repr(delta)])
+        print(f"{'skip by':>7} {'rest_delta':>10} {'max rel dF':>10} {'class':>18} {'IoU':>7} {'active':>7} "
+              f"{'wall s':>7} {'speed-up':>8}")
+        for by, delta in [(by, delta) for by in args.skip_by for delta in args.deltas]:
+            folder = out / f"{name}_{args.size}_{by}_delta{delta:g}"
+            wall = run_scene(name, folder, args.size, args.threads, ["--rest-delta", repr(delta), "--skip-by", by])
             run = read_run(folder)
             if len(run["tau"]) != len(full["tau"]) or not np.allclose(run["tau"], full["tau"]):
                 raise SystemExit(f"{folder}: its metrics rows are not the full run's")
@@ -182,9 +184,9 @@ def compare(args) -> None:
             a, b = run["detached"], full["detached"]
             iou = float((a & b).sum() / max((a | b).sum(), 1))
             ok = worst <= 0.01 and run["class"] == full["class"] and iou >= 0.98
-            print(f"{delta:>10g} {worst:>10.4f} {run['class']:>18} {iou:>7.4f} {run['active']:>7.3f} "
+            print(f"{by:>7} {delta:>10g} {worst:>10.4f} {run['class']:>18} {iou:>7.4f} {run['active']:>7.3f} "
                   f"{wall:>7.0f} {full_wall / wall:>8.2f}{'' if ok else '  FAILS the bar'}", flush=True)
-            report.append({"scene": name, "size": args.size, "rest_delta": delta, "max_relative_fraction_diff": worst,
+            report.append({"scene": name, "size": args.size, "skip_by": by, "rest_delta": delta, "max_relative_fraction_diff": worst,
                            "class": run["class"], "full_class": full["class"], "iou": iou,
                            "active_fraction": run["active"], "wall_s": wall, "full_wall_s": full_wall,
                            "passes": ok})
@@ -214,6 +216,8 @@ def main(argv=None) -> None:
     c = sub.add_parser("compare", help="Figs. 7, 9, 10: skipping against the full lattice")
     c.add_argument("--scenes", nargs="+", default=list(COMPARED), choices=sorted(COMPARED))
     c.add_argument("--deltas", type=float, nargs="+", default=[0.0, 1e-6, 1e-5])
+    c.add_argument("--skip-by", nargs="+", default=["tiles", "rows"], choices=["tiles", "rows"],
+                   help="what is skipped at rest: tiles of a row (the default since issue 31) or whole rows")
     c.add_argument("--size", type=int, default=200)
     c.add_argument("--threads", type=int, default=2)
     c.add_argument("--out", default=str(ROOT / "renders" / "active_tiles"))
