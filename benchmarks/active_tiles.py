@@ -5,6 +5,7 @@
     python benchmarks/active_tiles.py compare --deltas 0 1e-6 1e-5 --scenes telephone_cord
     python benchmarks/active_tiles.py compare --size 300 --deltas 3e-7   # the scenes' default, tiles and rows
     python benchmarks/active_tiles.py tracking               # what measuring the change costs
+    python benchmarks/active_tiles.py shares renders/telephone_cord renders/branching   # what tiles could skip
 
 ``speed``: a 300^2 f32 film, attached and compressed, with a detached band of rows
 across it, buckled and relaxing (f_max = infinity, so nothing detaches): the band's
@@ -18,6 +19,12 @@ attached film with a buckled seed): in one process, alternately, the step that t
 the change with every row counted as moving (``rest_delta`` < 0 set behind the
 constructor's back, so that nothing is skipped) and the untracked step of
 ``--full-lattice``; prints M node-steps/s of each repetition and the ratio of medians.
+
+``shares``: from the final states of runs (their folders), the share of the film within
+--reach l0 of a detached node, counted in what a step can skip: whole rows; the cells of
+the strided lanes (cell b of a row holds nodes b, b + W, ..., so a cell is at rest only if
+all its L nodes are) and tiles of them; tiles of consecutive lanes (one cell of L nodes,
+rows in groups of --rows); 10 x 10 squares.  For each lane count L of --lanes that divides nx.
 
 ``compare``: runs each scene at --size (default 200) to its paper's end time, once on
 the full lattice and once per rest tolerance and per --skip-by (tiles of a row, or whole
@@ -124,6 +131,33 @@ def tracking(args) -> None:
               f"{' '.join(f'{r:.0f}' for r in rates[False])}; ratio of medians {ratio:.3f}", flush=True)
 
 
+def shares(args) -> None:
+    from scipy import ndimage
+
+    for folder in args.folders:
+        with np.load(Path(folder) / "final_state.npz") as state:
+            ny, nx = int(state["ny"]), int(state["nx"])
+            detached = state["detached"].reshape(ny, nx).astype(bool)
+        r = int(math.ceil(args.reach))
+        yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+        disc = xx ** 2 + (yy * math.sqrt(3) / 2) ** 2 <= args.reach ** 2  # rows sqrt(3)/2 l0 apart
+        near = ndimage.binary_dilation(np.pad(detached, r, mode="wrap"), structure=disc)[r:-r, r:-r]
+        line = [f"{folder}: {nx} x {ny}, detached {detached.mean():.3f}, within {args.reach:g} l0 {near.mean():.3f}, "
+                f"rows {near.any(axis=1).mean():.3f}"]
+        if nx % 10 == 0 and ny % 10 == 0:
+            line.append(f"10 x 10 {near.reshape(ny // 10, 10, nx // 10, 10).any(axis=(1, 3)).mean():.3f}")
+        for L in args.lanes:
+            if nx % L:
+                continue
+            W = nx // L
+            cells = near.reshape(ny, L, W).any(axis=1)  # strided: cell (j, b) holds nodes b + l W
+            line.append(f"L = {L}: strided cells {cells.mean():.3f}")
+            if ny % args.rows == 0:
+                tiles = near.reshape(ny // args.rows, args.rows, W, L).any(axis=(1, 3))
+                line.append(f"consecutive {args.rows} x {L} {tiles.mean():.3f}")
+        print("; ".join(line))
+
+
 def run_scene(name: str, folder: Path, size: int, threads: int, rest: list[str]) -> float:
     """Run scene ``name`` into ``folder`` (unless it finished there before); its wall time."""
     import importlib.util
@@ -213,6 +247,11 @@ def main(argv=None) -> None:
         sub_parser.add_argument("--layout", choices=["lanes", "tiles"], default="lanes",
                                 help="the step's layout: strided lanes (rows at rest skipped) or consecutive "
                                      "lanes (tiles at rest skipped)")
+    h = sub.add_parser("shares", help="what rows and tiles could skip, from runs' final states")
+    h.add_argument("folders", nargs="+")
+    h.add_argument("--reach", type=float, default=10.0, help="l0 from a detached node counted as moving")
+    h.add_argument("--lanes", type=int, nargs="+", default=[12, 8])
+    h.add_argument("--rows", type=int, default=1, help="rows per consecutive tile")
     c = sub.add_parser("compare", help="Figs. 7, 9, 10: skipping against the full lattice")
     c.add_argument("--scenes", nargs="+", default=list(COMPARED), choices=sorted(COMPARED))
     c.add_argument("--deltas", type=float, nargs="+", default=[0.0, 1e-6, 1e-5])
@@ -222,7 +261,7 @@ def main(argv=None) -> None:
     c.add_argument("--threads", type=int, default=2)
     c.add_argument("--out", default=str(ROOT / "renders" / "active_tiles"))
     args = parser.parse_args(argv)
-    {"speed": speed, "tracking": tracking, "compare": compare}[args.mode](args)
+    {"speed": speed, "tracking": tracking, "shares": shares, "compare": compare}[args.mode](args)
 
 
 if __name__ == "__main__":

@@ -82,6 +82,38 @@ def test_schedule_fires_each_handler_at_its_times(make_sim):
     assert sim.tau == pytest.approx(9.0)
 
 
+@pytest.mark.parametrize("nx, ny", [(4, 4), (12, 10), (30, 8), (10, 2)])
+def test_regions_are_those_of_a_walk_along_the_bonds(nx, ny):
+    """label_regions (the lattice sheared onto a grid and joined across its edges) against
+    a breadth-first walk along neighbour_table's bonds, numbered by first node, on random
+    masks near the percolation threshold (where regions wind across both seams)."""
+    from collections import deque
+
+    from taichi_film.model.lattice import neighbour_table
+
+    table = neighbour_table(nx, ny)
+    rng = np.random.default_rng(7)
+    for p in (0.3, 0.5, 0.7, 1.0):
+        mask = rng.random(nx * ny) < p
+        walk = np.full(nx * ny, -1)
+        count = 0
+        for start in np.flatnonzero(mask):
+            if walk[start] >= 0:
+                continue
+            walk[start] = count
+            queue = deque([start])
+            while queue:
+                node = queue.popleft()
+                for other in table[node]:
+                    if mask[other] and walk[other] < 0:
+                        walk[other] = count
+                        queue.append(other)
+            count += 1
+        found, labels = label_regions(mask, nx, ny)
+        assert found == count
+        np.testing.assert_array_equal(labels, walk)
+
+
 def test_regions_respect_the_periodic_boundaries():
     nx = ny = 12
     mask = np.zeros((ny, nx), bool)

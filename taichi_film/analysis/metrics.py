@@ -2,8 +2,11 @@
 
 Two nodes are connected when they are lattice neighbours (six per node, periodic in
 both directions), so clusters that wrap around the box are counted once.  The
-components are found with ``scipy.sparse.csgraph.connected_components`` on the
-lattice graph restricted to the selected nodes.
+components are found by ``scipy.ndimage.label`` on the lattice sheared onto a square
+grid (node (j, i) at column i - floor(j/2) mod nx, where its six bonds are six of the
+eight grid neighbours), joined across the grid's edges (the periodic wrap) with
+``scipy.sparse.csgraph.connected_components`` on the regions: 1.5 ms instead of 8 ms for
+the graph of every bond at 300^2.
 """
 from __future__ import annotations
 
@@ -12,6 +15,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -34,10 +38,31 @@ def _bonds(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     return src, dst
 
 
+#: The grid neighbours of the sheared lattice that are its bonds: (0, +-1), (+1, 0),
+#: (+1, -1), (-1, 0), (-1, +1) in (row, column).
+SHEARED_BONDS = np.array([[0, 1, 1], [1, 1, 1], [1, 1, 0]], dtype=bool)
+
+
+@functools.lru_cache(maxsize=8)
+def _sheared(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(each node's flat index on the sheared grid, and the two ends of every bond the grid
+    does not join: those across its edges, the periodic wrap)."""
+    j, i = np.divmod(np.arange(nx * ny), nx)
+    column = (i - j // 2) % nx
+    src, dst = _bonds(nx, ny)
+    dj, dc = j[dst] - j[src], column[dst] - column[src]
+    joined = (np.abs(dj) <= 1) & (np.abs(dc) <= 1) & (dj * dc != 1)
+    out = (j * nx + column, src[~joined], dst[~joined])
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
 def label_regions(mask: np.ndarray, nx: int, ny: int) -> tuple[int, np.ndarray]:
     """Connected regions of the nodes where ``mask`` (shape (ny*nx,)) is true.
 
-    Returns (count, labels) with labels[i] in 0..count-1 on the mask and -1 elsewhere.
+    Returns (count, labels) with labels[i] in 0..count-1 on the mask and -1 elsewhere,
+    the regions numbered in the order of their first node.
     """
     mask = np.asarray(mask, dtype=bool).ravel()
     if mask.size != nx * ny:
@@ -46,14 +71,19 @@ def label_regions(mask: np.ndarray, nx: int, ny: int) -> tuple[int, np.ndarray]:
     idx = np.flatnonzero(mask)
     if idx.size == 0:
         return 0, labels
-    src, dst = _bonds(nx, ny)
+    where, src, dst = _sheared(nx, ny)
+    grid = np.zeros(mask.size, dtype=bool)
+    grid[where] = mask
+    pieces, n = ndimage.label(grid.reshape(ny, nx), structure=SHEARED_BONDS)
+    piece = pieces.ravel()[where].astype(np.int64) - 1  # -1 off the mask
     keep = mask[src] & mask[dst]
-    position = np.full(mask.size, -1, dtype=np.int64)
-    position[idx] = np.arange(idx.size)
-    graph = coo_matrix((np.ones(int(keep.sum()), dtype=np.int8), (position[src[keep]], position[dst[keep]])),
-                       shape=(idx.size, idx.size))
-    count, sub = connected_components(graph, directed=False)
-    labels[idx] = sub
+    joins = coo_matrix((np.ones(int(keep.sum()), dtype=np.int8), (piece[src[keep]], piece[dst[keep]])), shape=(n, n))
+    count, region = connected_components(joins, directed=False)
+    found = region[piece[idx]]
+    _, first = np.unique(found, return_index=True)  # idx ascends: each region's first node
+    number = np.empty(count, dtype=np.int64)
+    number[np.argsort(first)] = np.arange(count)
+    labels[idx] = number[found]
     return int(count), labels
 
 
@@ -145,7 +175,7 @@ def state_metrics(tau: float, energy: float, detached: np.ndarray, heights: np.n
 
     ``cache``: a dict kept between calls; the regions are labelled again only when the
     detached mask differs from the last call's (most rows of a halted or slowly
-    growing run: labelling is 15 ms at 300^2, the comparison 20 us)."""
+    growing run: labelling both masks takes ~4 ms at 300^2, the comparison 20 us)."""
     detached = np.asarray(detached, dtype=bool).ravel()
     movable = movable or detached.size
     if cache is not None and cache.get("key") == (nx, ny) and np.array_equal(cache.get("mask"), detached):

@@ -38,6 +38,22 @@ j + 1's gradients).  So the gradients never leave the cache: ~40 bytes of memory
 traffic per node-step instead of ~190 with a gradient field between two passes
 (2048^2 f32, 2 threads: 153 M node-steps/s against 58).
 
+**Tiles** (``lane_kernels(..., tiled=True)``, Simulation's layout "tiles", and "auto"
+where the film at rest is skipped): the lanes are consecutive nodes instead,
+
+    node (j, i), i = b L + l   is lane l of cell (j, b),
+
+so that a cell is a patch of L neighbouring nodes and the step can skip the cells of a
+row at rest and update those that move.  An x-neighbour is then the lanes shifted by
+one, reaching into the cell either side (the ghost columns hold plain copies of cells
+W-1 and 0: the periodic wrap); a diagonal neighbour's shift depends on the row's
+parity, so both shifts are formed and one is selected.  A row's rest flags become a
+mask of its tiles (:func:`tiling`: up to 30 tiles of whole cells), and a tile is
+updated if a tile within two rows and one tile of it moved.  Where everything moves
+the shifts cost ~10 % (300^2 f32, one thread: 83 against 87 M node-steps/s); the
+strided lanes' cells span the row (cell b holds nodes b, b + W, ...), so tiles of
+them would skip nothing a row does not (measured in docs/speed.md).
+
 The per-node fields stay the simulation's state (energy, forces, FIRE, checkpoints
 and every accessor read them): :class:`~taichi_film.Simulation` packs them into the
 lanes at the start of a call of ``step`` and unpacks them at its end, two passes over

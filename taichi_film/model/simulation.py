@@ -220,7 +220,8 @@ class Simulation:
         node detached).  ``0`` skips only tiles that would not change at all: bitwise
         the step that updates every tile (in the ``"lanes"`` layout bitwise the
         full-lattice step; in ``"tiles"`` the compiled full-lattice step differs from the
-        tracking one by an ulp at some nodes).  ``None`` (default): every row, every step.  :meth:`active_fraction` says how much of the lattice was updated.
+        tracking one by an ulp at some nodes).  ``None`` (default): every row, every step.
+        :meth:`active_fraction` says how much of the lattice was updated.
 
     Use it as a context manager, or call :meth:`close`, to free its fields at once.
     """
@@ -273,7 +274,7 @@ class Simulation:
         self._l = lane_kernels(self._real, self.lanes, self.tiled) if self.lanes else None
         self._lanes_warm = False
         self.rest_delta = None if rest_delta is None else float(rest_delta)
-        #: whether rows at rest are skipped (rest_delta given and the lane layout in use)
+        #: whether the film at rest is skipped (rest_delta given and a lane layout in use)
         self.skipping = self.rest_delta is not None and self.lanes is not None
         self._rest_known = False  # the lane fields' row flags describe this state
         self._edges_for = None  # the band count the lane fields' edges were set for
@@ -564,8 +565,8 @@ class Simulation:
     #: In balancing the bands, a row at rest costs this fraction of a moving row (its flags' test).
     REST_ROW_COST = 0.02
     #: The bands are rebalanced every this many launches (and when their number changes):
-    #: reading the flags and writing the edges cost ~0.25 ms, a launch at rest ~1 ms; where
-    #: the edges lie changes no result (the step is bitwise the same in any bands).
+    #: reading the flags and writing the edges cost ~0.26 ms, as much as a launch of 100 steps
+    #: wholly at rest; where the edges lie changes no result (bitwise the same in any bands).
     REBALANCE_LAUNCHES = 10
 
     def _band_edges(self, bands: int, lf) -> np.ndarray:
@@ -591,8 +592,9 @@ class Simulation:
         return edges
 
     def active_fraction(self) -> float:
-        """The share of rows updated per step since the last call (1 without skipping;
-        1 before any step), and a fresh count from now."""
+        """The share of the lattice (its cells: rows, or tiles of rows) updated per step
+        since the last call (1 without skipping; 1 before any step), and a fresh count
+        from now."""
         fraction = self._row_updates / self._row_steps if self._row_steps else 1.0
         self._row_updates = self._row_steps = 0
         return fraction

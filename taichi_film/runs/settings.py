@@ -152,8 +152,27 @@ def build_parser(scene: DelaminationScene, prog: str | None = None) -> argparse.
     return parser
 
 
+def _add_skipping_flags(parser, scene: DelaminationScene) -> None:
+    """The flags of skipping the film at rest."""
+    default = (f"this scene's default: the film at rest is skipped (--rest-delta {REST_DELTA:g})"
+               if scene.skip_rest else "this scene's default: the full lattice (" + FULL_LATTICE_REASON + ")")
+    parser.add_argument("--full-lattice", action="store_true",
+                        help="update every row of the lattice every step; " + default)
+    parser.add_argument("--rest-delta", type=float, default=None, metavar="DELTA",
+                        help=f"skip the film at rest: a tile of a row is at rest, and skipped until a tile "
+                             f"within two rows and one tile moves, once no displacement in it changes by more "
+                             f"than DELTA l0 in a step ({REST_DELTA:g} where the scene skips by default; 0: only "
+                             f"tiles that would not change at all)")
+    parser.add_argument("--skip-by", choices=SKIP_BY, default=None,
+                        help="what is skipped at rest: 'tiles' (default) of L consecutive nodes of a row (L = 12 "
+                             "at 300 nodes across), or whole 'rows' (the step before the tiles of issue 31: "
+                             "about 10 %% faster where everything moves, slower where a blister or network "
+                             "leaves most of the rows it crosses at rest; docs/speed.md)")
+
+
 def _add_rest_flags(parser, scene: DelaminationScene) -> None:
-    """The flags of the substrate map, the outputs' form and skipping the film at rest."""
+    """The flags of the substrate map, the adhesion law, the outputs' form, skipping the film at rest,
+    ensembles, disorder and loading."""
     parser.add_argument("--substrate-map", default=None, metavar="FILE",
                         help="a greyscale PNG or a 2D .npy of values in [0, 1] over the periodic box, drawn onto "
                              "the lattice as per-node f_max (--map-f-max) and k_h (--map-k-h); also [substrate_map] "
@@ -199,20 +218,7 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                              "nodes or more, else inline")
     parser.add_argument("--z-max", type=float, default=None, metavar="Z",
                         help=f"top of the colour scale of height, l0 (default {scene.z_max:g})")
-    default = (f"this scene's default: the film at rest is skipped (--rest-delta {REST_DELTA:g})"
-               if scene.skip_rest else "this scene's default: the full lattice (" + FULL_LATTICE_REASON + ")")
-    parser.add_argument("--full-lattice", action="store_true",
-                        help="update every row of the lattice every step; " + default)
-    parser.add_argument("--rest-delta", type=float, default=None, metavar="DELTA",
-                        help=f"skip the film at rest: a tile of a row is at rest, and skipped until a tile "
-                             f"within two rows and one tile moves, once no displacement in it changes by more "
-                             f"than DELTA l0 in a step ({REST_DELTA:g} where the scene skips by default; 0: only "
-                             f"tiles that would not change at all)")
-    parser.add_argument("--skip-by", choices=SKIP_BY, default=None,
-                        help="what is skipped at rest: 'tiles' (default) of L consecutive nodes of a row (L = 12 "
-                             "at 300 nodes across), or whole 'rows' (the step of taichi_film 0.x before the "
-                             "tiles: about 10 %% faster where everything moves, much slower where a cord or "
-                             "blister crosses rows it leaves mostly at rest)")
+    _add_skipping_flags(parser, scene)
     _add_ensemble_flags(parser, scene)
     _add_disorder_flags(parser, scene)
     _add_loading_flags(parser, scene)

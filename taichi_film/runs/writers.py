@@ -150,7 +150,7 @@ class MetricsCsv:
     def __call__(self, sim) -> None:
         row = state_metrics(sim.tau, sim.energy(), sim.detached(), sim.heights(), sim.nx, sim.ny,
                             cache=self._regions).as_row()
-        row["active_fraction"] = sim.active_fraction()  # of the rows, since the row before
+        row["active_fraction"] = sim.active_fraction()  # of the lattice, since the row before
         if self.loading:  # the substrate's strain, and the work its changes did: H - load_work never rises
             row["eps"], row["load_work"] = sim.params.eps, sim.load_work
         if self.rows:  # without a schedule there is no load_work: H itself never rises
