@@ -333,13 +333,19 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
 
     @ti.func
     def gradient_row(u: ti.template(), ref: ti.template(), grad: ti.template(), r, width, k_s, k_b, k_nu, l0,
-                     terms: ti.template(), t, slot, tiles, tile_cells, mask):
-        """The bond gradients of row r's tiles in ``mask`` (bit T: cells T C .. T C + C - 1)."""
+                     terms: ti.template(), t, slot, tiles, tile_cells, mask, whole: ti.template()):
+        """The bond gradients of row r's tiles in ``mask`` (bit T: cells T C .. T C + C - 1),
+        or with ``whole`` of every cell (the full lattice: one plain loop, which the tiles'
+        loops slowed by 8 %)."""
         j = wrap(r, u.shape[0])
-        for T in range(tiles):
-            if (mask >> T) & 1:
-                for b in range(T * tile_cells, ti.min((T + 1) * tile_cells, width)):
-                    store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, t, slot)
+        if ti.static(whole):
+            for b in range(width):
+                store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, t, slot)
+        else:
+            for T in range(tiles):
+                if (mask >> T) & 1:
+                    for b in range(T * tile_cells, ti.min((T + 1) * tile_cells, width)):
+                        store_bond_gradients(u, ref, grad, j, b, k_s, k_b, k_nu, l0, terms, t, slot)
         fill_gradient_ghosts(grad, t, slot, width)
 
     @ti.func
@@ -604,6 +610,27 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
         return c
 
     @ti.func
+    def update_cells(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
+                     f_max: ti.template(), detached: ti.template(), damage: ti.template(), k_h0: ti.template(),
+                     dissipated: ti.template(), scale: ti.template(), law: ti.template(), cohesive: ti.template(),
+                     rule: ti.template(), implicit: ti.template(), track: ti.template(), h, t, j, b0, b1, below,
+                     here, above):
+        """Update cells b0 .. b1-1 of row j; the largest change of each lane (zeros without
+        ``track``)."""
+        biggest = vl(0)
+        for b in range(b0, b1):
+            change = vl(0)
+            if ti.static(cohesive):
+                change = update_cell_cohesive(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated,
+                                              scale, law, j, b, h, t, below, here, above, track, rule)
+            else:
+                change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit, t, below, here,
+                                     above, track)
+            if ti.static(track):
+                biggest = ti.max(biggest, change)
+        return biggest
+
+    @ti.func
     def sweep(u: ti.template(), ref: ti.template(), grad: ti.template(), status: ti.template(),
               k_h: ti.template(), f_max: ti.template(), detached: ti.template(), barrier: ti.template(),
               changed: ti.template(), moved: ti.template(), touched: ti.template(), k_s, k_b, k_nu, l0, h, delta,
@@ -638,7 +665,7 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
                     mask = spread(any_changed(changed, p, r, 3, ny), tiles, 2)
                 if mask != 0:
                     gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t, slot_of(r, j0, j1),
-                                 tiles, tile_cells, mask)
+                                 tiles, tile_cells, mask, not track)
             if item == 3:
                 band_barrier(barrier, arrived + bands, zero)
             elif item >= 4:
@@ -648,23 +675,18 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
                 if mask != 0:
                     below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
                     flags = 0
-                    for T in range(tiles):
-                        if (mask >> T) & 1:
-                            biggest = vl(0)
-                            b1 = ti.min((T + 1) * tile_cells, width)
-                            for b in range(T * tile_cells, b1):
-                                change = vl(0)
-                                if ti.static(cohesive):
-                                    change = update_cell_cohesive(u, grad, status, k_h, f_max, detached, damage,
-                                                                  k_h0, dissipated, scale, law, j, b, h, t, below,
-                                                                  here, above, track, rule)
-                                else:
-                                    change = update_cell(u, grad, status, k_h, f_max, detached, j, b, h, implicit,
-                                                         t, below, here, above, track)
-                                if ti.static(track):
-                                    biggest = ti.max(biggest, change)
-                            updates += b1 - T * tile_cells
-                            if ti.static(track):
+                    if ti.static(not track):
+                        update_cells(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, scale, law,
+                                     cohesive, rule, implicit, track, h, t, j, 0, width, below, here, above)
+                        updates += width
+                    else:
+                        for T in range(tiles):
+                            if (mask >> T) & 1:
+                                b1 = ti.min((T + 1) * tile_cells, width)
+                                biggest = update_cells(u, grad, status, k_h, f_max, detached, damage, k_h0,
+                                                       dissipated, scale, law, cohesive, rule, implicit, track, h,
+                                                       t, j, T * tile_cells, b1, below, here, above)
+                                updates += b1 - T * tile_cells
                                 flags |= ti.select((biggest > delta).any(), 1 << T, 0)
                     fill_ghosts(u, j, width)
                     if ti.static(track):

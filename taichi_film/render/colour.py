@@ -126,7 +126,7 @@ def colourise(raster: LatticeRaster, heights: np.ndarray, attached: np.ndarray |
         # each pixel shows the state of its nearest node
         white = np.asarray(attached, dtype=bool).ravel()[raster.nearest].reshape(raster.shape)
         if backdrop is None:
-            np.copyto(rgb, WHITE, where=white[..., None])  # 3.7 ms at 520 x 600; rgb[white] = took 6.3
+            np.copyto(rgb, WHITE, where=white[..., None])  # 3.7 ms at 520 x 600; rgb[white] = WHITE took 6.3
         else:
             b = np.clip(np.asarray(backdrop, dtype=np.float32).ravel()[raster.nearest].reshape(raster.shape), 0, 1)
             grey = np.rint(BACKDROP_GREY + (255 - BACKDROP_GREY) * b[white]).astype(np.uint8)
