@@ -714,14 +714,18 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
         must be 0 at the launch; ``bands`` at most the threads of Taichi's pool and the
         bands ``grad`` holds).
 
-        A row is updated only if a row within two of it changed in the step before
-        (``changed``: a displacement component changed by more than ``delta``, or a node
-        detached).  Row j's update reads the displacements of rows j - 2 .. j + 2 alone, so
-        a row whose neighbourhood did not change at all would come out of the step as it
-        went in: with ``delta = 0`` skipping it is exact (bitwise the full step).
-        Without ``track`` every row is updated every step and nothing is measured (the
-        full lattice: the measurement costs the step about 8 %, see ``update_cell``), no
-        flag is read or written.  ``work`` counts the row updates.  A band none of whose
+        A tile of a row (``tiles`` of ``tile_cells`` cells: one, the whole row, in the
+        strided lanes) is updated only if a tile within two rows and one tile of it changed
+        in the step before (``changed[p, j]``: a mask of row j's tiles in which a
+        displacement component changed by more than ``delta``, or a node detached).  A
+        node's update reads the displacements within two bonds of it alone, so a tile whose
+        neighbourhood did not change at all would come out of the step as it went in: with
+        ``delta = 0`` skipping it is exact (bitwise the step that updates every tile).  The
+        gradients of a tile are computed where a tile within three rows and two tiles
+        changed: those that the updates read.  Without ``track`` every cell is updated
+        every step and nothing is measured (the full lattice: the measurement costs the
+        step about 8 %, see ``update_cell``), no flag is read or written.  ``work`` counts
+        the cells updated.  A band none of whose
         rows nor its neighbour bands' rows changed (``moved``) skips its sweep whole: what
         the sweep would do there is nothing, and then the flags it would write are zeros.
 
