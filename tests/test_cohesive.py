@@ -134,19 +134,14 @@ def test_the_lane_step_is_the_per_node_step_under_the_cohesive_law(make_sim, pre
     """A growing blister (eps = 0.09, k_h = 1, Gamma_II = 3 Gamma_I) 400 steps on the lane
     step and on the per-node step: the same nodes detach, displacements, damage and released
     energy agree to round-off (measured: 5e-16 / 4e-15 in f64, 2e-7 / 2e-6 in f32); skipping
-    rows at rest with rest_delta = 0 is bitwise the full lane step; skipping tiles at rest
-    (consecutive lanes) agrees with the per-node step as the lane step does."""
-    from helpers import seed_blister
+    rows at rest with rest_delta = 0 is bitwise the full lane step."""
 
     law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3, k_n=10.0)
     params = tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02)
     runs = {}
     for name, kw in (("nodes", {"layout": "nodes"}), ("lanes", {"layout": "lanes"}),
-                     ("rest", {"layout": "lanes", "rest_delta": 0.0}), ("tiles", {"layout": "tiles", "rest_delta": 0.0})):
-        sim = make_sim(params, tf.PeriodicBox(n, n), precision=precision, cohesive=law, **kw)
-        seed_blister(sim, radius=5.0, stage1_steps=300)
-        detached = sim.step(400)
-        runs[name] = (detached, sim.status(), sim.displacements(), sim.damage(), sim.dissipated(), sim.lanes)
+                     ("rest", {"layout": "lanes", "rest_delta": 0.0})):
+        runs[name] = cohesive_blister(make_sim, params, law, n, precision, **kw)
     nodes, lanes, rest = runs["nodes"], runs["lanes"], runs["rest"]
     assert nodes[5] is None and lanes[5] and rest[5]
     assert nodes[0] > 0 and lanes[0] == nodes[0]
@@ -157,11 +152,31 @@ def test_the_lane_step_is_the_per_node_step_under_the_cohesive_law(make_sim, pre
     assert lanes[4] == pytest.approx(nodes[4], rel=10 * tol)
     for a, b in zip(rest[1:5], lanes[1:5]):
         np.testing.assert_array_equal(a, b)
-    tiles = runs["tiles"]
-    assert tiles[5] and tiles[0] == nodes[0]
+
+
+def cohesive_blister(make_sim, params, law, n, precision, **kw):
+    """(detached, status, displacements, damage, released energy, lanes) of a blister grown 400 steps."""
+    from helpers import seed_blister
+
+    sim = make_sim(params, tf.PeriodicBox(n, n), precision=precision, cohesive=law, **kw)
+    seed_blister(sim, radius=5.0, stage1_steps=300)
+    detached = sim.step(400)
+    return detached, sim.status(), sim.displacements(), sim.damage(), sim.dissipated(), sim.lanes
+
+
+@pytest.mark.slow
+def test_skipping_tiles_is_the_per_node_step_under_the_cohesive_law(make_sim):
+    """The tiles (consecutive lanes) skipping at rest with rest_delta = 0 against the per-node
+    step, on the blister above (f64): the same nodes detach, displacements and damage agree to
+    round-off (a shift of the lanes across a cell edge taken wrong would not)."""
+    law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3, k_n=10.0)
+    params = tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02)
+    nodes = cohesive_blister(make_sim, params, law, 24, "f64", layout="nodes")
+    tiles = cohesive_blister(make_sim, params, law, 24, "f64", layout="tiles", rest_delta=0.0)
+    assert tiles[5] and nodes[0] > 0 and tiles[0] == nodes[0]
     np.testing.assert_array_equal(tiles[1], nodes[1])
-    assert np.abs(tiles[2] - nodes[2]).max() <= tol * np.abs(nodes[2]).max()
-    assert np.abs(tiles[3] - nodes[3]).max() <= 10 * tol
+    assert np.abs(tiles[2] - nodes[2]).max() <= 1e-12 * np.abs(nodes[2]).max()
+    assert np.abs(tiles[3] - nodes[3]).max() <= 1e-11
 
 
 def test_a_checkpoint_carries_the_damage(make_sim):
