@@ -55,7 +55,7 @@ def assert_same(a, b):
     np.testing.assert_array_equal(a[1], b[1])
 
 
-@pytest.mark.parametrize("layout", ["lanes", "tiles"])
+@pytest.mark.parametrize("layout", [pytest.param("lanes", marks=pytest.mark.slow), "tiles"])
 def test_skipping_with_delta_zero_is_bitwise_the_full_lattice(make_sim, layout):
     full = film(make_sim, None, layout)
     if layout == "tiles":  # the compiled full-lattice step differs by an ulp: every tile counted as moving
@@ -71,7 +71,7 @@ def test_skipping_with_delta_zero_is_bitwise_the_full_lattice(make_sim, layout):
     assert_same(state(skip), state(full))
 
 
-@pytest.mark.parametrize("layout, share", [("lanes", 1.0), ("tiles", 3 / 7)])
+@pytest.mark.parametrize("layout, share", [pytest.param("lanes", 1.0, marks=pytest.mark.slow), ("tiles", 3 / 7)])
 def test_a_film_wholly_at_rest_skips_every_band_and_clears_the_flags_it_would_write(make_sim, layout, share):
     """The step's quiet path: with no row flagged in the step before, a band skips its sweep
     whole.  Flags set in the other buffer (a step two steps back) must be cleared by the
