@@ -663,7 +663,7 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
                 mask = full
                 if ti.static(track):
                     mask = spread(any_changed(changed, p, r, 3, ny), tiles, 2)
-                if mask != 0:
+                if ti.static(not track) or mask != 0:  # static on the full lattice: its branches cost 5 %
                     gradient_row(u, ref, grad, r, width, k_s, k_b, k_nu, l0, terms, t, slot_of(r, j0, j1),
                                  tiles, tile_cells, mask, not track)
             if item == 3:
@@ -672,7 +672,7 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
                 mask = full
                 if ti.static(track):
                     mask = spread(any_changed(changed, p, j, 2, ny), tiles, 1)
-                if mask != 0:
+                if ti.static(not track) or mask != 0:
                     below, here, above = slot_of(j - 1, j0, j1), slot_of(j, j0, j1), slot_of(j + 1, j0, j1)
                     flags = 0
                     if ti.static(not track):
@@ -762,7 +762,7 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
                     if ti.static(track):
                         quiet = ti.select(moved[p, t] + moved[p, (t + 1) % bands] + moved[p, (t + bands - 1) % bands]
                                           == 0, 1, 0)
-                    if quiet == 1:  # a band of at least 4 rows: every row a sweep would read is at rest
+                    if ti.static(track) and quiet == 1:  # every row a sweep of this band would read is at rest
                         if moved[1 - p, t] != 0:
                             for j in range(j0, j1):
                                 changed[1 - p, j] = 0
