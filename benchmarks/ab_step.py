@@ -1,0 +1,175 @@
+"""Two versions of the lane step in one process, launch by launch: a speed change smaller
+than the machine's drift.
+
+    python benchmarks/ab_step.py d07e936                    # that commit's step against this tree's
+    python benchmarks/ab_step.py d07e936 HEAD~3 --threads 2 # several revisions, two threads
+    python benchmarks/ab_step.py d07e936 --state renders/brain_like/checkpoint-0000450000.npz
+
+Runs (and processes) of the same code on this 2-vCPU virtual machine differ in speed by up
+to 2x, so a 5 % change in the step cannot be seen by timing two runs, nor two processes
+one after the other.  Here the step kernel of each git revision (its
+``taichi_film/model/lanes.py``, read with ``git show``, loaded beside this tree's as a
+module of its own) and this tree's are compiled in one process and launched in turn on
+the same lane fields: each round times ``--launches`` launches of 100 steps of each
+version, the versions' order rotating from round to round, so that the drift falls on
+all of them alike.  Printed: each version's median M node-steps/s and its speed over this
+tree's in the same round (median and quartiles over the rounds).
+
+The state is a run's checkpoint (``--state``: its film, f_max and params), or by
+default a 300 x 300 f32 film with the delamination scenes' seed, relaxed 2,000 steps.  The
+full-lattice step (``--full-lattice``: the kernel of Figs. 6 and 8) or the step that
+tracks the film at rest with every tile counted as moving (``--tracking``).  The versions step the same state in turn, so they advance it together; each
+launch is 100 steps of the paper's overdamped dynamics, the same work for all of them.
+A revision whose step takes arguments this script does not know is refused by name.
+"""
+import argparse
+import importlib.util
+import inspect
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import taichi_film as tf  # noqa: E402
+from taichi_film.model import lanes  # noqa: E402
+
+LANES = "taichi_film/model/lanes.py"
+
+
+def load_revision(rev: str, folder: Path):
+    """The lanes module of git revision ``rev``, as the module taichi_film.model.lanes_<n>
+    (so that its relative imports read this tree's package)."""
+    try:
+        text = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{LANES}"], check=True,
+                              capture_output=True, text=True).stdout
+    except subprocess.CalledProcessError as exc:
+        raise SystemExit(f"revision {rev!r}: git show {rev}:{LANES} failed: {exc.stderr.strip()}") from None
+    name = f"taichi_film.model.lanes_ab{len(sys.modules)}"
+    path = folder / f"lanes_{len(list(folder.iterdir()))}.py"
+    path.write_text(text)
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def launcher(name: str, module, sim, tracking: bool, bands: int):
+    """A call that launches ``module``'s step kernel for 100 steps on ``sim``'s lane fields,
+    with the arguments its signature names."""
+    f, p = sim._fields, sim.params
+    lf = f.lanes(sim.lanes)
+    made = module.lane_kernels
+    kernels = made(sim._real, sim.lanes, sim.tiled) if sim.tiled else made(sim._real, sim.lanes)
+    tiles, tile_cells = module.tiling(lf.width, sim.tiled) if hasattr(module, "tiling") else (1, lf.width)
+    values = dict(u=lf.u, ref=f.ref, grad=lf.grad, status=lf.status, k_h=lf.k_h, f_max=lf.f_max,
+                  detached=f.detached, barrier=lf.barrier, changed=lf.changed, edges=lf.edges, work=lf.work,
+                  moved=lf.moved, touched=lf.touched, bad=lf.bad, limit=1e30, k_s=p.k_s, k_b=p.k_b,
+                  k_nu=p.k_nu, l0=p.l0, h=p.dtau, delta=-1.0, n=100, bands=bands, tiles=tiles,
+                  tile_cells=tile_cells, zero=0, terms=sim._step_terms, implicit=sim.scheme == "semi-implicit",
+                  track=tracking, damage=lf.k_h, k_h0=lf.k_h, dissipated=lf.k_h, scale=lf.k_h, law=f.fire,
+                  cohesive=False, rule=0)
+    names = list(inspect.signature(kernels.steps).parameters)
+    unknown = [n for n in names if n not in values]
+    if unknown:
+        raise SystemExit(f"{name}: its step takes {unknown}, which this script does not know")
+    args = [values[n] for n in names]
+
+    def launch():
+        if tracking:  # every tile counts as moving: the tracking step's whole cost, nothing skipped
+            lf.changed.fill((1 << tiles) - 1)
+        lf.barrier[None] = 0
+        lf.work[None] = 0
+        kernels.steps(*args)
+    return launch
+
+
+def film(args):
+    """The state the versions step: a checkpoint's, or a seeded film relaxed 2,000 steps."""
+    layout = "tiles" if args.tracking else "lanes"
+    if args.state:
+        from taichi_film.runs.checkpoints import CheckpointError, load_checkpoint
+
+        try:
+            header, arrays = load_checkpoint(Path(args.state))
+        except CheckpointError as exc:
+            raise SystemExit(f"--state: {exc}") from None
+        sim = tf.Simulation(tf.Params(**header["params"]), tf.PeriodicBox(header["nx"], header["ny"]),
+                            precision="f32", layout=layout)
+        sim.load_state_arrays(arrays)
+        return sim
+    from taichi_film.studies.protocol import Seed, seed_film
+
+    sim = tf.Simulation(tf.Params(eps=0.09, k_h=1.0), tf.PeriodicBox(args.size, args.size), precision="f32",
+                        layout=layout)
+    seed_film(sim, Seed(), np.random.default_rng(1))
+    sim.step(2000)
+    return sim
+
+
+def race(sim, names, modules, args) -> np.ndarray:
+    """M node-steps/s of each version in each round: (versions, rounds)."""
+    lf = sim._fields.lanes(sim.lanes)
+    bands = min(args.threads, lf.bands)
+    sim._l.pack(*(getattr(sim._fields, n) for n in ("u", "status", "k_h", "f_max")), lf.u, lf.status, lf.k_h,
+                lf.f_max)
+    edges = np.full(lf.bands + 1, sim.ny, np.int32)
+    edges[:bands + 1] = np.linspace(0, sim.ny, bands + 1).astype(np.int32)
+    lf.edges.from_numpy(edges)
+    launches = [launcher(n, m, sim, args.tracking, bands) for n, m in zip(names, modules)]
+    for launch in launches:  # compile (or load from the cache) and warm
+        launch()
+        launch()
+    print(f"{sim.nx} x {sim.ny} f32, L = {sim.lanes} ({'tiles' if sim.tiled else 'strided'}), "
+          f"{'tracking' if args.tracking else 'full-lattice'} step, {bands} band(s); "
+          f"{args.rounds} rounds of {args.launches} launches x 100 steps each", flush=True)
+    rates = np.zeros((len(modules), args.rounds))
+    for r in range(args.rounds):
+        order = list(range(len(modules)))
+        for i in order[r % len(order):] + order[:r % len(order)]:
+            start = time.perf_counter()
+            for _ in range(args.launches):
+                launches[i]()
+            rates[i, r] = args.launches * 100 * sim.nodes / (time.perf_counter() - start) / 1e6
+    return rates
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument("revisions", nargs="+", help="git revisions whose step to time against this tree's")
+    parser.add_argument("--state", help="a run's checkpoint-*.npz to step (default: a seeded film)")
+    parser.add_argument("--size", type=int, default=300, help="the seeded film's side (default 300)")
+    parser.add_argument("--threads", type=int, default=1, help="threads, one band each (default 1)")
+    parser.add_argument("--rounds", type=int, default=60, help="rounds (default 60)")
+    parser.add_argument("--launches", type=int, default=2, help="launches of 100 steps per version a round")
+    kind = parser.add_mutually_exclusive_group()
+    kind.add_argument("--full-lattice", action="store_true", help="the untracked full-lattice step (default)")
+    kind.add_argument("--tracking", action="store_true", help="the tracking step on tiles, every tile moving")
+    args = parser.parse_args(argv)
+    for name in ("threads", "rounds", "launches", "size"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name}={getattr(args, name)} must be at least 1")
+    names = ["this tree"] + args.revisions
+    with tempfile.TemporaryDirectory() as tmp:  # kept to the end: Taichi reads a kernel's source at its first launch
+        modules = [lanes] + [load_revision(r, Path(tmp)) for r in args.revisions]
+        for name, module in zip(names, modules):
+            if args.tracking and "tiled" not in inspect.signature(module.lane_kernels).parameters:
+                parser.error(f"{name}'s step has no tiles to track: time it without --tracking")
+        tf.init(precision="f32", threads=args.threads)
+        sim = film(args)
+        rates = race(sim, names, modules, args)
+    for name, rate in zip(names, rates):
+        ratio = rate / rates[0]
+        print(f"{name:>12}: median {np.median(rate):6.1f} M node-steps/s; over this tree's, same round: median "
+              f"{np.median(ratio):.3f}, quartiles {np.percentile(ratio, 25):.3f}-{np.percentile(ratio, 75):.3f}")
+
+
+if __name__ == "__main__":
+    main()
