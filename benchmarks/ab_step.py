@@ -4,6 +4,7 @@ than the machine's drift.
     python benchmarks/ab_step.py d07e936                    # that commit's step against this tree's
     python benchmarks/ab_step.py d07e936 HEAD~3 --threads 2 # several revisions, two threads
     python benchmarks/ab_step.py d07e936 --state renders/brain_like/checkpoint-0000450000.npz
+    python benchmarks/ab_step.py my_lanes.py --restore      # a lanes.py file, not a revision
 
 Runs (and processes) of the same code on this 2-vCPU virtual machine differ in speed by up
 to 2x, so a 5 % change in the step cannot be seen by timing two runs, nor two processes
@@ -16,10 +17,12 @@ all of them alike.  Printed: each version's median M node-steps/s and its speed 
 tree's in the same round (median and quartiles over the rounds).
 
 The state is a run's checkpoint (``--state``: its film, f_max and params), or by
-default a 300 x 300 f32 film with the delamination scenes' seed, relaxed 2,000 steps.  The
-full-lattice step (``--full-lattice``: the kernel of Figs. 6 and 8) or the step that
-tracks the film at rest with every tile counted as moving (``--tracking``).  The versions step the same state in turn, so they advance it together; each
-launch is 100 steps of the paper's overdamped dynamics, the same work for all of them.
+default a 300 x 300 film (``--size``) with the delamination scenes' seed, relaxed 2,000
+steps.  The full-lattice step (the default: the kernel of Figs. 6 and 8) or the step that
+tracks the film at rest with every tile counted as moving (``--tracking``).  The versions
+step the same state in turn, so they advance it together (``--restore``: each block of
+launches from the same state); each launch is 100 steps of the overdamped dynamics, the
+same work for all of them.
 A revision whose step takes arguments this script does not know is refused by name.
 """
 import argparse
@@ -43,13 +46,20 @@ LANES = "taichi_film/model/lanes.py"
 
 
 def load_revision(rev: str, folder: Path):
-    """The lanes module of git revision ``rev``, as the module taichi_film.model.lanes_<n>
-    (so that its relative imports read this tree's package)."""
-    try:
-        text = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{LANES}"], check=True,
-                              capture_output=True, text=True).stdout
-    except subprocess.CalledProcessError as exc:
-        raise SystemExit(f"revision {rev!r}: git show {rev}:{LANES} failed: {exc.stderr.strip()}") from None
+    """The lanes module of git revision ``rev`` (or the file ``rev``, a path ending .py), as
+    the module taichi_film.model.lanes_ab<n> (so that its relative imports read this tree's
+    package)."""
+    if rev.endswith(".py"):
+        try:
+            text = Path(rev).read_text()
+        except OSError as exc:
+            raise SystemExit(f"version {rev!r}: {exc}") from None
+    else:
+        try:
+            text = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{LANES}"], check=True,
+                                  capture_output=True, text=True).stdout
+        except subprocess.CalledProcessError as exc:
+            raise SystemExit(f"revision {rev!r}: git show {rev}:{LANES} failed: {exc.stderr.strip()}") from None
     name = f"taichi_film.model.lanes_ab{len(sys.modules)}"
     path = folder / f"lanes_{len(list(folder.iterdir()))}.py"
     path.write_text(text)
@@ -101,13 +111,15 @@ def film(args):
         except CheckpointError as exc:
             raise SystemExit(f"--state: {exc}") from None
         sim = tf.Simulation(tf.Params(**header["params"]), tf.PeriodicBox(header["nx"], header["ny"]),
-                            precision="f32", layout=layout)
-        sim.load_state_arrays(arrays)
+                            precision=args.precision, layout=layout)
+        real = np.float32 if args.precision == "f32" else np.float64
+        sim.load_state_arrays({k: v.astype(real) if v.dtype.kind == "f" and k != "row_updates" else v
+                               for k, v in arrays.items()})
         return sim
     from taichi_film.studies.protocol import Seed, seed_film
 
-    sim = tf.Simulation(tf.Params(eps=0.09, k_h=1.0), tf.PeriodicBox(args.size, args.size), precision="f32",
-                        layout=layout)
+    sim = tf.Simulation(tf.Params(eps=0.09, k_h=1.0), tf.PeriodicBox(args.size, args.size),
+                        precision=args.precision, layout=layout)
     seed_film(sim, Seed(), np.random.default_rng(1))
     sim.step(2000)
     return sim
@@ -126,13 +138,17 @@ def race(sim, names, modules, args) -> np.ndarray:
     for launch in launches:  # compile (or load from the cache) and warm
         launch()
         launch()
-    print(f"{sim.nx} x {sim.ny} f32, L = {sim.lanes} ({'tiles' if sim.tiled else 'strided'}), "
+    print(f"{sim.nx} x {sim.ny} {sim.precision}, L = {sim.lanes} ({'tiles' if sim.tiled else 'strided'}), "
           f"{'tracking' if args.tracking else 'full-lattice'} step, {bands} band(s); "
           f"{args.rounds} rounds of {args.launches} launches x 100 steps each", flush=True)
+    saved = [(x, x.to_numpy()) for x in (lf.u, lf.status, lf.k_h, lf.f_max, sim._fields.detached)]
     rates = np.zeros((len(modules), args.rounds))
     for r in range(args.rounds):
         order = list(range(len(modules)))
         for i in order[r % len(order):] + order[:r % len(order)]:
+            if args.restore:  # each version's block from the same state
+                for x, a in saved:
+                    x.from_numpy(a)
             start = time.perf_counter()
             for _ in range(args.launches):
                 launches[i]()
@@ -143,9 +159,16 @@ def race(sim, names, modules, args) -> np.ndarray:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    parser.add_argument("revisions", nargs="+", help="git revisions whose step to time against this tree's")
+    parser.add_argument("revisions", nargs="+", metavar="VERSION",
+                        help="git revisions (or lanes.py files, paths ending .py) whose step to time against "
+                             "this tree's")
+    parser.add_argument("--restore", action="store_true",
+                        help="restart each version's block of launches from the same state (for a stand-in "
+                             "whose physics is wrong, as benchmarks/shared_bonds.py makes)")
     parser.add_argument("--state", help="a run's checkpoint-*.npz to step (default: a seeded film)")
     parser.add_argument("--size", type=int, default=300, help="the seeded film's side (default 300)")
+    parser.add_argument("--precision", choices=("f32", "f64"), default="f32",
+                        help="the step's precision (default f32; an f32 checkpoint is widened for f64)")
     parser.add_argument("--threads", type=int, default=1, help="threads, one band each (default 1)")
     parser.add_argument("--rounds", type=int, default=60, help="rounds (default 60)")
     parser.add_argument("--launches", type=int, default=2, help="launches of 100 steps per version a round")
@@ -156,13 +179,13 @@ def main(argv=None) -> None:
     for name in ("threads", "rounds", "launches", "size"):
         if getattr(args, name) < 1:
             parser.error(f"--{name}={getattr(args, name)} must be at least 1")
-    names = ["this tree"] + args.revisions
+    names = ["this tree"] + [Path(r).name if r.endswith(".py") else r for r in args.revisions]
     with tempfile.TemporaryDirectory() as tmp:  # kept to the end: Taichi reads a kernel's source at its first launch
         modules = [lanes] + [load_revision(r, Path(tmp)) for r in args.revisions]
         for name, module in zip(names, modules):
             if args.tracking and "tiled" not in inspect.signature(module.lane_kernels).parameters:
                 parser.error(f"{name}'s step has no tiles to track: time it without --tracking")
-        tf.init(precision="f32", threads=args.threads)
+        tf.init(precision=args.precision, threads=args.threads)
         sim = film(args)
         rates = race(sim, names, modules, args)
     for name, rate in zip(names, rates):
