@@ -57,18 +57,23 @@ def assert_same(a, b):
 
 @pytest.mark.parametrize("layout", [pytest.param("lanes", marks=pytest.mark.slow), "tiles"])
 def test_skipping_with_delta_zero_is_bitwise_the_full_lattice(make_sim, layout):
-    full = film(make_sim, None, layout)
+    # one after the other, each closed before the next: they share one set of fields, so the
+    # step is compiled once for it (a kernel is compiled for every set of fields it is given)
     if layout == "tiles":  # the compiled full-lattice step differs by an ulp: every tile counted as moving
         full = film(make_sim, 0.0, layout)
         full.rest_delta = -1.0
+    else:
+        full = film(make_sim, None, layout)
+    full_detached, full_fraction = advance(full)
+    full_state = state(full)
+    full.close()
     skip = film(make_sim, 0.0, layout)
     assert skip.skipping and skip.tiled == (layout == "tiles")
-    full_detached, full_fraction = advance(full)
     skip_detached, skip_fraction = advance(skip)
     assert full_fraction == 1.0
     assert skip_fraction < 0.9, "the case must skip rows, or the equality tests nothing"
     assert skip_detached == full_detached > 0, "the case must detach nodes while rows are skipped"
-    assert_same(state(skip), state(full))
+    assert_same(state(skip), full_state)
 
 
 @pytest.mark.parametrize("layout, share", [pytest.param("lanes", 1.0, marks=pytest.mark.slow), ("tiles", 3 / 7)])
@@ -139,6 +144,7 @@ def test_a_state_changed_from_python_wakes_the_rows_at_rest(make_sim, change):
             assert sim.state_arrays()["moving"].all()
         advance(sim, (50,))
         runs.append(state(sim))
+        sim.close()  # the next takes its fields, and their compiled kernels
     assert_same(runs[1], runs[0])
 
 

@@ -125,9 +125,12 @@ _pool: "OrderedDict[int, FieldSet]" = OrderedDict()
 
 
 def acquire(ny: int, nx: int, precision: str) -> FieldSet:
-    """Fields for a new simulation: an idle set of the same size if there is one."""
+    """Fields for a new simulation: an idle set of the same size if there is one, the one
+    released last (Taichi compiles a kernel once per set of fields it is given, so simulations
+    made and closed one after another keep reusing one set and its compiled kernels; the
+    oldest-first order made them take the sets in turn, compiling each kernel for each)."""
     key = (ny, nx, precision, backend.generation)
-    for ident, fields in _pool.items():
+    for ident, fields in reversed(_pool.items()):
         if fields.key == key:
             del _pool[ident]
             return fields
