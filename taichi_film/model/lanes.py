@@ -380,7 +380,10 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
 
     @ti.func
     def comp(M, d: ti.template()):
-        return vl([M[d, l] for l in ti.static(range(L))])
+        """Row d of M (component d of its L lanes).  Whole-matrix expressions here and in
+        :func:`times`, not one per lane: the step kernel's Python frontend (every run, cache
+        or not) builds a statement per lane of a per-lane loop."""
+        return M[d, :]
 
     @ti.func
     def dot(P, Q):
@@ -389,11 +392,7 @@ def lane_kernels(real, lanes: int, tiled: bool = False) -> SimpleNamespace:
     @ti.func
     def times(c, P):
         """Lane-wise c * P (c: L lanes, P: 3 x L)."""
-        R = ml(0)
-        for d in ti.static(range(3)):
-            for l in ti.static(range(L)):
-                R[d, l] = c[l] * P[d, l]
-        return R
+        return ti.Matrix.rows([c, c, c]) * P
 
     @ti.func
     def store_bond_gradients(u: ti.template(), ref: ti.template(), grad: ti.template(), j, b,
