@@ -172,9 +172,8 @@ def main(argv=None) -> None:
     parser.add_argument("--threads", type=int, default=1, help="threads, one band each (default 1)")
     parser.add_argument("--rounds", type=int, default=60, help="rounds (default 60)")
     parser.add_argument("--launches", type=int, default=2, help="launches of 100 steps per version a round")
-    kind = parser.add_mutually_exclusive_group()
-    kind.add_argument("--full-lattice", action="store_true", help="the untracked full-lattice step (default)")
-    kind.add_argument("--tracking", action="store_true", help="the tracking step on tiles, every tile moving")
+    parser.add_argument("--tracking", action="store_true",
+                        help="the tracking step on tiles, every tile moving (default: the full-lattice step)")
     args = parser.parse_args(argv)
     for name in ("threads", "rounds", "launches", "size"):
         if getattr(args, name) < 1:

@@ -165,18 +165,20 @@ def cohesive_blister(make_sim, params, law, n, precision, **kw):
 
 
 @pytest.mark.slow
-def test_skipping_tiles_is_the_per_node_step_under_the_cohesive_law(make_sim):
+@pytest.mark.parametrize("precision, n", [("f64", 24), ("f32", 48)])
+def test_skipping_tiles_is_the_per_node_step_under_the_cohesive_law(make_sim, precision, n):
     """The tiles (consecutive lanes) skipping at rest with rest_delta = 0 against the per-node
-    step, on the blister above (f64): the same nodes detach, displacements and damage agree to
+    step, on the blister above: the same nodes detach, displacements and damage agree to
     round-off (a shift of the lanes across a cell edge taken wrong would not)."""
     law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3, k_n=10.0)
     params = tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02)
-    nodes = cohesive_blister(make_sim, params, law, 24, "f64", layout="nodes")
-    tiles = cohesive_blister(make_sim, params, law, 24, "f64", layout="tiles", rest_delta=0.0)
+    nodes = cohesive_blister(make_sim, params, law, n, precision, layout="nodes")
+    tiles = cohesive_blister(make_sim, params, law, n, precision, layout="tiles", rest_delta=0.0)
+    tol = {"f64": 1e-12, "f32": 1e-5}[precision]
     assert tiles[5] and nodes[0] > 0 and tiles[0] == nodes[0]
     np.testing.assert_array_equal(tiles[1], nodes[1])
-    assert np.abs(tiles[2] - nodes[2]).max() <= 1e-12 * np.abs(nodes[2]).max()
-    assert np.abs(tiles[3] - nodes[3]).max() <= 1e-11
+    assert np.abs(tiles[2] - nodes[2]).max() <= tol * np.abs(nodes[2]).max()
+    assert np.abs(tiles[3] - nodes[3]).max() <= 10 * tol
 
 
 def test_a_checkpoint_carries_the_damage(make_sim):
