@@ -7,7 +7,8 @@ first :class:`Simulation` do it with the defaults) to start Taichi.
 The package in layers, each importing only the layers above it in this list:
 
 - :mod:`taichi_film.model`: the film itself (backend, params, lattice, fields,
-  film forces, integrators, lane step, :class:`Simulation`);
+  film forces, interface laws, substrate, integrators, the stepping engine and its lane
+  step, :class:`Simulation`);
 - :mod:`taichi_film.render`: height maps, frames, movies, figures (NumPy and
   matplotlib only, never the model's kernels);
 - :mod:`taichi_film.analysis`: metrics and morphology of a state (arrays in, numbers out);
@@ -19,32 +20,24 @@ The package in layers, each importing only the layers above it in this list:
 """
 __version__ = "0.1.0"
 
-from . import _moved
-
-_moved.install()  # the old flat paths (taichi_film.simulation, ...) keep working
-
 #: the public names, imported on first use: ``import taichi_film`` (and ``taichi-film
 #: list``) starts no Taichi
 _PUBLIC = {"init": "model.backend", "Params": "model.params", "PeriodicBox": "model.lattice",
            "Stripe": "model.lattice", "Simulation": "model.simulation", "SimulationDiverged": "model.simulation"}
 
-__all__ = ["init", "Params", "PeriodicBox", "Stripe", "Simulation", "SimulationDiverged", "integrators",
-           "__version__"]
+__all__ = ["init", "Params", "PeriodicBox", "Stripe", "Simulation", "SimulationDiverged", "__version__"]
 
 
 def __getattr__(name):
-    """The public names and the old flat module names (``taichi_film.backend``), on first use."""
+    """The public names, on first use."""
     import importlib
 
-    if name in _PUBLIC:
-        value = getattr(importlib.import_module(f"{__name__}.{_PUBLIC[name]}"), name)
-    elif name in _moved.MOVED:
-        value = importlib.import_module(f"{__name__}.{name}")
-    else:
+    if name not in _PUBLIC:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_PUBLIC[name]}"), name)
     globals()[name] = value
     return value
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_PUBLIC) | set(_moved.MOVED))
+    return sorted(set(globals()) | set(_PUBLIC))

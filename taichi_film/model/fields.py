@@ -14,7 +14,7 @@ from collections import OrderedDict
 from . import backend
 from .backend import ti
 
-__all__ = ["FieldSet", "acquire", "release", "clear_pool"]
+__all__ = ["FieldSet", "LawFields", "acquire", "release", "clear_pool"]
 
 #: Idle field sets kept for reuse (the least recently used beyond are destroyed).
 POOL_SIZE = 4
@@ -37,8 +37,9 @@ class FieldSet:
     velocity (ny, nx) vec3   FIRE's velocities
     fire (4,)                FIRE's time step, mixing, steps with P > 0, largest force
     detached ()  i32         nodes detached since the counter was reset
-    The cohesive law's state is a tree of its own, made on first use (:meth:`cohesion`),
-    so that a threshold run carries none of it.
+    An interface law's state is a tree of its own, made on first use (:meth:`law_fields`),
+    so that a threshold run carries none of it.  The step kernels take the whole set
+    (``ti.template()``) and read its fields by name.
     """
 
     def __init__(self, ny: int, nx: int, precision: str):
@@ -67,10 +68,10 @@ class FieldSet:
         self._tree = fb.finalize()
         self._real = real
         self._lanes = {}
-        self._cohesion = None
+        self._law = {}
 
     def lanes(self, lanes: int):
-        """The lane-packed mirror of the evolving fields (taichi_film.lanes), made once per lane count."""
+        """The lane-packed mirror of the evolving fields (taichi_film.model.lanes), made once per lane count."""
         if lanes not in self._lanes:
             from .lanes import LaneFields
 
@@ -78,43 +79,42 @@ class FieldSet:
             self._lanes[lanes] = LaneFields(ny, nx, lanes, self._real)
         return self._lanes[lanes]
 
-    def cohesion(self) -> "CohesiveFields":
-        """The cohesive law's fields of this lattice, made once."""
-        if self._cohesion is None:
-            from .resources import COHESIVE_BYTES_PER_NODE, check_fits
+    def law_fields(self, names: tuple[str, ...]) -> "LawFields":
+        """An interface law's per-node fields ``names`` of this lattice (taichi_film.model.laws),
+        made once, in a tree of their own."""
+        if names not in self._law:
+            from .resources import LAW_BYTES_PER_FIELD, check_fits
 
             ny, nx, precision = self.key[:3]
-            check_fits(f"the cohesive law's fields of a {nx} x {ny} lattice in {precision}", nx * ny,
-                       COHESIVE_BYTES_PER_NODE[precision], hint="choose a smaller lattice")
-            self._cohesion = CohesiveFields(ny, nx, self._real)
-        return self._cohesion
+            check_fits(f"the interface law's fields of a {nx} x {ny} lattice in {precision}", nx * ny,
+                       LAW_BYTES_PER_FIELD[precision] * len(names), hint="choose a smaller lattice")
+            self._law[names] = LawFields(ny, nx, self._real, names)
+        return self._law[names]
 
     def destroy(self) -> None:
         if self._tree is not None and self.key[3] == backend.generation:
             self._tree.destroy()
             for lanes in self._lanes.values():
                 lanes.destroy()
-            if self._cohesion is not None:
-                self._cohesion.destroy()
+            for law in self._law.values():
+                law.destroy()
         self._tree = None
         self._lanes = {}
-        self._cohesion = None
+        self._law = {}
 
 
-class CohesiveFields:
-    """The cohesive law's state (taichi_film.model.cohesive), in a tree of its own:
+class LawFields:
+    """An interface law's per-node state, in a tree of its own: one (ny, nx) field per name
+    (as attributes; the cohesive law's: damage, k_h0, dissipated, scale), and ``packed``,
+    the fields in the order of ``names``."""
 
-    damage, k_h0, dissipated (ny, nx)  damage d, the intact k_h, the energy released
-    scale (ny, nx)           the node's Gamma over the law's (per-node toughness)
-    law (8,)                 the law's constants (integrators.update_cohesive_node), 1/shear_ratio^2 last
-    """
-
-    def __init__(self, ny: int, nx: int, real):
+    def __init__(self, ny: int, nx: int, real, names: tuple[str, ...]):
         fb = ti.FieldsBuilder()
-        self.damage, self.k_h0, self.dissipated, self.scale, self.law = (ti.field(real) for _ in range(5))
-        for field in (self.damage, self.k_h0, self.dissipated, self.scale):
+        self.names = names
+        self.packed = tuple(ti.field(real) for _ in names)
+        for name, field in zip(names, self.packed):
+            setattr(self, name, field)
             fb.dense(ti.ij, (ny, nx)).place(field)
-        fb.dense(ti.i, 8).place(self.law)
         self._tree = fb.finalize()
 
     def destroy(self) -> None:

@@ -19,7 +19,9 @@ Per-bond gradients, with a_k the unit bond vector and L_k its length:
   ``k_nu (cos - 1/2)(a_other - cos a_k) / L_k``
 
 Kernels are built per float type by :func:`kernels`; every literal is typed so that
-an f32 simulation computes in f32 whatever Taichi's ``default_fp``.
+an f32 simulation computes in f32 whatever Taichi's ``default_fp``.  They take the
+simulation's fields as one object (``film``: a taichi_film.model.fields.FieldSet, read by
+name) and the constants of eq. 1 as one struct (:func:`constants_type`).
 """
 
 import functools
@@ -28,7 +30,7 @@ from types import SimpleNamespace
 from .backend import ti
 from .lattice import ATTACHED, DI_EVEN, DJ
 
-__all__ = ["kernels", "STRETCH", "BEND", "POISSON", "SUBSTRATE", "ALL_TERMS", "TERM_NAMES"]
+__all__ = ["kernels", "constants_type", "constants", "STRETCH", "BEND", "POISSON", "SUBSTRATE", "ALL_TERMS", "TERM_NAMES"]
 
 #: Bit flags selecting terms of the energy (a compile-time choice of the kernels).
 STRETCH, BEND, POISSON, SUBSTRATE = 1, 2, 4, 8
@@ -37,6 +39,18 @@ TERM_NAMES = {"stretching": STRETCH, "bending": BEND, "poisson": POISSON, "subst
 
 #: Column shift of neighbour k on odd rows relative to even rows.
 _ODD_SHIFT = tuple(1 if dj != 0 else 0 for dj in DJ)
+
+
+@functools.cache
+def constants_type(real):
+    """The film's constants as the kernels take them: k_s, k_b, k_nu, l0 of eq. 1 and the
+    step's h = dtau / k_s."""
+    return ti.types.struct(k_s=real, k_b=real, k_nu=real, l0=real, h=real)
+
+
+def constants(real, params, h: float = 0.0):
+    """:func:`constants_type` of ``params`` (a taichi_film.Params), with the step ``h``."""
+    return constants_type(real)(k_s=params.k_s, k_b=params.k_b, k_nu=params.k_nu, l0=params.l0, h=h)
 
 
 @functools.cache
@@ -119,12 +133,13 @@ def kernels(real) -> SimpleNamespace:
         for k in ti.static(range(6)):
             grad[j, i, k] = row(G, k)
 
+    fc_type = constants_type(real)
+
     @ti.kernel
-    def bond_gradients(u: ti.template(), ref: ti.template(), grad: ti.template(),
-                       k_s: real, k_b: real, k_nu: real, l0: real, terms: ti.template()):
+    def bond_gradients(film: ti.template(), fc: fc_type, terms: ti.template()):
         """First pass: grad[j, i, k] = dH_(j,i) / db_k."""
-        for j, i in u:
-            store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
+        for j, i in film.u:
+            store_bond_gradients(film.u, film.ref, film.grad, j, i, fc.k_s, fc.k_b, fc.k_nu, fc.l0, terms)
 
     @ti.func
     def film_force(grad: ti.template(), j, i):
@@ -137,24 +152,25 @@ def kernels(real) -> SimpleNamespace:
         return f
 
     @ti.kernel
-    def total_force(u: ti.template(), grad: ti.template(), status: ti.template(),
-                    k_h: ti.template(), out: ti.template(), terms: ti.template()):
-        """out = -dH/du of the selected terms, before constraints."""
+    def total_force(film: ti.template(), terms: ti.template()):
+        """film.vec_scratch = -dH/du of the selected terms, before constraints (from the
+        gradients of :func:`bond_gradients`)."""
+        u, k_h = ti.static(film.u, film.k_h)
         for j, i in u:
-            f = film_force(grad, j, i)
+            f = film_force(film.grad, j, i)
             if ti.static(terms & SUBSTRATE):
-                if status[j, i] == ATTACHED:
+                if film.status[j, i] == ATTACHED:
                     f.x -= k_h[j, i] * u[j, i].x
                     f.y -= k_h[j, i] * u[j, i].y
-            out[j, i] = f
+            film.vec_scratch[j, i] = f
 
     @ti.kernel
-    def node_energy(u: ti.template(), ref: ti.template(), status: ti.template(),
-                    k_h: ti.template(), out: ti.template(),
-                    k_s: real, k_b: real, k_nu: real, l0: real, terms: ti.template()):
-        """out[j, i] = H_(j,i) of eq. 1 for the selected terms, plus the substrate spring."""
+    def node_energy(film: ti.template(), fc: fc_type, terms: ti.template()):
+        """film.scratch[j, i] = H_(j,i) of eq. 1 for the selected terms, plus the substrate spring."""
+        u, k_h = ti.static(film.u, film.k_h)
+        k_s, k_b, k_nu, l0 = fc.k_s, fc.k_b, fc.k_nu, fc.l0
         for j, i in u:
-            A = bond_units(u, ref, j, i)
+            A = bond_units(u, film.ref, j, i)
             L = [A[k, 3] for k in ti.static(range(6))]
             half = ti.cast(0.5, real)
             e = ti.cast(0, real)
@@ -169,10 +185,10 @@ def kernels(real) -> SimpleNamespace:
                     c = row(A, k).dot(row(A, ti.static((k + 1) % 6)))
                     e += half * k_nu * (c - half) ** 2
             if ti.static(terms & SUBSTRATE):
-                if status[j, i] == ATTACHED:
+                if film.status[j, i] == ATTACHED:
                     uc = u[j, i]
                     e += half * k_h[j, i] * (uc.x * uc.x + uc.y * uc.y)
-            out[j, i] = e
+            film.scratch[j, i] = e
 
     return SimpleNamespace(bond_gradients=bond_gradients, total_force=total_force,
                            node_energy=node_energy, store_bond_gradients=store_bond_gradients,

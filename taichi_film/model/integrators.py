@@ -32,12 +32,12 @@ Poisson term is never implicit: for nu = 0 (k_nu = 2/9) the limit is dtau < 0.23
 import functools
 from types import SimpleNamespace
 
-from . import film
+from .film import constants_type as film_constants, kernels as film_kernels
 from .backend import ti
-from .lattice import ATTACHED, CLAMPED, DETACHED
+from .lattice import ATTACHED, CLAMPED
 from .params import Params
 
-__all__ = ["SCHEMES", "max_rate", "stable_dtau", "check_time_step", "step_kernels", "SERIAL_NODES"]
+__all__ = ["SCHEMES", "max_rate", "stable_dtau", "check_time_step", "node_step", "fire_kernels", "SERIAL_NODES"]
 
 #: On the CPU, lattices up to this many nodes step in one serial kernel launch per batch of steps
 #: (on a GPU a serial loop would run on one GPU thread, so there the two parallel passes are used):
@@ -49,87 +49,61 @@ SERIAL_NODES = 8192
 SCHEMES = ("semi-implicit", "explicit")
 
 
-@ti.func
-def toughness(B, law: ti.template(), rule: ti.template()):
-    """Gamma(B) of taichi_film.model.cohesive for a mixity B (a number, or a vector of lanes:
-    taichi_film.lanes uses it too): BK (rule 0), Hutchinson-Suo (rule 1), BK with eta = 2
-    (rule 2: B * B instead of pow, a call per lane that took most of the cohesive lane step)."""
-    g = B * 0
-    if ti.static(rule == 0):
-        g = law[1] + (law[2] - law[1]) * ti.pow(B, law[3])
-    elif ti.static(rule == 2):
-        g = law[1] + (law[2] - law[1]) * (B * B)
-    else:
-        psi = (1 - law[4]) * ti.asin(ti.sqrt(B))
-        t = ti.sin(psi) / ti.cos(psi)
-        g = law[1] * (1 + t * t)
-    return g
-
-
 @functools.cache
-def step_kernels(real) -> SimpleNamespace:
-    """The overdamped step's kernels for the Taichi float type ``real``."""
-    fk = film.kernels(real)
+def node_step(real, attached, law_type, terms: int, implicit: bool) -> SimpleNamespace:
+    """The per-node step under an interface law: ``attached(film, state, lc, j, i, f, h) -> free``
+    is the law's move of an attached node (taichi_film.model.laws), ``law_type`` the struct
+    of its constants.  ``update(film, state, fc, lc)`` is the second pass of one step in
+    parallel over nodes (the first is ``film.kernels(real).bond_gradients``);
+    ``serial(n, film, state, fc, lc)`` runs ``n`` whole steps in one launch on one thread,
+    for small lattices, where the launch costs more than the arithmetic.  ``film``: the
+    simulation's FieldSet, ``state`` the law's fields, ``fc`` film.constants_type."""
+    fk = film_kernels(real)
+    fc_type = film_constants(real)
 
     @ti.func
-    def update_node(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
-                    f_max: ti.template(), detached: ti.template(), j, i, h, implicit: ti.template()):
-        """Second pass of one step of eq. 4 for node (j, i), ``du/dtau = F/k_s``, ``h = dtau/k_s``.
-
-        An attached node whose upward film force exceeds its f_max detaches now
-        (decided from this step's forces for every node: synchronous; counted
-        atomically).  Attached nodes keep z = 0 and feel k_h, implicitly if
-        ``implicit`` (``u_xy <- (u_xy + h F_xy)/(1 + h k_h)``, exact for the linear
-        spring); detached nodes move freely above the hard wall z >= 0; clamped
-        nodes never move.
-        """
-        s = status[j, i]
+    def update_node(film: ti.template(), state: ti.template(), lc, j, i, h):
+        """One step of eq. 4 for node (j, i), ``du/dtau = F/k_s``, ``h = dtau/k_s``: an
+        attached node moves under the law (or detaches now, and moves as a detached node:
+        ``free``); detached nodes move freely above the hard wall z >= 0; clamped nodes never
+        move."""
+        s = film.status[j, i]
         if s != CLAMPED:
-            f = fk.film_force(grad, j, i)
-            un = u[j, i]
-            one = ti.cast(1, real)
-            if s == ATTACHED and f.z > f_max[j, i]:
-                s = ti.cast(DETACHED, ti.i8)
-                status[j, i] = s
-                k_h[j, i] = ti.cast(0, real)
-                ti.atomic_add(detached[None], 1)
+            f = fk.film_force(film.grad, j, i)
+            free = 1
             if s == ATTACHED:
-                kh = k_h[j, i]
-                if ti.static(implicit):
-                    un.x = (un.x + h * f.x) / (one + h * kh)
-                    un.y = (un.y + h * f.y) / (one + h * kh)
-                else:
-                    un.x += h * (f.x - kh * un.x)
-                    un.y += h * (f.y - kh * un.y)
-                un.z = ti.cast(0, real)
-            else:
+                free = attached(film, state, lc, j, i, f, h)
+            if free == 1:
+                un = film.u[j, i]
                 un += h * f
                 un.z = ti.max(un.z, ti.cast(0, real))
-            u[j, i] = un
+                film.u[j, i] = un
 
     @ti.kernel
-    def overdamped_update(u: ti.template(), grad: ti.template(), status: ti.template(),
-                          k_h: ti.template(), f_max: ti.template(), detached: ti.template(),
-                          h: real, implicit: ti.template()):
-        """The second pass of one step, in parallel over nodes (the first is
-        ``film.kernels(real).bond_gradients``)."""
-        for j, i in u:
-            update_node(u, grad, status, k_h, f_max, detached, j, i, h, implicit)
+    def update(film: ti.template(), state: ti.template(), fc: fc_type, lc: law_type):
+        """The second pass of one step, in parallel over nodes."""
+        for j, i in film.u:
+            update_node(film, state, lc, j, i, fc.h)
 
     @ti.kernel
-    def overdamped_steps_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(),
-                                status: ti.template(), k_h: ti.template(), f_max: ti.template(),
-                                detached: ti.template(), k_s: real, k_b: real, k_nu: real, l0: real,
-                                h: real, implicit: ti.template(), terms: ti.template()):
-        """``n`` whole steps in one launch, on one thread: for small lattices, where
-        the launch costs more than the arithmetic.  Same per-node operations."""
-        ny, nx = u.shape[0], u.shape[1]
+    def serial(n: ti.i32, film: ti.template(), state: ti.template(), fc: fc_type, lc: law_type):
+        """``n`` whole steps in one launch, on one thread.  Same per-node operations."""
+        ny, nx = film.u.shape[0], film.u.shape[1]
         ti.loop_config(serialize=True)
         for _ in range(n):
             for j, i in ti.ndrange(ny, nx):
-                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
+                fk.store_bond_gradients(film.u, film.ref, film.grad, j, i, fc.k_s, fc.k_b, fc.k_nu, fc.l0, terms)
             for j, i in ti.ndrange(ny, nx):
-                update_node(u, grad, status, k_h, f_max, detached, j, i, h, implicit)
+                update_node(film, state, lc, j, i, fc.h)
+
+    return SimpleNamespace(update=update, serial=serial)
+
+
+@functools.cache
+def fire_kernels(real) -> SimpleNamespace:
+    """FIRE's kernel ``fire_serial(n, film, fc, ftol, dt_max, terms)`` for the float type ``real``."""
+    fk = film_kernels(real)
+    fc_type = film_constants(real)
 
     @ti.func
     def constrained_force(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(), j, i):
@@ -148,22 +122,22 @@ def step_kernels(real) -> SimpleNamespace:
         return f
 
     @ti.kernel
-    def fire_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(), status: ti.template(),
-                    k_h: ti.template(), v: ti.template(), force: ti.template(), state: ti.template(),
-                    k_s: real, k_b: real, k_nu: real, l0: real, ftol: real, dt_max: real,
+    def fire_serial(n: ti.i32, film: ti.template(), fc: fc_type, ftol: real, dt_max: real,
                     terms: ti.template()) -> ti.i32:
         """Up to ``n`` FIRE iterations (Bitzek et al., PRL 97, 170201, 2006; unit masses,
         semi-implicit Euler) in one launch, on one thread, so that the global sums are
-        taken in a fixed order.  ``state`` holds (dt, alpha, steps with P > 0, largest
-        force); returns the iterations done (fewer than n once the largest constrained
-        force is below ftol)."""
+        taken in a fixed order.  ``film.fire`` holds (dt, alpha, steps with P > 0, largest
+        force), ``film.velocity`` the velocities; returns the iterations done (fewer than n
+        once the largest constrained force is below ftol)."""
+        u, grad, status, k_h, v, force, state = ti.static(film.u, film.grad, film.status, film.k_h, film.velocity,
+                                                          film.vec_scratch, film.fire)
         ny, nx = u.shape[0], u.shape[1]
         zero = ti.cast(0, real)
         done = 0
         ti.loop_config(serialize=True)
         for _ in range(n):
             for j, i in ti.ndrange(ny, nx):
-                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
+                fk.store_bond_gradients(u, film.ref, grad, j, i, fc.k_s, fc.k_b, fc.k_nu, fc.l0, terms)
             P, F2, V2, fmax = zero, zero, zero, zero
             for j, i in ti.ndrange(ny, nx):
                 f = constrained_force(u, grad, status, k_h, j, i)
@@ -212,92 +186,7 @@ def step_kernels(real) -> SimpleNamespace:
             done += 1
         return done
 
-    @ti.func
-    def update_cohesive_node(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
-                             f_max: ti.template(), detached: ti.template(), damage: ti.template(),
-                             k_h0: ti.template(), dissipated: ti.template(), scale: ti.template(),
-                             law: ti.template(), j, i, h, rule: ti.template()):
-        """The step of node (j, i) under the cohesive law (taichi_film.model.cohesive): an
-        attached node moves with its secant springs (1 - d) k_h, (1 - d) k_n taken implicitly,
-        above the wall; then its damage follows the bilinear law from the new state, never
-        decreasing, and the energy it releases (phi dd) is added to ``dissipated``; at d = 1
-        it detaches (counted atomically).  ``k_h`` holds the secant spring (1 - d) k_h0, so
-        that the film kernels' forces and energies see it.  ``law``: k_n, Gamma_I,
-        Gamma_II, eta, lam, f_II / f_max, the node's area, (f_max / f_II)^2; ``scale`` the node's Gamma over
-        the law's (a substrate map's per-node toughness, 1 elsewhere)."""
-        s = status[j, i]
-        if s != CLAMPED:
-            f = fk.film_force(grad, j, i)
-            un = u[j, i]
-            one = ti.cast(1, real)
-            zero = ti.cast(0, real)
-            half = ti.cast(0.5, real)
-            if s == ATTACHED:
-                d = damage[j, i]
-                kh, kn = k_h0[j, i], law[0]
-                w = one - d
-                un.x = (un.x + h * f.x) / (one + h * w * kh)
-                un.y = (un.y + h * f.y) / (one + h * w * kh)
-                un.z = ti.max((un.z + h * f.z) / (one + h * w * kn), zero)
-                s2 = un.x * un.x + un.y * un.y
-                phi_s = half * kh * s2
-                phi = phi_s + half * kn * un.z * un.z
-                # the quadratic traction criterion, q = (T_n / f_max)^2 + (T_s / f_II)^2 = phi / phi_0:
-                # past the onset where q > 1 (no square root or B needed to know)
-                fm = f_max[j, i]
-                q = (kn * kn * un.z * un.z + kh * kh * s2 * law[7]) / (fm * fm)
-                if q > one:
-                    B = phi_s / phi
-                    e = ti.sqrt(phi)
-                    e0 = ti.sqrt(phi / q)
-                    ef = scale[j, i] * toughness(B, law, rule) * law[6] / e0
-                    dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
-                    if dn > d:
-                        dissipated[j, i] += phi * (dn - d)
-                        d = dn
-                if d >= one:
-                    status[j, i] = ti.cast(DETACHED, ti.i8)
-                    k_h[j, i] = zero
-                    damage[j, i] = one
-                    ti.atomic_add(detached[None], 1)
-                else:
-                    damage[j, i] = d
-                    k_h[j, i] = (one - d) * kh
-            else:
-                un += h * f
-                un.z = ti.max(un.z, zero)
-            u[j, i] = un
-
-    @ti.kernel
-    def cohesive_update(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(),
-                        f_max: ti.template(), detached: ti.template(), damage: ti.template(), k_h0: ti.template(),
-                        dissipated: ti.template(), scale: ti.template(), law: ti.template(), h: real,
-                        rule: ti.template()):
-        """The second pass of one step under the cohesive law, in parallel over nodes."""
-        for j, i in u:
-            update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, scale, law, j, i,
-                                 h, rule)
-
-    @ti.kernel
-    def cohesive_steps_serial(n: ti.i32, u: ti.template(), ref: ti.template(), grad: ti.template(),
-                              status: ti.template(), k_h: ti.template(), f_max: ti.template(),
-                              detached: ti.template(), damage: ti.template(), k_h0: ti.template(),
-                              dissipated: ti.template(), scale: ti.template(), law: ti.template(), k_s: real,
-                              k_b: real, k_nu: real,
-                              l0: real, h: real, rule: ti.template(), terms: ti.template()):
-        """``n`` whole steps under the cohesive law in one launch, on one thread."""
-        ny, nx = u.shape[0], u.shape[1]
-        ti.loop_config(serialize=True)
-        for _ in range(n):
-            for j, i in ti.ndrange(ny, nx):
-                fk.store_bond_gradients(u, ref, grad, j, i, k_s, k_b, k_nu, l0, terms)
-            for j, i in ti.ndrange(ny, nx):
-                update_cohesive_node(u, grad, status, k_h, f_max, detached, damage, k_h0, dissipated, scale, law,
-                                     j, i, h, rule)
-
-    return SimpleNamespace(overdamped_update=overdamped_update,
-                           overdamped_steps_serial=overdamped_steps_serial, fire_serial=fire_serial,
-                           cohesive_update=cohesive_update, cohesive_steps_serial=cohesive_steps_serial)
+    return SimpleNamespace(fire_serial=fire_serial)
 
 
 def _check_scheme(scheme: str) -> None:

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["available_memory", "fits", "check_fits", "SIMULATION_BYTES_PER_NODE", "COHESIVE_BYTES_PER_NODE"]
+__all__ = ["available_memory", "fits", "check_fits", "SIMULATION_BYTES_PER_NODE", "LAW_BYTES_PER_FIELD"]
 
 #: a Simulation's fields and the copies its methods make, per node
 SIMULATION_BYTES_PER_NODE = {"f32": 320, "f64": 480}
-#: what the cohesive law adds: damage, intact k_h, released energy and toughness per node,
-#: their lane copies, and the NumPy copies of its accessors (4 x 3 reals, rounded up)
-COHESIVE_BYTES_PER_NODE = {"f32": 64, "f64": 128}
+#: what an interface law adds per node and per field of its own (the cohesive law has four:
+#: damage, intact k_h, released energy and toughness): the field, its lane copy and the
+#: NumPy copies of its accessors (3 reals, rounded up)
+LAW_BYTES_PER_FIELD = {"f32": 16, "f64": 32}
 
 
 def _cgroup_limit() -> int | None:

@@ -9,79 +9,24 @@ periodic wrap-around enters the bond vectors.
 from __future__ import annotations
 
 import math
-import time
 import weakref
 from typing import Callable
 
 import numpy as np
 
-from . import backend
-
-from . import fields
-from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, kernels
-from .integrators import SCHEMES, SERIAL_NODES, check_time_step, step_kernels
-from .lanes import BANDS, LANE_WIDTHS, lane_kernels, lane_width, tiling
-from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe, bond_directions, box_size, reference_positions
+from . import backend, fields, state_io
+from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, constants, kernels
+from .integrators import SCHEMES, check_time_step, fire_kernels
+from .laws import law_of
+from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe
 from .params import Params
-
-_RULE_INDEX = {"bk": 0, "hs": 1}
-
-
-def _rule_code(law) -> int:
-    """The compiled variant of the law's toughness: 0 BK, 1 Hutchinson-Suo, 2 BK with eta = 2
-    (B * B instead of pow: a call per lane that took most of the cohesive lane step's time)."""
-    return 2 if law.rule == "bk" and law.eta == 2.0 else _RULE_INDEX[law.rule]
+from .stepping import Engine, choose_layout
+from .substrate import RIGID
 
 __all__ = ["Simulation", "SimulationDiverged"]
 
 
-def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive: bool = False) -> None:
-    """Refuse state arrays (:meth:`Simulation.state_arrays`) that no run of an nx x ny
-    lattice in ``precision`` could have written: a ValueError naming the array and what
-    is wrong (shape, type, a non-finite value, a status that is none of DETACHED,
-    ATTACHED, CLAMPED, an attached node off z = 0, a detached one below the wall)."""
-    np_real = np.float32 if precision == "f32" else np.float64
-    expected = {"u": (ny, nx, 3), "status": (ny, nx), "k_h": (ny, nx), "f_max": (ny, nx), "clock": (2,)}
-    for name, shape in expected.items():
-        a = arrays.get(name)
-        if a is None or np.shape(a) != shape:
-            got = None if a is None else np.shape(a)
-            raise ValueError(f"state {name} of shape {got} does not fit a {nx} x {ny} lattice")
-        if name in ("u", "k_h", "f_max") and a.dtype != np_real:
-            raise ValueError(f"state {name} is {a.dtype}, this simulation is {precision}")
-    u, status, clock = arrays["u"], arrays["status"], arrays["clock"]
-    if not np.issubdtype(status.dtype, np.integer) or not np.isin(status, (DETACHED, ATTACHED, CLAMPED)).all():
-        raise ValueError(f"state status holds values other than {DETACHED}, {ATTACHED}, {CLAMPED} "
-                         "(detached, attached, clamped)")
-    for name, a in (("u", u), ("k_h", arrays["k_h"]), ("clock", clock)):
-        if not np.isfinite(a).all():
-            raise ValueError(f"state {name} holds {np.count_nonzero(~np.isfinite(a))} non-finite values")
-    if (arrays["k_h"] < 0).any() or np.isnan(arrays["f_max"]).any() or (arrays["f_max"] < 0).any():
-        raise ValueError("state k_h or f_max holds negative or NaN values")
-    if cohesive:
-        for name in ("damage", "k_h0", "dissipated"):
-            a = arrays.get(name)
-            if a is None or np.shape(a) != (ny, nx) or a.dtype != np_real or not np.isfinite(a).all():
-                raise ValueError(f"state {name} is missing, of another shape or type, or not finite: a run of the "
-                                 "cohesive law keeps it")
-        if ((arrays["damage"] < 0) | (arrays["damage"] > 1)).any():
-            raise ValueError("state damage holds values outside [0, 1]")
-        scale = arrays.get("gamma_scale")
-        if scale is not None and (np.shape(scale) != (ny, nx) or scale.dtype != np_real
-                                  or not np.isfinite(scale).all() or (scale <= 0).any()):
-            raise ValueError("state gamma_scale (each node's Gamma over the law's) must be finite and > 0, "
-                             f"{nx} x {ny} in {precision}")
-        if (u[..., 2][status == ATTACHED] < 0).any():
-            raise ValueError("state u puts attached nodes below the substrate (z < 0)")
-    elif (u[..., 2][status == ATTACHED] != 0).any():
-        raise ValueError("state u lifts attached nodes off the substrate (their z must be 0)")
-    if (u[..., 2][status == DETACHED] < 0).any():
-        raise ValueError("state u puts detached nodes below the substrate (z < 0)")
-    if clock[0] < 0 or clock[0] != int(clock[0]):
-        raise ValueError(f"state clock has {clock[0]!r} steps: a whole number >= 0")
-
-
-def _checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout, rest_delta):
+def _checked_arguments(params, geometry, precision, scheme, box_strain, check_every, rest_delta):
     """Refuse what Simulation cannot run, naming the argument; (box strain, initial status)."""
     if not isinstance(params, Params):
         raise TypeError(f"params must be a taichi_film.Params, not {type(params).__name__}")
@@ -100,8 +45,6 @@ def _checked_arguments(params, geometry, precision, scheme, box_strain, check_ev
     if np.any(strain) and np.any(status == ATTACHED):
         raise ValueError("box_strain is only allowed for geometries with no attached nodes "
                          "(the anchors would not follow the strained box)")
-    if layout not in LAYOUTS:
-        raise ValueError(f"layout={layout!r} is not known; allowed: {', '.join(LAYOUTS)}")
     if rest_delta is not None and (isinstance(rest_delta, bool) or not isinstance(rest_delta, (int, float))
                                    or not math.isfinite(rest_delta) or rest_delta < 0):
         raise ValueError(f"rest_delta={rest_delta!r} is out of range: None or a finite number >= 0 (l0)")
@@ -123,33 +66,6 @@ def _terms_mask(terms) -> int:
             raise ValueError(f"terms={name!r} is not a term of the energy; allowed: {', '.join(TERM_NAMES)}")
         mask |= TERM_NAMES[name]
     return mask
-
-
-#: Values of Simulation's ``layout``.
-LAYOUTS = ("auto", "lanes", "tiles", "nodes")
-
-#: Node-steps per launch of the lane step at most (~0.3 s on 2 cores), so that Ctrl-C
-#: is heard between launches on a large lattice.
-LAUNCH_NODE_STEPS = 1 << 25
-
-#: The rest tolerance of the delamination runs (scenes, the regime map; l0 per step, see
-#: Simulation's rest_delta): measured by ``python benchmarks/active_tiles.py compare``
-#: (docs/speed.md, "Skipping the film at rest").
-REST_DELTA = 3e-7
-
-
-def _choose_lanes(layout: str, nx: int, ny: int, precision: str, arch: str) -> int | None:
-    """The lane count of the step, or None for the per-node step.  ``"auto"`` keeps lattices
-    of up to SERIAL_NODES nodes on the per-node serial kernel: there a launch costs more
-    than the arithmetic, and the lane kernels' compile (3-20 s) more than the run."""
-    if layout == "nodes" or (layout == "auto" and nx * ny <= SERIAL_NODES):
-        return None
-    lanes = lane_width(nx, precision) if arch == "cpu" else None
-    if layout in ("lanes", "tiles") and lanes is None:
-        why = (f"the {arch} backend steps node by node (lanes are for the CPU)" if arch != "cpu" else
-               f"no lane count of {LANE_WIDTHS[precision]} divides nx={nx}")
-        raise ValueError(f"layout={layout!r} is not possible here: {why}; use layout='auto' or 'nodes'")
-    return lanes
 
 
 def _node_mask(mask, nodes: int, name: str = "mask") -> np.ndarray:
@@ -232,21 +148,19 @@ class Simulation:
     def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
                  scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
                  layout: str = "auto", rest_delta: float | None = None, cohesive=None):
-        strain, status = _checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout,
-                                            rest_delta)
+        strain, status = _checked_arguments(params, geometry, precision, scheme, box_strain, check_every, rest_delta)
         check_time_step(params, scheme)
+        #: the interface law (taichi_film.model.laws): the threshold's, or the cohesive law given
+        self.law = law_of(cohesive)
         if cohesive is not None:
-            from .cohesive import CohesiveLaw
-
-            if not isinstance(cohesive, CohesiveLaw):
-                raise TypeError(f"cohesive must be a taichi_film.model.cohesive.CohesiveLaw, not "
-                                f"{type(cohesive).__name__}")
             if scheme != "semi-implicit":
                 raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
             if math.isfinite(params.f_max):
                 cohesive.check(params.f_max, params.k_h, params.l0)
-        #: the cohesive law (taichi_film.model.cohesive.CohesiveLaw), or None: the paper's threshold
+        #: the cohesive law (taichi_film.model.laws.CohesiveLaw), or None: the paper's threshold
         self.cohesive = cohesive
+        #: the substrate (taichi_film.model.substrate): the paper's rigid one
+        self.substrate = RIGID
 
         cfg = backend.ensure_initialized()
         self.params = params
@@ -259,75 +173,49 @@ class Simulation:
         self._real = backend.real_type(self.precision)
         self._np_real = np.float32 if self.precision == "f32" else np.float64
         self._k = kernels(self._real)
-        self._s = step_kernels(self._real)
-        # one serial launch per batch only pays where a launch costs more than the work: the CPU
-        self._on_cpu = cfg.arch == "cpu"
         # terms whose constant is zero are left out of the step at compile time
         self._step_terms = ALL_TERMS & ~(POISSON if params.k_nu == 0 else 0) & ~(BEND if params.k_b == 0 else 0)
 
         ny, nx = geometry.ny, geometry.nx
         self.nx, self.ny = nx, ny
-        self.lanes = _choose_lanes(layout, nx, ny, self.precision, cfg.arch)
+        self.rest_delta = None if rest_delta is None else float(rest_delta)
+        #: how the film steps (taichi_film.model.stepping.Layout)
+        self.layout = choose_layout(layout, nx, ny, self.precision, cfg.arch, self.rest_delta)
+        #: the lane count of the step, or None: node by node
+        self.lanes = self.layout.lanes
         #: whether the lanes are consecutive nodes (layout "tiles", or "auto" where rows at
         #: rest are skipped: then tiles of a row at rest are skipped too) rather than strided
-        self.tiled = self.lanes is not None and (layout == "tiles" or (layout == "auto" and rest_delta is not None))
-        self._l = lane_kernels(self._real, self.lanes, self.tiled) if self.lanes else None
-        self._lanes_warm = False
-        self.rest_delta = None if rest_delta is None else float(rest_delta)
+        self.tiled = self.layout.tiled
         #: whether the film at rest is skipped (rest_delta given and a lane layout in use)
-        self.skipping = self.rest_delta is not None and self.lanes is not None
-        self._rest_known = False  # the lane fields' row flags describe this state
-        self._edges_for = None  # the band count the lane fields' edges were set for
-        self._launches = 0
-        self._row_updates = self._row_steps = 0
+        self.skipping = self.layout.skipping
         self._fill_fields(status, strain)
 
     def _fill_fields(self, status: np.ndarray, strain: np.ndarray) -> None:
         """Take a set of Taichi fields and put the flat film on its anchors into them."""
         params, nx, ny = self.params, self.nx, self.ny
-        spacing = params.substrate_spacing
-        self._fields = fields.acquire(ny, nx, self.precision)
+        self._fields = f = fields.acquire(ny, nx, self.precision)
         self._release = weakref.finalize(self, fields.release, self._fields)
-        f = self._fields
-        self._u, self._grad, self._ref, self._status = f.u, f.grad, f.ref, f.status
-        self._k_h, self._f_max, self._anchor, self._detached = f.k_h, f.f_max, f.anchor, f.detached
-        self._scratch, self._vec_scratch = f.scratch, f.vec_scratch
-
-        self._place_substrate(spacing, strain)
-        self._u.fill(0)
-        self._status.from_numpy(status.reshape(ny, nx))
+        self._engine = Engine(f, self.law, self.substrate, self.layout, self.precision, self._step_terms,
+                              self.scheme == "semi-implicit", self.rest_delta)
+        self.box, self._anchors = self.substrate.place(f, nx, ny, params.substrate_spacing, strain, self._np_real)
+        f.u.fill(0)
+        f.status.from_numpy(status.reshape(ny, nx))
         k_h = np.where(status == ATTACHED, params.k_h, 0.0)
-        self._k_h.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
+        f.k_h.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
         if self.cohesive is not None:
-            c = self.cohesive
-            self._c = cf = f.cohesion()
-            cf.damage.fill(0)
-            cf.dissipated.fill(0)
-            cf.scale.fill(1)
-            cf.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
-            law = np.array([c.k_n, c.gamma, c.gamma if c.gamma_ii is None else c.gamma_ii, c.eta,
-                            0.0 if c.lam is None else c.lam, c.shear_ratio, params.l0 ** 2 * math.sqrt(3.0) / 2.0,
-                            1.0 / c.shear_ratio ** 2])
-            cf.law.from_numpy(law.astype(self._np_real))
+            state = self._engine.state
+            state.damage.fill(0)
+            state.dissipated.fill(0)
+            state.scale.fill(1)
+            state.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
         self.set_f_max(params.f_max)
-        self._detached[None] = 0
+        f.detached[None] = 0
         #: the work the substrate's changes of eps did on the film (set_eps): H - load_work never rises
         self.load_work = 0.0
         self._steps = 0
         self._tau0 = 0.0
         self._last_good_step = 0
         self._movable = int(np.count_nonzero(status != CLAMPED))
-
-    def _place_substrate(self, spacing: float, strain: np.ndarray) -> None:
-        """The substrate of lattice constant ``spacing`` under the box strain: the box, the
-        anchors and the reference bond vectors (the step reads only the last)."""
-        nx, ny = self.nx, self.ny
-        self.box = tuple(np.array(box_size(nx, ny, spacing)) * (1 + np.diag(strain)))
-        self._anchors = reference_positions(nx, ny, spacing)
-        ref = np.zeros((6, 3))
-        ref[:, :2] = spacing * bond_directions() @ (np.eye(2) + strain).T
-        self._ref.from_numpy(ref.astype(self._np_real))
-        self._anchor.from_numpy(self._anchors.reshape(ny, nx, 2).astype(self._np_real))
 
     def set_eps(self, eps: float, count_work: bool = True) -> float:
         """Change the mismatch strain: the substrate's lattice constant becomes l0 (1 - eps)
@@ -343,8 +231,9 @@ class Simulation:
             return 0.0
         before = self.energy() if count_work else 0.0
         self.params = params
-        self._place_substrate(params.substrate_spacing, self.box_strain)
-        self._rest_known = False  # every row feels the new substrate
+        self.box, self._anchors = self.substrate.place(self._fields, self.nx, self.ny, params.substrate_spacing,
+                                                       self.box_strain, self._np_real)
+        self._engine.forget_rest()  # every row feels the new substrate
         if not count_work:
             return 0.0
         work = self.energy() - before
@@ -395,50 +284,12 @@ class Simulation:
         self._alive()
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"n={n!r} is out of range: a non-negative integer")
-        k, s, p = self._k, self._s, self.params
-        h = p.dtau / p.k_s
-        implicit = self.scheme == "semi-implicit"
-        self._detached[None] = 0
-        if self.lanes:
-            return self._step_lanes(n, h, implicit)
-        if self.cohesive is not None:
-            return self._step_cohesive(n, h)
-        done = 0
-        while done < n:
-            chunk = self._chunk(n - done)
-            if self.nodes <= SERIAL_NODES and self._on_cpu:
-                s.overdamped_steps_serial(chunk, self._u, self._ref, self._grad, self._status, self._k_h,
-                                          self._f_max, self._detached, p.k_s, p.k_b, p.k_nu, p.l0,
-                                          h, implicit, self._step_terms)
-            else:
-                for _ in range(chunk):
-                    k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0,
-                                     self._step_terms)
-                    s.overdamped_update(self._u, self._grad, self._status, self._k_h, self._f_max,
-                                        self._detached, h, implicit)
-            done += chunk
-            self._advance(chunk, done == n, self._u)
-        return int(self._detached[None])
-
-    def _step_cohesive(self, n: int, h: float) -> int:
-        """:meth:`step` under the cohesive law (integrators.update_cohesive_node)."""
-        k, s, p, f, c = self._k, self._s, self.params, self._fields, self._c
-        rule = _rule_code(self.cohesive)
-        done = 0
-        while done < n:
-            chunk = self._chunk(n - done)
-            if self.nodes <= SERIAL_NODES and self._on_cpu:
-                s.cohesive_steps_serial(chunk, f.u, f.ref, f.grad, f.status, f.k_h, f.f_max, f.detached, c.damage,
-                                        c.k_h0, c.dissipated, c.scale, c.law, p.k_s, p.k_b, p.k_nu, p.l0, h, rule,
-                                        self._step_terms)
-            else:
-                for _ in range(chunk):
-                    k.bond_gradients(f.u, f.ref, f.grad, p.k_s, p.k_b, p.k_nu, p.l0, self._step_terms)
-                    s.cohesive_update(f.u, f.grad, f.status, f.k_h, f.f_max, f.detached, c.damage, c.k_h0,
-                                      c.dissipated, c.scale, c.law, h, rule)
-            done += chunk
-            self._advance(chunk, done == n, f.u)
-        return int(self._detached[None])
+        p = self.params
+        self._fields.detached[None] = 0
+        fc = constants(self._real, p, p.dtau / p.k_s)
+        lc = self.law.constants(self._real, p)
+        self._engine.step(n, fc, lc, self, self.RUNAWAY * max(self.box))
+        return int(self._fields.detached[None])
 
     # ----------------------------------------------------------------- the cohesive law's state
     def damage(self) -> np.ndarray:
@@ -447,7 +298,7 @@ class Simulation:
         self._alive()
         if self.cohesive is None:
             return self.detached().astype(np.float64)
-        return self._c.damage.to_numpy().reshape(-1).astype(np.float64)
+        return self._engine.state.damage.to_numpy().reshape(-1).astype(np.float64)
 
     def dissipated(self) -> float:
         """The energy the cohesive interface has released since the start (phi dd summed over
@@ -455,7 +306,7 @@ class Simulation:
         self._alive()
         if self.cohesive is None:
             return 0.0
-        return float(np.sum(self._c.dissipated.to_numpy().astype(np.float64)))
+        return float(np.sum(self._engine.state.dissipated.to_numpy().astype(np.float64)))
 
     def gamma(self) -> np.ndarray:
         """Each node's Gamma_I under the cohesive law, shape (nodes,) (Gamma_II and the mixed
@@ -463,7 +314,7 @@ class Simulation:
         self._alive()
         if self.cohesive is None:
             raise ValueError("gamma: the threshold law has no Gamma; give cohesive=CohesiveLaw(...)")
-        return self.cohesive.gamma * self._c.scale.to_numpy().reshape(-1).astype(np.float64)
+        return self.cohesive.gamma * self._engine.state.scale.to_numpy().reshape(-1).astype(np.float64)
 
     def set_gamma(self, value) -> None:
         """Set each node's Gamma_I (a scalar or an array (nodes,), finite and > 0): the work
@@ -478,8 +329,8 @@ class Simulation:
         if bad.any():
             raise ValueError(f"gamma={_first_bad(value, values, bad)} is out of range: finite and > 0")
         scale = values / self.cohesive.gamma
-        self._check_snap(scale, self.f_max(), self._c.k_h0.to_numpy().reshape(-1).astype(np.float64))
-        self._c.scale.from_numpy(scale.reshape(self.ny, self.nx).astype(self._np_real))
+        self._check_snap(scale, self.f_max(), self._engine.state.k_h0.to_numpy().reshape(-1).astype(np.float64))
+        self._engine.state.scale.from_numpy(scale.reshape(self.ny, self.nx).astype(self._np_real))
 
     def _check_snap(self, scale: np.ndarray, f_max: np.ndarray, k_h: np.ndarray) -> None:
         """Refuse per-node toughness, f_max and k_h with which an attached node's law would snap."""
@@ -507,97 +358,18 @@ class Simulation:
         """Steps until the next finiteness check, at most ``left``."""
         return min(left, self.check_every - (self._steps - self._last_good_step))
 
-    def _advance(self, chunk: int, last: bool, u_field) -> None:
+    def _advance(self, chunk: int, last: bool, lanes) -> None:
+        """After ``chunk`` steps (the stepping engine's call; ``lanes``: the lane fields that
+        stepped, or None), the step count and, when due, the divergence check."""
         self._steps += chunk
         if self._steps - self._last_good_step >= self.check_every or last:
-            self._check_finite(u_field)
-
-    def _step_lanes(self, n: int, h: float, implicit: bool) -> int:
-        """:meth:`step` on the lane-packed fields: pack, step, unpack (also when it diverges)."""
-        lk, p, f = self._l, self.params, self._fields
-        lf = f.lanes(self.lanes)
-        lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
-        if self.cohesive is not None:
-            c, lc = self._c, lf.cohesion()
-            lk.pack_cohesive(c.damage, c.k_h0, c.dissipated, c.scale, lc.damage, lc.k_h0, lc.dissipated, lc.scale)
-            law, rule = (lc.damage, lc.k_h0, lc.dissipated, lc.scale, c.law), _rule_code(self.cohesive)
-        else:  # not read: the threshold's step
-            law, rule = (lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire), 0
-        threads = backend.config().threads or backend.available_cores()
-        most = max(1, LAUNCH_NODE_STEPS // self.nodes)
-        tiles, tile_cells = tiling(lf.width, self.tiled)
-        if self.skipping and not self._rest_known:  # a new state: every tile counts as moving
-            lf.changed.fill((1 << tiles) - 1)
-            self._rest_known = True
-            self._edges_for = None
-        lf.touched.fill(1)  # what came in from the per-node fields is checked by the first launch
-        delta = 0.0 if self.rest_delta is None else self.rest_delta
-        limit = self.RUNAWAY * max(self.box)
-        done = 0
-        try:
-            while done < n:
-                chunk = min(self._chunk(n - done), most)
-                bands = min(BANDS.bands(self.ny, threads), lf.bands)  # lf holds gradient rows for lf.bands
-                if bands != self._edges_for or self._launches % self.REBALANCE_LAUNCHES == 0:
-                    lf.edges.from_numpy(self._band_edges(bands, lf))
-                    self._edges_for = bands
-                self._launches += 1
-                lf.barrier[None] = 0
-                lf.work[None] = 0
-                wall, cpu = time.perf_counter(), time.process_time()
-                lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
-                         lf.changed, lf.edges, lf.work, lf.moved, lf.touched, lf.bad, limit,
-                         p.k_s, p.k_b, p.k_nu, p.l0, h, delta, chunk, bands, tiles, tile_cells, 0,
-                         self._step_terms, implicit, self.skipping, *law, self.cohesive is not None, rule)
-                self._row_updates += int(lf.work[None])
-                self._row_steps += chunk * self.ny * lf.width  # cells
-                if self._lanes_warm:  # a first launch may have compiled the kernel, on one core
-                    BANDS.record(bands, time.perf_counter() - wall, time.process_time() - cpu)
-                self._lanes_warm = True
-                done += chunk
-                self._advance(chunk, done == n, lf.u)
-        finally:
-            lk.unpack(lf.u, lf.status, lf.k_h, f.u, f.status, f.k_h)
-            if self.cohesive is not None:
-                lk.unpack_cohesive(lc.damage, lc.dissipated, self._c.damage, self._c.dissipated)
-        return int(self._detached[None])
-
-    #: In balancing the bands, a row at rest costs this fraction of a moving row (its flags' test).
-    REST_ROW_COST = 0.02
-    #: The bands are rebalanced every this many launches (and when their number changes):
-    #: reading the flags and writing the edges cost ~0.26 ms, as much as a launch of 100 steps
-    #: wholly at rest; where the edges lie changes no result (bitwise the same in any bands).
-    REBALANCE_LAUNCHES = 10
-
-    def _band_edges(self, bands: int, lf) -> np.ndarray:
-        """The first row of each band and ny: equal shares of the rows that will move
-        (a row within two of a changed row), each band at least 4 rows."""
-        ny = self.ny
-        edges = np.zeros(lf.bands + 1, dtype=np.int32)
-        edges[bands:] = ny
-        if bands == 1:
-            return edges
-        if self.skipping:
-            changed = lf.changed.to_numpy()[0].astype(bool)
-            moving = np.zeros(ny, dtype=bool)
-            for d in range(-2, 3):
-                moving |= np.roll(changed, d)
-            cost = np.where(moving, 1.0, self.REST_ROW_COST)
-        else:
-            cost = np.ones(ny)
-        total = np.concatenate([[0.0], np.cumsum(cost)])
-        for t in range(1, bands):
-            j = int(np.searchsorted(total, t * total[-1] / bands))
-            edges[t] = min(max(j, edges[t - 1] + 4), ny - 4 * (bands - t))
-        return edges
+            self._check_finite(lanes)
 
     def active_fraction(self) -> float:
         """The share of the lattice (its cells: rows, or tiles of rows) updated per step
         since the last call (1 without skipping; 1 before any step), and a fresh count
         from now."""
-        fraction = self._row_updates / self._row_steps if self._row_steps else 1.0
-        self._row_updates = self._row_steps = 0
-        return fraction
+        return self._engine.active_fraction()
 
     def relax(self, ftol: float = 1e-6, max_steps: int = 500_000, dt: float = 0.1, dt_max: float = 0.5,
               check_every: int = 1000) -> tuple[int, float]:
@@ -619,14 +391,14 @@ class Simulation:
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
             raise ValueError(f"max_steps={max_steps!r} is out of range: a positive integer")
         f, p = self._fields, self.params
-        self._rest_known = False
+        self._engine.forget_rest()
         f.velocity.fill(0)
         f.fire.from_numpy(np.array([dt, 0.1, 0.0, np.inf], dtype=self._np_real))
         steps = 0
         while steps < max_steps:
             n = min(check_every, max_steps - steps)
-            done = self._s.fire_serial(n, f.u, f.ref, f.grad, f.status, f.k_h, f.velocity, f.vec_scratch, f.fire,
-                                       p.k_s, p.k_b, p.k_nu, p.l0, ftol, dt_max, self._step_terms)
+            done = fire_kernels(self._real).fire_serial(n, f, constants(self._real, p), ftol, dt_max,
+                                                        self._step_terms)
             steps += int(done)
             u = f.u.to_numpy()
             if not np.all(np.isfinite(u)):
@@ -636,15 +408,14 @@ class Simulation:
                 break
         return steps, float(f.fire[3])
 
-    def _check_finite(self, u_field) -> None:
+    def _check_finite(self, lanes) -> None:
         limit = self.RUNAWAY * max(self.box)
-        if u_field is not self._u:  # the lane fields: counted by the step's launches, read only to report
-            lf = self._fields.lanes(self.lanes)
-            if lf.bad[None] == 0:
+        if lanes is not None:  # the lane fields: counted by the step's launches, read only to report
+            if lanes.bad[None] == 0:
                 self._last_good_step = self._steps
                 return
-            lf.bad[None] = 0
-        u = u_field.to_numpy()
+            lanes.bad[None] = 0
+        u = (self._fields.u if lanes is None else lanes.u).to_numpy()
         if not np.all(np.isfinite(u)) or np.max(np.abs(u)) > limit:
             bad = "non-finite" if not np.all(np.isfinite(u)) else f"runaway (|u| > {limit:g})"
             raise SimulationDiverged(
@@ -696,7 +467,7 @@ class Simulation:
     def displacements(self) -> np.ndarray:
         """Displacements u from the anchors, shape (nodes, 3), float64."""
         self._alive()
-        return self._u.to_numpy().reshape(-1, 3).astype(np.float64)
+        return self._fields.u.to_numpy().reshape(-1, 3).astype(np.float64)
 
     def set_displacements(self, u, lift_attached: bool = False) -> None:
         """Set the displacements from the anchors, shape (nodes, 3).
@@ -717,8 +488,8 @@ class Simulation:
             if lifted:
                 raise ValueError(f"displacements lift {lifted} attached nodes off the substrate (z != 0); "
                                  "detach them first, or pass lift_attached=True to probe such a state")
-        self._u.from_numpy(u.reshape(self.ny, self.nx, 3).astype(self._np_real))
-        self._rest_known = False
+        self._fields.u.from_numpy(u.reshape(self.ny, self.nx, 3).astype(self._np_real))
+        self._engine.forget_rest()
 
     def positions(self) -> np.ndarray:
         """Absolute positions in the periodic box, shape (nodes, 3), node j*nx + i.
@@ -753,7 +524,7 @@ class Simulation:
     def status(self) -> np.ndarray:
         """Status per node: 0 detached, 1 attached, 2 clamped (see taichi_film.lattice)."""
         self._alive()
-        return self._status.to_numpy().reshape(-1)
+        return self._fields.status.to_numpy().reshape(-1)
 
     def attached(self) -> np.ndarray:
         """True where a node is attached by a k_h spring (clamped nodes excluded)."""
@@ -779,16 +550,16 @@ class Simulation:
             raise ValueError("detach: the mask selects clamped nodes, which never detach")
         newly = mask & (status == ATTACHED)
         status[newly] = DETACHED
-        k_h = self._k_h.to_numpy().reshape(-1)
+        k_h = self._fields.k_h.to_numpy().reshape(-1)
         k_h[newly] = 0
-        self._status.from_numpy(status.reshape(self.ny, self.nx))
-        self._k_h.from_numpy(k_h.reshape(self.ny, self.nx))
+        self._fields.status.from_numpy(status.reshape(self.ny, self.nx))
+        self._fields.k_h.from_numpy(k_h.reshape(self.ny, self.nx))
         if self.cohesive is not None:
-            for field, value in ((self._c.damage, 1.0), (self._c.k_h0, 0.0)):
+            for field, value in ((self._engine.state.damage, 1.0), (self._engine.state.k_h0, 0.0)):
                 a = field.to_numpy().reshape(-1)
                 a[newly] = value
                 field.from_numpy(a.reshape(self.ny, self.nx))
-        self._rest_known = False
+        self._engine.forget_rest()
         return int(np.count_nonzero(newly))
 
     def clamp(self, mask) -> int:
@@ -800,16 +571,16 @@ class Simulation:
         newly = mask & (status != CLAMPED)
         status[newly] = CLAMPED
         k_h = np.where(status == ATTACHED, self.k_h(), 0.0)
-        self._status.from_numpy(status.reshape(self.ny, self.nx))
-        self._k_h.from_numpy(k_h.reshape(self.ny, self.nx).astype(self._np_real))
+        self._fields.status.from_numpy(status.reshape(self.ny, self.nx))
+        self._fields.k_h.from_numpy(k_h.reshape(self.ny, self.nx).astype(self._np_real))
         self._movable = int(np.count_nonzero(status != CLAMPED))
-        self._rest_known = False
+        self._engine.forget_rest()
         return int(np.count_nonzero(newly))
 
     def k_h(self) -> np.ndarray:
         """Per-node substrate spring k_h (0 where detached or clamped), shape (nodes,)."""
         self._alive()
-        return self._k_h.to_numpy().reshape(-1).astype(np.float64)
+        return self._fields.k_h.to_numpy().reshape(-1).astype(np.float64)
 
     def set_k_h(self, value) -> None:
         """Set k_h of the attached nodes: a scalar or an array of shape (nodes,), >= 0."""
@@ -821,16 +592,16 @@ class Simulation:
         check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
         values = np.where(self.attached(), values, 0.0)
         if self.cohesive is not None:  # the intact spring; the step's field holds the secant one
-            self._check_snap(self._c.scale.to_numpy().reshape(-1).astype(np.float64), self.f_max(), values)
-            self._c.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
+            self._check_snap(self._engine.state.scale.to_numpy().reshape(-1).astype(np.float64), self.f_max(), values)
+            self._engine.state.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
             values = values * (1.0 - self.damage())
-        self._k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
-        self._rest_known = False
+        self._fields.k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
+        self._engine.forget_rest()
 
     def f_max(self) -> np.ndarray:
         """Per-node detachment threshold f_max, shape (nodes,)."""
         self._alive()
-        return self._f_max.to_numpy().reshape(-1).astype(np.float64)
+        return self._fields.f_max.to_numpy().reshape(-1).astype(np.float64)
 
     def set_f_max(self, value) -> None:
         """Set the detachment threshold: a scalar or an array (nodes,), >= 0; math.inf
@@ -841,86 +612,30 @@ class Simulation:
         if bad.any():
             raise ValueError(f"f_max={_first_bad(value, values, bad)} is out of range: f_max >= 0 (inf allowed)")
         if self.cohesive is not None:
-            self._check_snap(self._c.scale.to_numpy().reshape(-1).astype(np.float64), values,
-                             self._c.k_h0.to_numpy().reshape(-1).astype(np.float64))
+            self._check_snap(self._engine.state.scale.to_numpy().reshape(-1).astype(np.float64), values,
+                             self._engine.state.k_h0.to_numpy().reshape(-1).astype(np.float64))
         big = float(np.finfo(self._np_real).max)
-        self._f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
-        self._rest_known = False
+        self._fields.f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
+        self._engine.forget_rest()
 
     # ----------------------------------------------------------------- checkpoints
     def state_arrays(self) -> dict[str, np.ndarray]:
-        """Everything that evolves, in the fields' own precision (for checkpoints):
-        displacements, status, k_h, f_max, the step counter, the substrate's eps and the
-        work its changes did (``load``: set_eps) and, when skipping rows at
-        rest, which tiles of each row moved in the last step (``moving``: a mask per row
-        over ``moving_tiles`` tiles, 1 a whole row in the strided layout) and the count of
-        :meth:`active_fraction` (``row_updates``)."""
+        """Everything that evolves, in the fields' own precision (for checkpoints;
+        taichi_film.model.state_io): displacements, status, k_h, f_max, the step counter,
+        the substrate's eps and the work its changes did, the interface law's fields and,
+        when skipping the film at rest, the rest flags and the count of :meth:`active_fraction`."""
         self._alive()
-        f = self._fields
-        arrays = {"u": f.u.to_numpy(), "status": f.status.to_numpy(), "k_h": f.k_h.to_numpy(),
-                  "f_max": f.f_max.to_numpy(), "clock": np.array([self._steps, self._tau0], dtype=np.float64),
-                  "load": np.array([self.params.eps, self.load_work], dtype=np.float64)}
-        if self.cohesive is not None:
-            c = self._c
-            arrays.update(damage=c.damage.to_numpy(), k_h0=c.k_h0.to_numpy(), dissipated=c.dissipated.to_numpy(),
-                          gamma_scale=c.scale.to_numpy())
-        if self.skipping:
-            lf = f.lanes(self.lanes)
-            tiles = tiling(lf.width, self.tiled)[0]
-            moving = lf.changed.to_numpy()[0] if self._rest_known else np.full(self.ny, (1 << tiles) - 1)
-            arrays["moving"] = moving.astype(np.int32)
-            arrays["moving_tiles"] = np.array(tiles, dtype=np.int32)
-            # the count behind active_fraction, so that a resumed run reports what the straight one does
-            arrays["row_updates"] = np.array([self._row_updates, self._row_steps], dtype=np.int64)
-        return arrays
+        return state_io.state_arrays(self)
 
     def load_state_arrays(self, arrays: dict) -> None:
-        """Restore :meth:`state_arrays` exactly (bitwise)."""
+        """Restore :meth:`state_arrays` exactly (bitwise); ValueError naming what no run of
+        this lattice could have written (state_io.check_state_arrays)."""
         self._alive()
-        f = self._fields
-        check_state_arrays(arrays, self.nx, self.ny, self.precision, cohesive=self.cohesive is not None)
-        f.u.from_numpy(arrays["u"])
-        if self.cohesive is not None:
-            for name in ("damage", "k_h0", "dissipated"):
-                getattr(self._c, name).from_numpy(arrays[name])
-            if "gamma_scale" in arrays:
-                self._c.scale.from_numpy(arrays["gamma_scale"])
-            else:  # written before Gamma could vary per node
-                self._c.scale.fill(1)
-        f.status.from_numpy(arrays["status"])
-        f.k_h.from_numpy(arrays["k_h"])
-        f.f_max.from_numpy(arrays["f_max"])
-        steps, tau0 = arrays["clock"]
-        self._steps, self._tau0 = int(steps), float(tau0)
-        load = arrays.get("load")  # absent in states written before eps could change in a run
-        if load is not None and np.shape(load) == (2,) and np.all(np.isfinite(load)):
-            self.set_eps(float(load[0]), count_work=False)
-            self.load_work = float(load[1])
-        self._last_good_step = self._steps
-        self._movable = int(np.count_nonzero(self.status() != CLAMPED))
-        self._rest_known = False
-        moving = arrays.get("moving")
-        if self.skipping and moving is not None:
-            lf = self._fields.lanes(self.lanes)
-            tiles = tiling(lf.width, self.tiled)[0]
-            saved = int(arrays.get("moving_tiles", 1))  # states written before the tiles: row flags
-            moving = np.asarray(moving).astype(np.int64)
-            if moving.shape != (self.ny,) or saved < 1 or np.any((moving < 0) | (moving >= 1 << saved)):
-                raise ValueError(f"state moving of shape {moving.shape} must be {self.ny} masks of "
-                                 f"{saved} tile(s), 0 .. {(1 << saved) - 1}")
-            if saved != tiles:  # written in the other layout: a row that moved moves whole
-                moving = np.where(moving != 0, (1 << tiles) - 1, 0)
-            lf.changed.from_numpy(np.stack([moving, moving]).astype(np.int32))
-            self._rest_known = True
-            self._edges_for = None
-        counts = arrays.get("row_updates")
-        if self.skipping and counts is not None and np.shape(counts) == (2,):
-            self._row_updates, self._row_steps = (int(c) for c in counts)
+        state_io.load_state_arrays(self, arrays)
 
     # ----------------------------------------------------------------- energy
     def _bond_gradients(self, mask: int) -> None:
-        p = self.params
-        self._k.bond_gradients(self._u, self._ref, self._grad, p.k_s, p.k_b, p.k_nu, p.l0, mask)
+        self._k.bond_gradients(self._fields, constants(self._real, self.params), mask)
 
     def forces(self, terms=None) -> np.ndarray:
         """Minus the gradient of the energy, shape (nodes, 3), before any constraint
@@ -932,8 +647,8 @@ class Simulation:
         self._alive()
         mask = _terms_mask(terms)
         self._bond_gradients(mask)
-        self._k.total_force(self._u, self._grad, self._status, self._k_h, self._vec_scratch, mask)
-        forces = self._vec_scratch.to_numpy().reshape(-1, 3).astype(np.float64)
+        self._k.total_force(self._fields, mask)
+        forces = self._fields.vec_scratch.to_numpy().reshape(-1, 3).astype(np.float64)
         if self.cohesive is not None and mask & TERM_NAMES["substrate"]:
             forces[:, 2] += self._cohesive_opening()[0]  # the normal spring (k_h's in-plane part is the kernel's)
         return forces
@@ -943,9 +658,8 @@ class Simulation:
         self._alive()
         p = self.params
         mask = _terms_mask(terms)
-        self._k.node_energy(self._u, self._ref, self._status, self._k_h, self._scratch,
-                            p.k_s, p.k_b, p.k_nu, p.l0, mask)
-        energies = self._scratch.to_numpy().reshape(-1).astype(np.float64)
+        self._k.node_energy(self._fields, constants(self._real, p), mask)
+        energies = self._fields.scratch.to_numpy().reshape(-1).astype(np.float64)
         if self.cohesive is not None and mask & TERM_NAMES["substrate"]:
             energies += self._cohesive_opening()[1]  # the cohesive law's stored energy is the substrate term
         return energies

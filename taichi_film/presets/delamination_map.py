@@ -249,7 +249,7 @@ def check_cohesive(args, fail, also=()) -> None:
             fail(f"{given[0][0]}={' '.join(map(str, value)) if isinstance(value, list) else repr(value)} is the "
                  "cohesive law's: give --adhesion cohesive")
         return
-    from taichi_film.model.cohesive import CohesiveLaw
+    from taichi_film.model.laws.cohesive import CohesiveLaw
     from taichi_film.model.params import Params
     from taichi_film.studies.plate import G0
 

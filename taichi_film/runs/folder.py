@@ -170,7 +170,7 @@ def _usable(settings: Settings, path: Path, header: dict, arrays: dict) -> None:
     """A checkpoint this run may go on from: a state a run could have written, and no
     more frames, rows or snapshots counted than the folder still holds (those before a
     checkpoint cannot be made again from it; an older checkpoint may still do)."""
-    from ..model.simulation import check_state_arrays
+    from ..model.state_io import check_state_arrays
 
     try:
         check_state_arrays(arrays, header["nx"], header["ny"], header["precision"])

@@ -32,17 +32,12 @@ CHUNK = 2000
 
 
 def step_layout(settings: Settings) -> str:
-    """The Simulation layout of the run: "auto" (lanes where they apply, skipping tiles at
-    rest), or strided "lanes" for --skip-by rows where lanes apply (the CPU, a lattice
-    above the per-node size and a lane count dividing its width)."""
-    from ..model.lanes import lane_width
-    from ..model.simulation import SERIAL_NODES
+    """The Simulation layout of the run, as the stepping engine decides it from --skip-by
+    (taichi_film.model.stepping.run_layout)."""
+    from ..model.stepping import run_layout
 
     g = settings.geometry
-    if (settings.rest.get("skip_by") == "rows" and settings.args.arch == "cpu" and g.nx * g.ny > SERIAL_NODES
-            and lane_width(g.nx, settings.precision) is not None):
-        return "lanes"
-    return "auto"
+    return run_layout(settings.rest.get("skip_by"), g.nx, g.ny, settings.precision, settings.args.arch)
 
 
 class Stopped(Exception):

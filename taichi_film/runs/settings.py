@@ -20,7 +20,7 @@ import numpy as np
 from ..model import backend
 from ..model.lattice import PeriodicBox
 from ..model.params import CALIBRATED_F_MAX, CALIBRATION_REASON, PAPER_F_MAX, Params
-from ..model.simulation import REST_DELTA
+from ..model.stepping import REST_DELTA
 from ..studies.disorder import Disorder
 from ..studies.loading import Schedule
 from ..studies.protocol import Seed, Stage1
@@ -45,7 +45,7 @@ PARAM_KEYS = tuple(f.name for f in dataclasses.fields(Params))
 SEED_KEYS = ("length", "width", "angle", "centre", "height", "noise")
 STAGE1_KEYS = ("check_steps", "tolerance", "max_steps")
 MAP_KEYS = ("file", "f_max", "k_h", "resample", "gamma")
-#: the [cohesive] table of --params: the fields of taichi_film.model.cohesive.CohesiveLaw
+#: the [cohesive] table of --params: the fields of taichi_film.model.laws.cohesive.CohesiveLaw
 COHESIVE_KEYS = ("gamma", "gamma_ii", "rule", "eta", "lam", "k_n", "shear_ratio")
 #: [disorder] of --params (taichi_film.studies.disorder.Disorder) and the flags that give them
 DISORDER_FLAGS = {"spread": "--disorder-spread", "length": "--disorder-length", "on": "--disorder-on",
@@ -190,7 +190,7 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                         help="how the film holds to the substrate: 'threshold' (the paper's: a node detaches once "
                              "pulled up harder than f_max; the default) or 'cohesive' (an energy: springs k_h and "
                              "k_n that soften with damage so that separating a node takes Gamma times its area; "
-                             "f_max is its peak opening force; taichi_film.model.cohesive); also [cohesive] in "
+                             "f_max is its peak opening force; taichi_film.model.laws.cohesive); also [cohesive] in "
                              "--params.")
     parser.add_argument("--gamma", type=float, default=None, metavar="G",
                         help="cohesive: Gamma_I, the work of separation per area in pure opening (units of k_s)")
@@ -404,7 +404,7 @@ class Settings:
     units: object = None              # its taichi_film.materials.Units
     substrate: object = None          # taichi_film.studies.substrate.SubstrateMap of --substrate-map
     substrate_arrays: dict = None     # its per-node f_max and k_h
-    cohesive: object = None           # taichi_film.model.cohesive.CohesiveLaw of --adhesion cohesive, or None
+    cohesive: object = None           # taichi_film.model.laws.cohesive.CohesiveLaw of --adhesion cohesive, or None
     disorder: object = None           # taichi_film.studies.disorder.Disorder, or None
     defects: tuple = ()               # its pre-existing defects (Seeds), detached with the scene's seed
     loading: object = None            # taichi_film.studies.loading.Schedule of eps(tau), or None
@@ -536,7 +536,7 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
     law (whose flags and table must then be absent).  With --material, Gamma (and Gamma_II
     or lambda where the film gives them) are the film's, in the model's units (no
     calibration), unless the flags give them."""
-    from ..model.cohesive import CohesiveLaw
+    from ..model.laws.cohesive import CohesiveLaw
 
     given = {k: getattr(args, k) for k in COHESIVE_FLAGS if getattr(args, k) is not None}
     if material is not None and args.adhesion == "cohesive":  # the film's own law, under the flags

@@ -107,7 +107,7 @@ def _arrest_rows(params: Params, g: float, rows=range(8, 81)) -> float:
 
 
 def _law(gamma: float, f_max: float, k_h: float, shear_ratio: float | None = None):
-    from ..model.cohesive import CohesiveLaw
+    from ..model.laws.cohesive import CohesiveLaw
 
     law = CohesiveLaw(gamma=gamma, shear_ratio=SHEAR_RATIO if shear_ratio is None else shear_ratio)
     law.check(f_max, k_h)

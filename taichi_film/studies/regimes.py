@@ -195,7 +195,7 @@ def _point_law(params, gamma_over_g0, shear_ratio, rule, lam):
     """The cohesive law of a map point at Gamma_I = gamma_over_g0 x G0 of its eps, or None."""
     if gamma_over_g0 is None:
         return None
-    from ..model.cohesive import CohesiveLaw
+    from ..model.laws.cohesive import CohesiveLaw
     from .plate import G0
 
     return CohesiveLaw(gamma=gamma_over_g0 * G0(params), shear_ratio=shear_ratio, rule=rule, lam=lam)
@@ -231,7 +231,8 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     from ..analysis.morphology import MorphologyThresholds, classify_morphology
     from ..model.params import Params
     from .protocol import Seed, Stage1, relax_seed, seed_film, start_stage2
-    from ..model.simulation import REST_DELTA, Simulation
+    from ..model.simulation import Simulation
+    from ..model.stepping import REST_DELTA
 
     rest_delta = REST_DELTA if rest_delta == "default" else rest_delta
     start = time.perf_counter()

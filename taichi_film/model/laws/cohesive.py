@@ -1,4 +1,4 @@
-r"""A cohesive interface: adhesion as an energy (issue 28), beside the paper's force threshold.
+r"""A cohesive interface: adhesion as an energy, beside the paper's force threshold.
 
 Under the paper's rule an attached node is pinned at z = 0 until the film pulls it up
 harder than f_max; the energy it takes to detach it depends on the shape of the front.
@@ -45,14 +45,18 @@ step (as k_h is), so no k_n is unstable, and k_n at most 1e4 k_s keeps the f32 u
 1 + h k_n within its digits. Gamma A must exceed the onset energy phi_0 at every mixity,
 or the law would snap (e_f < e0): that is refused, saying the smallest Gamma that does.
 """
-from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["CohesiveLaw", "RULES", "node_area", "MIN_KN_PER_F_MAX", "MAX_KN"]
+from ..backend import ti
+from ..lanes.algebra import HUGE, lane_algebra
+from ..lattice import ATTACHED, CLAMPED, DETACHED
+
+__all__ = ["CohesiveLaw", "RULES", "node_area", "MIN_KN_PER_F_MAX", "MAX_KN", "NODE_FIELDS"]
 
 #: the rules for Gamma(B) (module docstring)
 RULES = ("bk", "hs")
@@ -60,6 +64,11 @@ RULES = ("bk", "hs")
 MIN_KN_PER_F_MAX = 100.0
 #: k_n <= this x k_s (as k_h: runs.checks.MAX_K_H)
 MAX_KN = 1e4
+#: the law's per-node fields: damage d, the intact k_h, the energy released, and the node's
+#: Gamma over the law's (a substrate map's per-node toughness, 1 elsewhere)
+NODE_FIELDS = ("damage", "k_h0", "dissipated", "scale")
+#: the indices of NODE_FIELDS that a step changes (damage, dissipated)
+STEPPED = (0, 2)
 
 
 def node_area(l0: float = 1.0) -> float:
@@ -222,3 +231,180 @@ class CohesiveLaw:
 
     def record(self) -> dict:
         return {"adhesion": "cohesive", **asdict(self), "gamma_shear": self.gamma_shear}
+
+    # --------------------------------------------------------------- the kernels' side
+    name = "cohesive"
+    node_fields = NODE_FIELDS
+    stepped = STEPPED
+
+    @property
+    def variant(self) -> tuple:
+        """What the compiled kernels depend on: the rule (0 BK, 1 Hutchinson-Suo, 2 BK with
+        eta = 2: B * B instead of pow, a call per lane that took most of the cohesive lane
+        step's time), not the constants' values."""
+        return ("cohesive", 2 if self.rule == "bk" and self.eta == 2.0 else {"bk": 0, "hs": 1}[self.rule])
+
+    def constants_type(self, real):
+        return constants_type(real)
+
+    def constants(self, real, params):
+        """The law's constants for the kernels (:func:`constants_type`)."""
+        return constants_type(real)(k_n=self.k_n, gamma_i=self.gamma,
+                                    gamma_ii=self.gamma if self.gamma_ii is None else self.gamma_ii, eta=self.eta,
+                                    lam=0.0 if self.lam is None else self.lam,
+                                    area=params.l0 ** 2 * math.sqrt(3.0) / 2.0,
+                                    inv_shear2=1.0 / self.shear_ratio ** 2)
+
+    def node_update(self, real, implicit: bool):
+        if not implicit:
+            raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
+        return node_update(real, self.variant[1])
+
+    def lane_update(self, real, lanes: int, implicit: bool):
+        if not implicit:
+            raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
+        return lane_update(real, lanes, self.variant[1])
+
+
+@functools.cache
+def constants_type(real):
+    """The law's constants as the kernels take them: k_n, Gamma_I, Gamma_II, eta, lambda, the
+    node's area A and (f_max / f_II)^2 = 1 / shear_ratio^2."""
+    return ti.types.struct(k_n=real, gamma_i=real, gamma_ii=real, eta=real, lam=real, area=real, inv_shear2=real)
+
+
+@ti.func
+def toughness(B, lc, rule: ti.template()):
+    """Gamma(B) for a mixity B (a number, or a vector of lanes): BK (rule 0), Hutchinson-Suo
+    (rule 1), BK with eta = 2 (rule 2); ``lc`` the law's constants (:func:`constants_type`)."""
+    g = B * 0
+    if ti.static(rule == 0):
+        g = lc.gamma_i + (lc.gamma_ii - lc.gamma_i) * ti.pow(B, lc.eta)
+    elif ti.static(rule == 2):
+        g = lc.gamma_i + (lc.gamma_ii - lc.gamma_i) * (B * B)
+    else:
+        psi = (1 - lc.lam) * ti.asin(ti.sqrt(B))
+        t = ti.sin(psi) / ti.cos(psi)
+        g = lc.gamma_i * (1 + t * t)
+    return g
+
+
+@functools.cache
+def node_update(real, rule: int):
+    """``attached(film, state, lc, j, i, f, h) -> free`` (always 0: the node moves under the
+    law): an attached node moves with its secant springs (1 - d) k_h, (1 - d) k_n taken
+    implicitly, above the wall; then its damage follows the bilinear law from the new
+    state, never decreasing, and the energy it releases (phi dd) is added to
+    ``dissipated``; at d = 1 it detaches (counted atomically).  ``film.k_h`` holds the
+    secant spring (1 - d) k_h0, so that the film kernels' forces and energies see it;
+    ``state`` holds NODE_FIELDS."""
+
+    @ti.func
+    def attached(film: ti.template(), state: ti.template(), lc, j, i, f, h):
+        un = film.u[j, i]
+        one = ti.cast(1, real)
+        zero = ti.cast(0, real)
+        half = ti.cast(0.5, real)
+        d = state.damage[j, i]
+        kh, kn = state.k_h0[j, i], lc.k_n
+        w = one - d
+        un.x = (un.x + h * f.x) / (one + h * w * kh)
+        un.y = (un.y + h * f.y) / (one + h * w * kh)
+        un.z = ti.max((un.z + h * f.z) / (one + h * w * kn), zero)
+        s2 = un.x * un.x + un.y * un.y
+        phi_s = half * kh * s2
+        phi = phi_s + half * kn * un.z * un.z
+        # the quadratic traction criterion, q = (T_n / f_max)^2 + (T_s / f_II)^2 = phi / phi_0:
+        # past the onset where q > 1 (no square root or B needed to know)
+        fm = film.f_max[j, i]
+        q = (kn * kn * un.z * un.z + kh * kh * s2 * lc.inv_shear2) / (fm * fm)
+        if q > one:
+            B = phi_s / phi
+            e = ti.sqrt(phi)
+            e0 = ti.sqrt(phi / q)
+            ef = state.scale[j, i] * toughness(B, lc, rule) * lc.area / e0
+            dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
+            if dn > d:
+                state.dissipated[j, i] += phi * (dn - d)
+                d = dn
+        if d >= one:
+            film.status[j, i] = ti.cast(DETACHED, ti.i8)
+            film.k_h[j, i] = zero
+            state.damage[j, i] = one
+            ti.atomic_add(film.detached[None], 1)
+        else:
+            state.damage[j, i] = d
+            film.k_h[j, i] = (one - d) * kh
+        film.u[j, i] = un
+        return 0
+
+    return attached
+
+
+@functools.cache
+def lane_update(real, lanes: int, rule: int):
+    """``update(lane, film, state, lc, j, b, f, h, track) -> change``: :func:`node_update`
+    lane by lane, in its order of operations (the secant springs implicitly, then the damage
+    from the new state, never decreasing; detached at d = 1), clamped and detached lanes
+    included; ``state`` the lanes of NODE_FIELDS.  Returns the largest change of a
+    displacement component per lane (HUGE where a node detached), zeros without ``track``."""
+    A = lane_algebra(real, lanes)
+    L, vl, ml, comp = A.L, A.vl, A.ml, A.comp
+
+    @ti.func
+    def update(lane: ti.template(), film: ti.template(), state: ti.template(), lc, j, b, f, h, track: ti.template()):
+        s = lane.status[j, b]
+        uc = lane.u[j, b]
+        zero, one, half, two = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real), ti.cast(2, real)
+        attached = s == ATTACHED
+        clamped = s == CLAMPED
+        d = state.damage[j, b]
+        kh = state.k_h0[j, b]
+        kn = lc.k_n
+        w = one - d
+        x, y, z = comp(uc, 0), comp(uc, 1), comp(uc, 2)
+        fx, fy, fz = comp(f, 0), comp(f, 1), comp(f, 2)
+        xn = ti.select(clamped, x, ti.select(attached, (x + h * fx) / (one + h * w * kh), x + h * fx))
+        yn = ti.select(clamped, y, ti.select(attached, (y + h * fy) / (one + h * w * kh), y + h * fy))
+        zn = ti.select(clamped, z, ti.select(attached, ti.max((z + h * fz) / (one + h * w * kn), zero),
+                                             ti.max(z + h * fz, zero)))
+        s2 = xn * xn + yn * yn
+        phi_s = half * kh * s2
+        phi = phi_s + half * kn * zn * zn
+        # the quadratic traction criterion q = phi / phi_0 (node_update): a cell none of whose
+        # lanes is past its onset changes no damage, and skips the rest
+        fm = lane.f_max[j, b]
+        q = (kn * kn * zn * zn + kh * kh * s2 * lc.inv_shear2) / (fm * fm)
+        grows = attached & (q > one)
+        gone = clamped & attached  # no lane: only a lane whose damage grows to 1 below is gone
+        if ti.select(grows, 1, 0).sum() > 0:
+            phi_l = ti.select(grows, phi, one)
+            q_l = ti.select(grows, q, two)
+            B = phi_s / phi_l
+            e = ti.sqrt(phi_l)
+            e0 = ti.sqrt(phi_l / q_l)
+            ef = state.scale[j, b] * toughness(B, lc, rule) * lc.area / e0
+            dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
+            up = grows & (dn > d)
+            state.dissipated[j, b] += ti.select(up, phi * (dn - d), zero)
+            d = ti.select(up, dn, d)
+            gone = attached & (d >= one)
+            newly = ti.select(gone, 1, 0).sum()
+            if newly > 0:
+                lane.status[j, b] = ti.select(gone, DETACHED, s)
+                ti.atomic_add(film.detached[None], newly)
+            lane.k_h[j, b] = ti.select(gone, zero, ti.select(attached, (one - d) * kh, lane.k_h[j, b]))
+            state.damage[j, b] = ti.select(gone, one, d)
+        un = ml(0)
+        for l in ti.static(range(L)):
+            un[0, l] = xn[l]
+            un[1, l] = yn[l]
+            un[2, l] = zn[l]
+        lane.u[j, b] = un
+        change = vl(0)
+        if ti.static(track):
+            change = ti.max(ti.max(ti.abs(xn - x), ti.abs(yn - y)), ti.abs(zn - z))
+            change = ti.select(gone, ti.cast(HUGE, real), change)
+        return change
+
+    return update
