@@ -9,9 +9,10 @@ than the machine's drift.
 Runs (and processes) of the same code on this 2-vCPU virtual machine differ in speed by up
 to 2x, so a 5 % change in the step cannot be seen by timing two runs, nor two processes
 one after the other.  Here the step kernel of each git revision (its
-``taichi_film/model/lanes.py``, read with ``git show``, loaded beside this tree's as a
-module of its own) and this tree's are compiled in one process and launched in turn on
-the same lane fields: each round times ``--launches`` launches of 100 steps of each
+``taichi_film/model/lanes.py`` where the lane step was one file, its whole
+``taichi_film/model`` where it is the stepping engine's; read with ``git show``, loaded
+beside this tree's as a module of its own) and this tree's are compiled in one process
+and launched in turn on the same lane fields: each round times ``--launches`` launches of 100 steps of each
 version, the versions' order rotating from round to round, so that the drift falls on
 all of them alike.  Printed: each version's median M node-steps/s and its speed over this
 tree's in the same round (median and quartiles over the rounds).
@@ -40,39 +41,100 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import taichi_film as tf  # noqa: E402
-from taichi_film.model import lanes  # noqa: E402
+from taichi_film import model as this_model  # noqa: E402
 
 LANES = "taichi_film/model/lanes.py"
+MODEL = "taichi_film/model"
 
 
-def load_revision(rev: str, folder: Path):
-    """The lanes module of git revision ``rev`` (or the file ``rev``, a path ending .py), as
-    the module taichi_film.model.lanes_ab<n> (so that its relative imports read this tree's
-    package)."""
-    if rev.endswith(".py"):
-        try:
-            text = Path(rev).read_text()
-        except OSError as exc:
-            raise SystemExit(f"version {rev!r}: {exc}") from None
-    else:
-        try:
-            text = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{LANES}"], check=True,
-                                  capture_output=True, text=True).stdout
-        except subprocess.CalledProcessError as exc:
-            raise SystemExit(f"revision {rev!r}: git show {rev}:{LANES} failed: {exc.stderr.strip()}") from None
-    name = f"taichi_film.model.lanes_ab{len(sys.modules)}"
-    path = folder / f"lanes_{len(list(folder.iterdir()))}.py"
-    path.write_text(text)
-    spec = importlib.util.spec_from_file_location(name, path)
+def git_show(rev: str, path: str) -> str | None:
+    done = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{path}"], capture_output=True, text=True)
+    return done.stdout if done.returncode == 0 else None
+
+
+def load_module(name: str, path: Path, package: bool = False):
+    spec = importlib.util.spec_from_file_location(name, path, submodule_search_locations=[str(path.parent)]
+                                                  if package else None)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
 
 
-def launcher(name: str, module, sim, tracking: bool, bands: int):
-    """A call that launches ``module``'s step kernel for 100 steps on ``sim``'s lane fields,
+def load_revision(rev: str, folder: Path):
+    """("file", module) for a lanes.py file or a revision with a single-file lanes.py (loaded as
+    taichi_film.model.lanes_ab<n>, its relative imports reading this tree's package, its
+    ``toughness`` from that revision's integrators.py); ("package", model) for a revision
+    whose model has the stepping engine (its whole taichi_film/model, loaded as the package
+    taichi_film.model_ab<n>)."""
+    tag = f"ab{len(sys.modules)}"
+    if rev.endswith(".py"):
+        try:
+            text = Path(rev).read_text()
+        except OSError as exc:
+            raise SystemExit(f"version {rev!r}: {exc}") from None
+    else:
+        text = git_show(rev, LANES)
+        if text is None:
+            if git_show(rev, f"{MODEL}/stepping.py") is None:
+                raise SystemExit(f"revision {rev!r}: it has neither {LANES} nor {MODEL}/stepping.py")
+            return "package", load_package(rev, folder / f"model_{tag}", f"taichi_film.model_{tag}")
+    if "from .integrators import toughness" in text:
+        old = git_show(rev, f"{MODEL}/integrators.py") if not rev.endswith(".py") else None
+        if old is None:
+            raise SystemExit(f"version {rev!r}: its lanes.py takes toughness from an integrators.py this script "
+                             "cannot find")
+        (folder / f"integrators_{tag}.py").write_text(old)
+        load_module(f"taichi_film.model.integrators_{tag}", folder / f"integrators_{tag}.py")
+        text = text.replace("from .integrators import toughness", f"from .integrators_{tag} import toughness")
+    path = folder / f"lanes_{tag}.py"
+    path.write_text(text)
+    return "file", load_module(f"taichi_film.model.lanes_{tag}", path)
+
+
+def load_package(rev: str, folder: Path, name: str):
+    """Revision ``rev``'s taichi_film/model as the package ``name`` (files in ``folder``)."""
+    listing = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "-r", "--name-only", rev, MODEL + "/"],
+                             check=True, capture_output=True, text=True).stdout.split()
+    for path in listing:
+        if path.endswith(".py"):
+            target = folder / Path(path).relative_to(MODEL)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_text(git_show(rev, path))
+    return load_module(name, folder / "__init__.py", package=True)
+
+
+def package_launcher(model, sim, tracking: bool, bands: int):
+    """A call that launches the lane step of the model package ``model`` (this tree's or a
+    revision's: the stepping engine's kernels) for 100 steps on ``sim``'s lane fields."""
+    import importlib
+
+    lanes, film, laws = (importlib.import_module(f"{model.__name__}.{m}") for m in ("lanes", "film", "laws"))
+    f, p, real = sim._fields, sim.params, sim._real
+    lf = f.lanes(sim.lanes)
+    law = laws.THRESHOLD
+    steps = lanes.lane_step(real, sim.lanes, sim.tiled, law.lane_update(real, sim.lanes, sim.scheme == "semi-implicit"),
+                            film.constants_type(real), law.constants_type(real), sim._step_terms, tracking)
+    tiles, tile_cells = lanes.tiling(lf.width, sim.tiled)
+    fc, lc = film.constants(real, p, p.dtau), law.constants(real, p)
+    run = lanes.run_type(real)(delta=-1.0, limit=1e30, n=100, bands=bands, tiles=tiles, tile_cells=tile_cells,
+                               zero=0)
+
+    def launch():
+        if tracking:
+            lf.changed.fill((1 << tiles) - 1)
+        lf.barrier[None] = 0
+        lf.work[None] = 0
+        steps(lf, f, lf, fc, lc, run)
+    return launch
+
+
+def launcher(name: str, version, sim, tracking: bool, bands: int):
+    """A call that launches ``version``'s step kernel for 100 steps on ``sim``'s lane fields,
     with the arguments its signature names."""
+    kind, module = version
+    if kind == "package":
+        return package_launcher(module, sim, tracking, bands)
     f, p = sim._fields, sim.params
     lf = f.lanes(sim.lanes)
     made = module.lane_kernels
@@ -129,8 +191,7 @@ def race(sim, names, modules, args) -> np.ndarray:
     """M node-steps/s of each version in each round: (versions, rounds)."""
     lf = sim._fields.lanes(sim.lanes)
     bands = min(args.threads, lf.bands)
-    sim._l.pack(*(getattr(sim._fields, n) for n in ("u", "status", "k_h", "f_max")), lf.u, lf.status, lf.k_h,
-                lf.f_max)
+    sim._engine.transfer.pack(sim._fields, lf)
     edges = np.full(lf.bands + 1, sim.ny, np.int32)
     edges[:bands + 1] = np.linspace(0, sim.ny, bands + 1).astype(np.int32)
     lf.edges.from_numpy(edges)
@@ -180,9 +241,10 @@ def main(argv=None) -> None:
             parser.error(f"--{name}={getattr(args, name)} must be at least 1")
     names = ["this tree"] + [Path(r).name if r.endswith(".py") else r for r in args.revisions]
     with tempfile.TemporaryDirectory() as tmp:  # kept to the end: Taichi reads a kernel's source at its first launch
-        modules = [lanes] + [load_revision(r, Path(tmp)) for r in args.revisions]
-        for name, module in zip(names, modules):
-            if args.tracking and "tiled" not in inspect.signature(module.lane_kernels).parameters:
+        modules = [("package", this_model)] + [load_revision(r, Path(tmp)) for r in args.revisions]
+        for name, (kind, module) in zip(names, modules):
+            if (args.tracking and kind == "file"
+                    and "tiled" not in inspect.signature(module.lane_kernels).parameters):
                 parser.error(f"{name}'s step has no tiles to track: time it without --tracking")
         tf.init(precision=args.precision, threads=args.threads)
         sim = film(args)

@@ -51,7 +51,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import taichi_film as tf  # noqa: E402
-from taichi_film.model.simulation import REST_DELTA  # noqa: E402
+from taichi_film.model.stepping import REST_DELTA  # noqa: E402
 
 COMPARED = {"halted_blister": "Fig. 7", "branching": "Fig. 9", "telephone_cord": "Fig. 10",
             "cohesive_cord": "the cohesive law"}
@@ -119,7 +119,7 @@ def tracking(args) -> None:
             for _ in range(args.repeats):
                 for track in (True, False):
                     sim.skipping, sim.rest_delta = track, (-1.0 if track else None)
-                    sim._rest_known = False
+                    sim._engine.forget_rest()
                     sim.step(100)
                     steps, start = 0, time.perf_counter()
                     while time.perf_counter() - start < args.seconds:
@@ -256,7 +256,7 @@ def main(argv=None) -> None:
     c.add_argument("--scenes", nargs="+", default=list(COMPARED), choices=sorted(COMPARED))
     c.add_argument("--deltas", type=float, nargs="+", default=[0.0, 1e-6, 1e-5])
     c.add_argument("--skip-by", nargs="+", default=["tiles", "rows"], choices=["tiles", "rows"],
-                   help="what is skipped at rest: tiles of a row (the default since issue 31) or whole rows")
+                   help="what is skipped at rest: tiles of a row (the default) or whole rows")
     c.add_argument("--size", type=int, default=200)
     c.add_argument("--threads", type=int, default=2)
     c.add_argument("--out", default=str(ROOT / "renders" / "active_tiles"))

@@ -6,10 +6,11 @@ the results bitwise: run it on the tree before and on the tree after, then compa
     python benchmarks/bitwise_scenes.py compare before.json after.json
 
 Each delamination scene runs at --quick under the threshold law and under the cohesive law
-(--adhesion cohesive --gamma 0.3, a Gamma that holds at every scene's k_h and f_max; the
-cohesive scene keeps its own law), in f32 and f64; each stripe scene in f32 and f64.  A
-run's hash is the SHA-256 of every array of its final_state.npz (names, dtypes, shapes and
-bytes, in sorted order).  A run takes 10-60 s (one thread each, --jobs at a time).
+(--adhesion cohesive --gamma 0.3 --k-n 20, constants that hold at every scene's k_h and
+f_max; the cohesive scene keeps its own law), in f32 and f64; each stripe scene (FIRE) in
+f32 and f64 on 60 sites to a force of 1e-5.  A run's hash is the SHA-256 of every array of
+its final_state.npz (states.npz for a stripe: names, dtypes, shapes and bytes, in sorted
+order).  A run takes 10-60 s (one thread each, --jobs at a time).
 """
 import argparse
 import hashlib
@@ -28,7 +29,8 @@ import numpy as np
 DELAMINATION = ("brain_like", "halted_blister", "polygonal", "branching", "telephone_cord", "guided_cords",
                 "cohesive_cord", "deposition", "random_defects")
 STRIPES = ("stripe_nu_third", "stripe_nu_0075", "stripe_nu_0")
-COHESIVE = ("--adhesion", "cohesive", "--gamma", "0.3")
+COHESIVE = ("--adhesion", "cohesive", "--gamma", "0.3", "--k-n", "20")
+STRIPE = ("--length", "60", "--ftol", "1e-5")
 
 
 def cases(only=None):
@@ -41,7 +43,7 @@ def cases(only=None):
         for law, extra in laws:
             out.append((f"{name} {law} {precision}", (name, "--precision", precision, *extra)))
     for name, precision in itertools.product(STRIPES, ("f32", "f64")):
-        out.append((f"{name} {precision}", (name, "--precision", precision)))
+        out.append((f"{name} {precision}", (name, "--precision", precision, *STRIPE)))
     return [c for c in out if only is None or any(o in c[0] for o in only)]
 
 
@@ -60,12 +62,13 @@ def run_one(tree: Path | None, flags, scratch: Path) -> str:
     if tree is not None:
         env["PYTHONPATH"] = str(tree)
     out = scratch / "_".join(flags).replace("-", "")
-    cmd = [sys.executable, "-m", "taichi_film", "run", *flags, "--quick", "--no-progress", "--threads", "1",
-           "--out", str(out)]
+    stripe = flags[0] in STRIPES
+    quick = () if stripe else ("--quick", "--no-progress")
+    cmd = [sys.executable, "-m", "taichi_film", "run", *flags, *quick, "--threads", "1", "--out", str(out)]
     done = subprocess.run(cmd, cwd=scratch, env=env, capture_output=True, text=True)
     if done.returncode != 0:
         return f"failed ({done.returncode}): {done.stderr.strip().splitlines()[-1] if done.stderr else ''}"
-    return digest(out / "final_state.npz")
+    return digest(out / ("states.npz" if stripe else "final_state.npz"))
 
 
 def main(argv=None):

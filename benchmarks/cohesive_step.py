@@ -7,7 +7,7 @@ Each case times, on the same delamination state (an attached film with a buckled
 benchmarks/throughput.py's), the paper's threshold step in the layout a scene picks
 (``auto``: the lane step where it pays) and the cohesive step in the same layout, then
 both in the per-node layout (small lattices and GPUs run there).  Prints M
-node-steps/s and the ratios of times per node-step; issue 28's target is cohesive /
+node-steps/s and the ratios of times per node-step; the target is cohesive /
 threshold <= 1.3.  Interleaved repeats (``--repeats``) give the spread that two-thread
 timings have between processes (docs/speed.md).
 """
@@ -23,7 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from throughput import delamination_state, time_steps  # noqa: E402
 
 import taichi_film as tf  # noqa: E402
-from taichi_film.model.cohesive import CohesiveLaw  # noqa: E402
+from taichi_film.model import backend  # noqa: E402
+from taichi_film.model.laws.cohesive import CohesiveLaw  # noqa: E402
 
 
 def main(argv=None):
@@ -71,8 +72,8 @@ def main(argv=None):
             print(f"{'':>15} cohesive / threshold, time per node-step: {ratio_auto:.2f} in the auto layout "
                   f"(lanes {rows[-3]['lanes']}), {ratio_nodes:.2f} per node")
     result = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
-                          "cores": tf.backend.available_cores(),
-                          "threads": args.threads or tf.backend.available_cores(), "arch": args.arch},
+                          "cores": backend.available_cores(),
+                          "threads": args.threads or backend.available_cores(), "arch": args.arch},
               "rows": rows}
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=2))

@@ -21,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from throughput import delamination_state, time_steps  # noqa: E402
 
 import taichi_film as tf  # noqa: E402
+from taichi_film.model import backend  # noqa: E402
 from taichi_film.model import lanes as lanes_module  # noqa: E402
 
 
@@ -41,8 +42,8 @@ def main(argv=None):
                         help="turn Taichi's IR optimisations on, as taichi_film did before the lanes")
     args = parser.parse_args(argv)
     if args.advanced_optimization:
-        real_init = tf.backend.ti.init
-        tf.backend.ti.init = lambda **kw: real_init(**{**kw, "advanced_optimization": True})
+        real_init = backend.ti.init
+        backend.ti.init = lambda **kw: real_init(**{**kw, "advanced_optimization": True})
     tf.init(precision="f64", threads=args.threads)
     print(f"{'lattice':>9} {'prec':>5} {'layout':>8} {'compile s':>10} {'M node-steps/s':>15} {'x nodes':>8} {'rel. diff':>10}")
     for n in args.sizes:

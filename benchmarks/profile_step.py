@@ -19,17 +19,20 @@ import time
 import numpy as np
 
 import taichi_film as tf
+from taichi_film.model import backend
+from taichi_film.model.film import constants as film_constants
+from taichi_film.model.film import constants_type as film_constants_type
 from taichi_film.model.film import BEND, POISSON, STRETCH
 from taichi_film.studies.protocol import Seed, seed_film
 
 
 def timed(fn, reps):
     fn()
-    tf.backend.ti.sync()
+    backend.ti.sync()
     start = time.perf_counter()
     for _ in range(reps):
         fn()
-    tf.backend.ti.sync()
+    backend.ti.sync()
     return (time.perf_counter() - start) / reps * 1e3
 
 
@@ -50,14 +53,14 @@ def main(argv=None):
     with tf.Simulation(params, tf.PeriodicBox(args.size, args.size), layout="nodes") as sim:
         seed_film(sim, Seed(length=24, width=8), np.random.default_rng(1))
         sim.step(5)
-        k, s, p = sim._k, sim._s, sim.params
-        h = p.dtau / p.k_s
+        p, engine = sim.params, sim._engine
+        fc, lc = film_constants(sim._real, p, p.dtau / p.k_s), sim.law.constants(sim._real, p)
 
         def pass1(terms):
-            return lambda: k.bond_gradients(sim._u, sim._ref, sim._grad, p.k_s, p.k_b, p.k_nu, p.l0, terms)
+            return lambda: sim._k.bond_gradients(sim._fields, fc, terms)
 
         def pass2():
-            s.overdamped_update(sim._u, sim._grad, sim._status, sim._k_h, sim._f_max, sim._detached, h, True)
+            engine.nodes.update(sim._fields, engine.state, fc, lc)
 
         rows = [("pass 1, no term (writes only)", pass1(0)),
                 ("pass 1, stretching", pass1(STRETCH)),
@@ -67,38 +70,41 @@ def main(argv=None):
                 ("pass 1, all three", pass1(STRETCH | BEND | POISSON)),
                 ("pass 2, gather + detachment + update", pass2)]
         n = sim.nodes
-        print(f"{args.size}^2, {args.precision}, {args.arch}, threads {tf.backend.config().threads or 'all'}")
+        print(f"{args.size}^2, {args.precision}, {args.arch}, threads {backend.config().threads or 'all'}")
         for label, fn in rows:
             ms = timed(fn, args.reps)
             print(f"  {label:42s} {ms:7.3f} ms  {ms * 1e6 / n:6.1f} ns/node")
 
 
 def profile_lanes(args, params):
-    from taichi_film.model.lanes import band_count
+    from taichi_film.model.lanes import band_count, lane_step, run_type
 
     with tf.Simulation(params, tf.PeriodicBox(args.size, args.size), layout="lanes") as sim:
         seed_film(sim, Seed(length=24, width=8), np.random.default_rng(1))
         sim.step(5)
-        f, p, lk = sim._fields, sim.params, sim._l
+        f, p, engine, real = sim._fields, sim.params, sim._engine, sim._real
         lf = f.lanes(sim.lanes)
-        lk.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
-        bands = min(band_count(sim.ny, tf.backend.config().threads or tf.backend.available_cores()), lf.bands)
-        lf.edges.from_numpy(sim._band_edges(bands, lf))
+        engine.transfer.pack(f, lf)
+        bands = min(band_count(sim.ny, backend.config().threads or backend.available_cores()), lf.bands)
+        lf.edges.from_numpy(engine.band_edges(bands))
+        fc, lc = film_constants(real, p, p.dtau / p.k_s), sim.law.constants(real, p)
+        run_args = run_type(real)(delta=0.0, limit=1e6, n=args.steps, bands=bands, tiles=1, tile_cells=lf.width, zero=0)
+        update = sim.law.lane_update(real, sim.lanes, True)
 
         def launch(terms):
+            steps = lane_step(real, sim.lanes, False, update, film_constants_type(real), sim.law.constants_type(real),
+                              terms, False)
+
             def run():
                 lf.barrier[None] = 0
-                lk.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier, lf.changed,
-                         lf.edges, lf.work, lf.moved, lf.touched, lf.bad, 1e6, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s,
-                         0.0, args.steps, bands, 1, lf.width, 0,
-                         terms, True, False, lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire, False, 0)
+                steps(lf, f, lf, fc, lc, run_args)
             return run
 
         rows = [("no term (sweep, gather, update, barriers)", 0), ("stretching", STRETCH), ("bending", BEND),
                 ("Poisson", POISSON), ("stretching + bending (nu = 1/3)", STRETCH | BEND),
                 ("all three", STRETCH | BEND | POISSON)]
         print(f"{args.size}^2, {args.precision}, lanes L = {sim.lanes}, {bands} band(s), "
-              f"threads {tf.backend.config().threads or 'all'}, {args.steps} steps per launch")
+              f"threads {backend.config().threads or 'all'}, {args.steps} steps per launch")
         for label, terms in rows:
             ms = timed(launch(terms), max(2, args.reps // args.steps))
             ns = ms * 1e6 / (sim.nodes * args.steps)

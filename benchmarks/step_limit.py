@@ -1,5 +1,5 @@
 """What bounds the lane step: the instructions and flops per node-step of the code Taichi
-emits, the machine's peak, and where the cycles go (issue 31, item 2).
+emits, the machine's peak, and where the cycles go.
 
     python benchmarks/step_limit.py [--size 300] [--precision f32] [--k-nu 0] [--lanes L] [--keep DIR]
 

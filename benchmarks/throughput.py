@@ -24,6 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import peers  # noqa: E402
 
 import taichi_film as tf  # noqa: E402
+from taichi_film.model import backend  # noqa: E402
 from taichi_film.model.lattice import neighbour_table  # noqa: E402
 from taichi_film.studies.protocol import Seed, seed_film  # noqa: E402
 
@@ -36,7 +37,7 @@ def field_bytes_per_node(sim) -> float:
         if hasattr(f, "shape") and hasattr(f, "dtype"):
             n = int(np.prod(f.shape)) if f.shape else 1
             width = getattr(f, "n", 1) * getattr(f, "m", 1) if hasattr(f, "n") else 1
-            total += n * width * np.dtype(tf.backend.ti.lang.util.to_numpy_type(f.dtype)).itemsize
+            total += n * width * np.dtype(backend.ti.lang.util.to_numpy_type(f.dtype)).itemsize
     return total / sim.nodes
 
 
@@ -110,7 +111,7 @@ def main(argv=None):
     tf.init(arch=args.arch, precision="f64", threads=args.threads)
     rng = np.random.default_rng(7)
     results = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
-                           "cores": tf.backend.available_cores(), "threads": args.threads or tf.backend.available_cores(),
+                           "cores": backend.available_cores(), "threads": args.threads or backend.available_cores(),
                            "arch": args.arch}, "taichi": [], "peers": [], "agreement": None}
     if not args.no_peers:
         results["agreement"] = agreement(rng)

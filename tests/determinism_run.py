@@ -6,6 +6,7 @@ import hashlib
 import sys
 
 import taichi_film as tf
+from taichi_film.model import integrators
 from helpers import delamination_params, seed_blister
 
 
@@ -13,7 +14,7 @@ def main():
     threads, precision, layout = int(sys.argv[1]), sys.argv[2], sys.argv[3]
     tf.init(precision=precision, threads=threads)
     with tf.Simulation(delamination_params(), tf.PeriodicBox(96, 96), layout=layout) as sim:
-        assert sim.nodes > tf.integrators.SERIAL_NODES
+        assert sim.nodes > integrators.SERIAL_NODES
         assert (sim.lanes is not None) == (layout != "nodes")
         seed_blister(sim, radius=8.0, stage1_steps=100)
         sim.step(400)

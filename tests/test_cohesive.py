@@ -1,4 +1,4 @@
-"""The cohesive interface (taichi_film/model/cohesive.py, issue 28) held to its definition:
+"""The cohesive interface (taichi_film/model/laws/cohesive.py) held to its definition:
 the work to take a node from intact to detached is Gamma(B) times its area, in opening,
 in shear and mixed, under both mixed-mode rules; damage never heals; what the interface
 stores plus what it has released never rises in an overdamped run; a checkpoint carries
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import taichi_film as tf
-from taichi_film.model.cohesive import CohesiveLaw, node_area
+from taichi_film.model.laws.cohesive import CohesiveLaw, node_area
 
 F_MAX = 0.05
 K = 10.0        # k_h = k_n: a uniform pull keeps its mixity through the implicit step

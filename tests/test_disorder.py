@@ -1,4 +1,4 @@
-"""The disordered interface (issue 29): the random field's statistics against its stated
+"""The disordered interface: the random field's statistics against its stated
 covariance, the factors' mean and spread, the defects' Poisson count and sizes, what the
 run's seed reproduces, and the flags in a scene."""
 import json

@@ -1,4 +1,5 @@
 """Tier 3: invariants of the overdamped dynamics with detachment."""
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -8,6 +9,7 @@ import numpy as np
 import pytest
 
 import taichi_film as tf
+from taichi_film.model.integrators import SERIAL_NODES
 from helpers import delamination_params, seed_blister
 
 
@@ -51,12 +53,13 @@ def test_serial_batches_and_the_two_parallel_passes_agree(make_sim):
     runs = []
     for serial in (True, False):
         sim = make_sim(delamination_params(), tf.PeriodicBox(40, 40))
-        assert sim.nodes <= tf.integrators.SERIAL_NODES
-        sim._on_cpu = serial  # what a GPU backend sets (False)
+        assert sim.nodes <= SERIAL_NODES and sim.layout.serial
+        engine = sim._engine
+        engine.layout = dataclasses.replace(engine.layout, serial=serial)  # what a GPU backend takes (False)
         if not serial:  # and the serial kernel must then not be used at all
             def refuse(*args):
                 raise AssertionError("the serial kernel ran off the CPU")
-            sim._s = SimpleNamespace(**{**vars(sim._s), "overdamped_steps_serial": refuse})
+            engine.nodes = SimpleNamespace(**{**vars(engine.nodes), "serial": refuse})
         seed_blister(sim, radius=8.0, stage1_steps=200)
         before = sim.delaminated_fraction()
         sim.step(400)

@@ -1,4 +1,4 @@
-"""Ensembles over random seeds (issue 29): the statistics against closed forms, the
+"""Ensembles over random seeds: the statistics against closed forms, the
 attached islands' areas on synthetic masks with known answers, --seeds' refusals, and
 (slow tier) a two-seed ensemble run, rerun and summed up."""
 import csv

@@ -1,5 +1,5 @@
 """Every flag of every command, and every key of every parameter table, fed bad values
-generated from the parsers themselves (issue 27).
+generated from the parsers themselves.
 
 The flags come from :func:`taichi_film.cli.command_parsers` (``taichi-film run NAME`` for
 every scene, ``measure``, ``export``, ``material``); the keys from the dataclasses behind
@@ -300,7 +300,7 @@ def table_cases():
     from taichi_film.studies.protocol import Seed, Stage1
     from taichi_film.studies.substrate import SubstrateMap
 
-    from taichi_film.model.cohesive import CohesiveLaw
+    from taichi_film.model.laws.cohesive import CohesiveLaw
 
     from taichi_film.studies.disorder import Disorder
     from taichi_film.studies.loading import Schedule

@@ -1,4 +1,4 @@
-"""The lane-packed step (taichi_film/lanes.py) against the per-node step it replaces on the CPU.
+"""The lane-packed step (taichi_film/model/lanes/) against the per-node step it replaces on the CPU.
 
 Lane l of cell (j, b) is node (j, l W + b) (layout "lanes") or (j, b L + l) ("tiles"); the
 lattices below put W = 1 (one cell per row: both x-neighbours are the same cell, rotated,
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import taichi_film as tf
-from taichi_film.model import lanes
+from taichi_film.model import backend, lanes
+from taichi_film.model.film import constants as film_constants
 
 # measured largest relative difference of the displacements after 30 steps, lanes against
 # nodes: f64 8e-16, f32 1.6e-7 (the issue's bounds: 1e-13 and 1e-6, about 100x and 6x)
@@ -111,12 +112,12 @@ def packed(sim):
     """The lane fields of ``sim`` with its per-node state packed into them."""
     f = sim._fields
     lf = f.lanes(sim.lanes)
-    sim._l.pack(f.u, f.status, f.k_h, f.f_max, lf.u, lf.status, lf.k_h, lf.f_max)
+    sim._engine.transfer.pack(f, lf)
     return f, lf
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(tf.backend.available_cores() < 2, reason="two bands need two cores")
+@pytest.mark.skipif(backend.available_cores() < 2, reason="two bands need two cores")
 def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
     """The bands split 10 rows 5 + 5 (the second band starts on an odd row; the wrap across the last row
     in the other band); a band that read a neighbour band's rows before the barrier, or a
@@ -129,10 +130,11 @@ def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
         lf.barrier[None] = 0
         lf.edges.from_numpy(np.array([0, 5, 10] if bands == 2 else [0, 10, 10], np.int32)[:lf.bands + 1])
         lf.changed.fill(1)
-        sim._l.steps(lf.u, f.ref, lf.grad, lf.status, lf.k_h, lf.f_max, f.detached, lf.barrier,
-                     lf.changed, lf.edges, lf.work, lf.moved, lf.touched, lf.bad, 1e6, p.k_s, p.k_b, p.k_nu, p.l0, p.dtau / p.k_s, 0.0, 30, bands,
-                     1, lf.width, 0,
-                     sim._step_terms, True, False, lf.k_h, lf.k_h, lf.k_h, lf.k_h, f.fire, False, 0)
+        engine = sim._engine
+        run_t = lanes.run_type(sim._real)
+        engine.steps(lf, f, engine.lane_state, film_constants(sim._real, p, p.dtau / p.k_s),
+                     sim.law.constants(sim._real, p),
+                     run_t(delta=0.0, limit=1e6, n=30, bands=bands, tiles=1, tile_cells=lf.width, zero=0))
         assert lf.barrier[None] == bands * 61  # the ghost fill's barrier and two per step
         results.append((lf.u.to_numpy(), lf.status.to_numpy()))
     np.testing.assert_array_equal(results[0][0], results[1][0])
@@ -144,10 +146,10 @@ def test_the_lane_check_counts_non_finite_and_runaway_components(make_sim, bad, 
     sim = make_sim(tf.Params(), tf.PeriodicBox(12, 8), layout="lanes")
     sim._fields.u[3, 1] = [0.0, bad, 0.0]  # node 37 (set_displacements refuses non-finite values)
     f, lf = packed(sim)
-    assert sim._l.unsound(lf.u, lf.status, 10.0) == count
+    assert sim._engine.transfer.unsound(lf, 10.0) == count
 
 
-@pytest.mark.skipif(tf.backend.available_cores() < 2, reason="two bands need two cores")
+@pytest.mark.skipif(backend.available_cores() < 2, reason="two bands need two cores")
 def test_bands_fall_back_to_one_while_they_do_not_get_a_core_each():
     """A launch of two bands that got one core's worth of CPU time (another run sharing
     the cores) sends the next ``backoff`` launches to one band; launches too short to

@@ -1,5 +1,6 @@
-"""The package's shape: small functions, no import cycles, layers that import only
-downwards, the old import paths, the scene registry, and the README's layout section."""
+"""The package's shape: small functions, kernels of few arguments, no import cycles, layers
+that import only downwards, no import hook, the scene registry, and the README's layout
+section."""
 import ast
 import importlib
 import re
@@ -108,7 +109,7 @@ def test_each_layer_imports_only_the_layers_below_it():
     for name, path in modules():
         layer = name.split(".")[1] if "." in name else None
         if layer not in LAYERS:
-            continue  # the package root, _moved and cli may import anything
+            continue  # the package root and cli may import anything
         for dep in imports(name, path):
             dep_layer = dep.split(".")[1] if "." in dep else "taichi_film"
             if dep_layer not in LAYERS[layer] and dep != "taichi_film":
@@ -118,21 +119,43 @@ def test_each_layer_imports_only_the_layers_below_it():
     assert not wrong, wrong
 
 
-def test_the_old_flat_import_paths_give_the_same_modules():
-    from taichi_film import _moved
+def test_importing_the_package_changes_nothing_but_sys_modules():
+    """No import hook, and only the public names at the top (the layers are imported by
+    their own paths)."""
+    import subprocess
+    import sys
 
-    for old, new in _moved.MOVED.items():
-        module = importlib.import_module(f"taichi_film.{old}")
-        assert module is importlib.import_module(f"taichi_film.{new}"), old
-        assert module.__spec__.name == f"taichi_film.{new}"  # its own spec, not the alias's
+    code = ("import sys; before = list(sys.meta_path); import taichi_film as tf; "
+            "assert sys.meta_path == before, sys.meta_path; "
+            "assert tf.Simulation is __import__('taichi_film.model.simulation', fromlist=['x']).Simulation; "
+            "import importlib.util; assert importlib.util.find_spec('taichi_film.simulation') is None")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
     import taichi_film as tf
-    from taichi_film.scene import DelaminationScene, main  # the old paths a user would have written
-    from taichi_film.stripe_scene import resolve_eps1, stripe_params  # noqa: F401  (the import is the test)
-    assert tf.Simulation is importlib.import_module("taichi_film.model.simulation").Simulation
-    assert tf.backend is importlib.import_module("taichi_film.model.backend")
-    assert main is importlib.import_module("taichi_film.runs.scene").main and DelaminationScene
     with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
         tf.nonsense
+
+
+#: The most arguments a kernel takes.  A kernel reads its fields through the objects that hold
+#: them (a field set, the lane fields, a law's fields: one ``ti.template()`` each) and its numbers
+#: as a few structs (the film's constants, the law's, a launch's), so four to six arguments carry
+#: everything; the lane step took 37 when each field and number was an argument of its own.
+#: Eight leaves room for one more object and one more number, not for a field list to grow back.
+MAX_KERNEL_ARGS = 8
+
+
+def kernel_arguments():
+    for name, path in modules():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef) and any(ast.unparse(d) == "ti.kernel" for d in node.decorator_list):
+                yield f"{name}.{node.name}", len(node.args.args)
+
+
+def test_no_kernel_takes_more_than_eight_arguments():
+    found = dict(kernel_arguments())
+    assert "taichi_film.model.lanes.kernels.steps" in found and len(found) > 10  # the rule sees the kernels
+    wide = {name: n for name, n in found.items() if n > MAX_KERNEL_ARGS}
+    assert not wide, wide
 
 
 def test_every_scene_script_is_a_preset_and_says_what_its_scene_says():

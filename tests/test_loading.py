@@ -1,4 +1,4 @@
-"""Loading that changes in time (issue 29): the schedule's eps(tau), Simulation.set_eps
+"""Loading that changes in time: the schedule's eps(tau), Simulation.set_eps
 (the film carried with its substrate, the energy's jump counted as the load's work),
 H - load_work never rising in a ramped run, and a ramped run resumed bitwise."""
 import csv

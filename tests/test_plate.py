@@ -1,4 +1,4 @@
-"""The plate fracture mechanics of taichi_film/studies/plate.py (issue 28): Hutchinson and
+"""The plate fracture mechanics of taichi_film/studies/plate.py: Hutchinson and
 Suo's closed forms as written, the lattice's own release rates against them, and the
 tunnel front of the cohesive law on either side of its threshold."""
 import math

@@ -1,4 +1,4 @@
-"""The reproduction report (issue 30, first version): the table, the self-contained page,
+"""The reproduction report: the table, the self-contained page,
 the verdicts' exit code and two reports side by side."""
 import json
 

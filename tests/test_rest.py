@@ -1,4 +1,4 @@
-"""Skipping the film at rest (Simulation(rest_delta=...), taichi_film/lanes.py).
+"""Skipping the film at rest (Simulation(rest_delta=...), taichi_film/model/lanes/).
 
 A row is updated only if a row within two of it changed in the step before.  With
 rest_delta = 0 that skips only rows that would come out of the step unchanged, so the
@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import taichi_film as tf
+from taichi_film.model.lanes import band_edges
 from taichi_film.model.lattice import ATTACHED
 
 # f32 (the scenes' precision: in f64 a disturbance reaches every row of a small lattice
@@ -184,20 +185,17 @@ def test_with_delta_above_zero_the_energy_still_never_rises(make_sim):
     assert np.all(np.diff(energies) <= 1e-6 * abs(energies[0]))  # f32 rounding of the sum's terms
 
 
-def test_bands_share_the_moving_rows(make_sim):
+def test_bands_share_the_moving_rows():
     """The band edges split the rows that will move (a changed row and two either side)
     equally, each band at least 4 rows; a band's share of rows at rest costs little."""
-    sim = film(make_sim, 0.0)
     changed = np.zeros((2, NY), np.int32)
     changed[0, 30:34] = 1  # moving rows 28 .. 35
-    lf = SimpleNamespace(bands=2, changed=SimpleNamespace(to_numpy=lambda: changed))
-    edges = sim._band_edges(2, lf)
+    edges = band_edges(2, 2, NY, changed[0])
     assert edges[0] == 0 and edges[2] == NY and 31 <= edges[1] <= 33
     changed[0, :] = 0
     changed[0, 1] = 1  # moving rows 59, 0 .. 3: the first band would be under 4 rows
-    assert sim._band_edges(2, lf)[1] >= 4
-    full = film(make_sim, None)
-    assert list(full._band_edges(2, lf)) == [0, 30, NY]
+    assert band_edges(2, 2, NY, changed[0])[1] >= 4
+    assert list(band_edges(2, 2, NY, None)) == [0, 30, NY]  # the full lattice: rows alike
 
 
 @pytest.mark.parametrize("bad", [-1e-6, float("nan"), float("inf"), True, "0"])
@@ -221,7 +219,7 @@ def test_the_default_tolerance_keeps_a_growing_blister_within_the_bar(make_sim):
     against the full lattice, the delaminated fraction within 1 % (relative) at every
     check and the final detached masks overlapping by >= 98 % (IoU), with rows skipped."""
     from taichi_film.studies.protocol import Seed, Stage1, relax_seed, seed_film, start_stage2
-    from taichi_film.model.simulation import REST_DELTA
+    from taichi_film.model.stepping import REST_DELTA
 
     runs = []
     for rest_delta in (None, REST_DELTA):

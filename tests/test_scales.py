@@ -1,4 +1,4 @@
-"""The length-scale study (issue 29): the fits recover known exponents with honest
+"""The length-scale study: the fits recover known exponents with honest
 intervals, and the study's points and series."""
 import math
 

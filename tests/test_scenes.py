@@ -112,7 +112,7 @@ def test_skipping_the_film_at_rest_is_recorded_and_can_be_turned_off(tmp_path):
     """params.json says whether rows at rest were skipped and at what tolerance, and
     metrics.csv gives the share of rows updated between its rows; a resume with the
     other setting is refused (its runs differ)."""
-    from taichi_film.model.simulation import REST_DELTA
+    from taichi_film.model.stepping import REST_DELTA
 
     scene = tiny(load("telephone_cord"))
     runs = {}

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import taichi_film as tf
+from taichi_film.model import lattice
 
 
 @pytest.mark.parametrize("field, value, allowed", [
@@ -65,8 +66,8 @@ def test_stripe_layout():
     s = tf.Stripe(length=10, rows=5)
     assert s.ny % 2 == 0 and s.ny >= 5 + 4
     status = s.initial_status().reshape(s.ny, s.nx)
-    assert np.all(status[s.first_row:s.first_row + 5] == tf.lattice.DETACHED)
-    assert np.count_nonzero(status == tf.lattice.DETACHED) == 50
+    assert np.all(status[s.first_row:s.first_row + 5] == lattice.DETACHED)
+    assert np.count_nonzero(status == lattice.DETACHED) == 50
 
 
 @pytest.mark.parametrize("kwargs, message", [

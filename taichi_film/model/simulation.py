@@ -196,7 +196,7 @@ class Simulation:
         self._fields = f = fields.acquire(ny, nx, self.precision)
         self._release = weakref.finalize(self, fields.release, self._fields)
         self._engine = Engine(f, self.law, self.substrate, self.layout, self.precision, self._step_terms,
-                              self.scheme == "semi-implicit", self.rest_delta)
+                              self.scheme == "semi-implicit")
         self.box, self._anchors = self.substrate.place(f, nx, ny, params.substrate_spacing, strain, self._np_real)
         f.u.fill(0)
         f.status.from_numpy(status.reshape(ny, nx))
@@ -288,7 +288,7 @@ class Simulation:
         self._fields.detached[None] = 0
         fc = constants(self._real, p, p.dtau / p.k_s)
         lc = self.law.constants(self._real, p)
-        self._engine.step(n, fc, lc, self, self.RUNAWAY * max(self.box))
+        self._engine.step(n, fc, lc, self, self.RUNAWAY * max(self.box), self.rest_delta)
         return int(self._fields.detached[None])
 
     # ----------------------------------------------------------------- the cohesive law's state

@@ -97,12 +97,10 @@ class Engine:
     #: wholly at rest; where the edges lie changes no result (bitwise the same in any bands).
     REBALANCE_LAUNCHES = 10
 
-    def __init__(self, fields, law, substrate, layout: Layout, precision: str, terms: int, implicit: bool,
-                 rest_delta):
+    def __init__(self, fields, law, substrate, layout: Layout, precision: str, terms: int, implicit: bool):
         self.fields, self.law, self.substrate, self.layout = fields, law, substrate, layout
         self.real = backend.real_type(precision)
         self.terms, self.implicit = terms, implicit
-        self.delta = 0.0 if rest_delta is None else float(rest_delta)
         self.law_type = law.constants_type(self.real)
         self.state = fields.law_fields(law.node_fields) if law.node_fields else fields
         self.rest_known = False  # the lane fields' flags describe this state
@@ -128,14 +126,15 @@ class Engine:
         """The state changed outside a step: every tile counts as moving at the next step."""
         self.rest_known = False
 
-    def step(self, n: int, fc, lc, clock, limit: float) -> None:
+    def step(self, n: int, fc, lc, clock, limit: float, rest_delta=None) -> None:
         """``n`` steps; ``fc`` the film's constants (with h), ``lc`` the law's, ``clock`` the
         simulation (its ``_chunk(left)`` and ``_advance(chunk, last, lanes)``: the step count
-        and the divergence check), ``limit`` the runaway displacement."""
+        and the divergence check), ``limit`` the runaway displacement, ``rest_delta`` the rest
+        tolerance when skipping (l0; a negative one counts every tile as moving)."""
         if self.layout.lanes is None:
             self._step_nodes(n, fc, lc, clock)
         else:
-            self._step_lanes(n, fc, lc, clock, limit)
+            self._step_lanes(n, fc, lc, clock, limit, 0.0 if rest_delta is None else float(rest_delta))
 
     def _step_nodes(self, n: int, fc, lc, clock) -> None:
         f, done = self.fields, 0
@@ -150,7 +149,7 @@ class Engine:
             done += chunk
             clock._advance(chunk, done == n, None)
 
-    def _step_lanes(self, n: int, fc, lc, clock, limit: float) -> None:
+    def _step_lanes(self, n: int, fc, lc, clock, limit: float, delta: float) -> None:
         """Pack, step, unpack (also when it diverges)."""
         f, lf, law = self.fields, self.lanes, self.law
         self.transfer.pack(f, lf)
@@ -175,7 +174,7 @@ class Engine:
                 self._launches += 1
                 lf.barrier[None] = 0
                 lf.work[None] = 0
-                run = run_t(delta=self.delta, limit=limit, n=chunk, bands=bands, tiles=self.tiles,
+                run = run_t(delta=delta, limit=limit, n=chunk, bands=bands, tiles=self.tiles,
                             tile_cells=self.tile_cells, zero=0)
                 wall, cpu = time.perf_counter(), time.process_time()
                 self.steps(lf, f, self.lane_state, fc, lc, run)

@@ -165,8 +165,8 @@ def _add_skipping_flags(parser, scene: DelaminationScene) -> None:
                              f"tiles that would not change at all)")
     parser.add_argument("--skip-by", choices=SKIP_BY, default=None,
                         help="what is skipped at rest: 'tiles' (default) of L consecutive nodes of a row (L = 12 "
-                             "at 300 nodes across), or whole 'rows' (the step before the tiles of issue 31: "
-                             "about 10 %% faster where everything moves, slower where a blister or network "
+                             "at 300 nodes across), or whole 'rows' (the strided lanes' step, which skips only "
+                             "rows none of whose nodes move: about 10 %% faster where everything moves, slower where a blister or network "
                              "leaves most of the rows it crosses at rest; docs/speed.md)")
 
 

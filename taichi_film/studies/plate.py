@@ -1,4 +1,4 @@
-r"""Both adhesion laws against plate fracture mechanics, in the rigid-substrate limit (issue 28).
+r"""Both adhesion laws against plate fracture mechanics, in the rigid-substrate limit.
 
 Hutchinson and Suo (Adv. Appl. Mech. 29, 63 (1992)) give, for a straight blister of
 width 2b clamped at its edges under the equibiaxial mismatch strain eps of a film with
