@@ -7,7 +7,7 @@ the results bitwise: run it on the tree before and on the tree after, then compa
 
 Each delamination scene runs at --quick under the threshold law and under the cohesive law
 (--adhesion cohesive --gamma 0.3 --k-n 20, constants that hold at every scene's k_h and
-f_max; the cohesive scene keeps its own law), in f32 and f64; each stripe scene (FIRE) in
+f_max, --gamma 0.8 for deposition's weak spots; the cohesive scene keeps its own law), in f32 and f64; each stripe scene (FIRE) in
 f32 and f64 on 60 sites to a force of 1e-5.  A run's hash is the SHA-256 of every array of
 its final_state.npz (states.npz for a stripe: names, dtypes, shapes and bytes, in sorted
 order).  A run takes 10-60 s (one thread each, --jobs at a time).
@@ -38,8 +38,8 @@ def cases(only=None):
     out = []
     for name, precision in itertools.product(DELAMINATION, ("f32", "f64")):
         laws = [("threshold", ())] if name != "cohesive_cord" else [("cohesive", ())]
-        if name != "cohesive_cord":
-            laws.append(("cohesive", COHESIVE))
+        if name != "cohesive_cord":  # deposition's weak spots need a larger Gamma not to snap
+            laws.append(("cohesive", COHESIVE if name != "deposition" else COHESIVE[:3] + ("0.8",) + COHESIVE[4:]))
         for law, extra in laws:
             out.append((f"{name} {law} {precision}", (name, "--precision", precision, *extra)))
     for name, precision in itertools.product(STRIPES, ("f32", "f64")):

@@ -6,7 +6,7 @@ import pytest
 
 from taichi_film.model.params import CALIBRATED_F_MAX, CALIBRATION_REASON, DETACHMENT_CALIBRATION, PAPER_F_MAX
 from taichi_film.studies.regimes import PAPER_CASES, SEC3_STATEMENTS, delamination_point, statement_holds, window_of
-from test_scenes import DELAMINATION, load
+from helpers import DELAMINATION, load
 
 
 def test_the_constant_is_sqrt3_times_the_printed_f_max():

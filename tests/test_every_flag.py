@@ -29,7 +29,6 @@ import dataclasses
 import io
 import os
 import signal
-import sys
 from pathlib import Path
 
 import pytest

@@ -2,7 +2,6 @@
 that import only downwards, no import hook, the scene registry, and the README's layout
 section."""
 import ast
-import importlib
 import re
 from pathlib import Path
 

@@ -12,7 +12,7 @@ import pytest
 from taichi_film.runs.lock import LOCK_NAME, RunLock, lock_owner
 from taichi_film.runs.scene import main
 from taichi_film.runs.settings import UsageError
-from test_scenes import FLAGS, load, tiny
+from helpers import FLAGS, load, tiny
 
 
 def write_lock(folder, pid, host=None):

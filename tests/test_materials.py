@@ -207,7 +207,7 @@ def test_the_calibration_is_measured_and_holds_across_widths():
 
 def test_a_scene_with_a_material_records_it_and_draws_in_micrometres(tmp_path, capsys):
     from taichi_film.runs.scene import main
-    from test_scenes import FLAGS, load as load_scene, tiny
+    from helpers import FLAGS, load as load_scene, tiny
 
     scene = tiny(load_scene("telephone_cord"))
     out = main(scene, FLAGS + ["--out", str(tmp_path / "run"), "--material", "paper_fig10"])
@@ -232,7 +232,7 @@ def test_a_scene_scales_a_real_film_and_compares_it_with_its_measurement(tmp_pat
     (the scene's --tau 12 unless --tau is given: here --quick's end, scaled), and the
     summary gives its width in micrometres next to the measured one."""
     from taichi_film.runs.scene import main
-    from test_scenes import FLAGS, load as load_scene, tiny
+    from helpers import FLAGS, load as load_scene, tiny
 
     film = tmp_path / "film.toml"
     film.write_text('name = "film"\nthickness = "100 nm"\nyoung_modulus = "100 GPa"\npoisson_ratio = 0.3333333333333333\n'

@@ -11,7 +11,7 @@ from taichi_film.runs import checkpoint_files
 
 
 def _tiny_scene():
-    from test_scenes import FLAGS as TINY, load, tiny
+    from helpers import FLAGS as TINY, load, tiny
     return tiny(load("telephone_cord")), TINY
 
 
@@ -58,7 +58,7 @@ def test_an_energy_rise_found_in_the_worker_stops_the_run_as_in_the_main_process
 
 @pytest.mark.slow
 def test_a_run_stopped_by_sigint_and_resumed_with_the_worker_ends_as_the_straight_run(tmp_path):
-    from test_runs import scene, wait_for_checkpoints
+    from helpers import scene, wait_for_checkpoints
 
     straight = tmp_path / "straight"
     proc = scene(straight, "--writers", "inline")

@@ -5,7 +5,7 @@ import pytest
 import taichi_film as tf
 from taichi_film.model import resources
 from taichi_film.runs.scene import main
-from test_scenes import FLAGS, load, tiny
+from helpers import FLAGS, load, tiny
 
 
 def test_available_memory_is_what_the_machine_says():

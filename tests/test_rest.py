@@ -6,7 +6,6 @@ run is bitwise the full-lattice run; these tests check that on a film with a lif
 detaching seed, across calls of odd length, checkpoints and every way of changing the
 state from Python, and that the skipping really skipped (or the equality says nothing).
 """
-from types import SimpleNamespace
 
 import numpy as np
 import pytest

@@ -10,7 +10,7 @@ import pytest
 
 from taichi_film.runs import checkpoint_files
 from taichi_film.runs.scene import main
-from test_scenes import FLAGS, load, tiny
+from helpers import FLAGS, load, tiny
 
 RUN = FLAGS + ["--checkpoint-every", "3"]
 

@@ -136,7 +136,7 @@ def test_a_signal_while_the_run_finishes_lets_it_finish_then_exits_130(tmp_path,
     says so), and the exit code says it was interrupted."""
     from taichi_film.runs import run as run_module
     from taichi_film.runs.scene import main
-    from test_scenes import FLAGS, load, tiny
+    from helpers import FLAGS, load, tiny
 
     real = run_module.draw_figures
 

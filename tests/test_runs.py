@@ -1,7 +1,5 @@
 """Long runs that survive: checkpoints, resume after SIGKILL, SIGINT, bad checkpoints."""
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -11,28 +9,7 @@ import pytest
 import taichi_film as tf
 from taichi_film.runs import CheckpointError, checkpoint_files, latest_checkpoint, load_checkpoint, save_checkpoint
 
-SCENE = Path(__file__).resolve().parents[1] / "scenes" / "telephone_cord.py"
-FLAGS = ["--size", "50", "--tau", "900", "--frame-every", "30", "--metrics-every", "15",
-         "--checkpoint-every", "100", "--threads", "1", "--no-progress", "--precision", "f64"]
-
-
-def scene(out, *extra, **kwargs):
-    return subprocess.Popen([sys.executable, str(SCENE), "--out", str(out), *FLAGS, *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
-
-
-def wait_for_checkpoints(out, proc, count, timeout=240):
-    """Wait until the run has written ``count`` checkpoints after the one at the start
-    of stage 2 (tau = 100, 200, ...), and has not finished."""
-    start = time.time()
-    while time.time() - start < timeout:
-        steps = [int(p.stem.split("-")[1]) for p in checkpoint_files(out)]
-        if steps and max(steps) >= count * 100 / 0.3 and not (out / "final_state.npz").exists():
-            return True
-        if proc.poll() is not None:
-            return False
-        time.sleep(0.02)
-    return False
+from helpers import FLAGS as TINY, load, scene, tiny, wait_for_checkpoints
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +120,6 @@ def test_checkpoint_round_trip_and_mismatch(make_sim, tmp_path):
 
 def test_output_folder_that_cannot_be_made_is_a_clear_error(tmp_path, capsys):
     """(As root a read-only folder is still writable, so the folder's parent is a file.)"""
-    from test_scenes import FLAGS as TINY, load, tiny
     from taichi_film.runs.scene import main
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
@@ -198,7 +174,6 @@ def test_an_energy_rise_stops_the_run_with_step_and_tau(make_sim):
 
 
 def _tiny_scene():
-    from test_scenes import FLAGS as TINY, load, tiny
     return tiny(load("telephone_cord")), TINY
 
 

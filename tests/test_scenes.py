@@ -1,36 +1,14 @@
 """Every delamination scene runs end to end on a tiny lattice into a temporary folder."""
 import csv
 import dataclasses
-import importlib.util
 import json
-from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from taichi_film.studies.protocol import Seed, Stage1
 from taichi_film.runs.scene import OUTPUTS, main
-
-SCENES = Path(__file__).resolve().parents[1] / "scenes"
-DELAMINATION = ["brain_like", "halted_blister", "polygonal", "branching", "telephone_cord"]
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, SCENES / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.SCENE
-
-
-def tiny(scene):
-    return dataclasses.replace(scene, seed=Seed(length=8, width=4), stage1=Stage1(check_steps=50, max_steps=100))
-
-
-# the session's backend (f64, 2 threads) must be what the scene asks for, or init would reset it
-FLAGS = ["--size", "24", "--tau", "12", "--frame-every", "3", "--metrics-every", "1.5",
-         "--precision", "f64", "--threads", "2", "--no-progress"]
-
+from helpers import DELAMINATION, FLAGS, load, tiny
 
 @pytest.mark.parametrize("name", DELAMINATION)
 def test_scene_writes_every_output(name, tmp_path):

@@ -12,7 +12,7 @@ import pytest
 from taichi_film.model.lattice import box_size, reference_positions
 from taichi_film.runs.scene import main
 from taichi_film.studies.substrate import SubstrateMap, read_map, resample
-from test_scenes import FLAGS, load, tiny
+from helpers import FLAGS, load, tiny
 
 
 def halves(tmp_path, name="halves.png"):

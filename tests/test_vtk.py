@@ -10,7 +10,7 @@ import pytest
 from taichi_film.io import lattice_triangles, to_vtk, unwrapped_points
 from taichi_film.model.lattice import box_size, reference_positions
 from taichi_film.runs.scene import main
-from test_scenes import FLAGS, load, tiny
+from helpers import FLAGS, load, tiny
 
 
 def test_the_triangles_tile_the_lattice_less_its_periodic_seams():

@@ -101,9 +101,6 @@ def check_sweep(size: int, workers: int | None) -> None:
     """The flags every sweep of points shares: ``size`` (even, >= 50 for the 24 l0 seed),
     ``workers`` (None: all cores) and whether that many points of that size fit in this
     machine's memory at once; ValueError naming the flag otherwise."""
-    from ..model.backend import available_cores
-    from ..model.resources import check_fits
-
     if size < 50 or size % 2:
         raise ValueError(f"--size={size} is out of range: an even number >= 50 (the seed is 24 l0 long)")
     check_workers(workers, size * size, f"--size={size}")
