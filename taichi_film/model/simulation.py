@@ -15,8 +15,9 @@ from typing import Callable
 import numpy as np
 
 from . import backend, fields, state_io
+from .arguments import checked_arguments, first_bad, node_mask, per_node, terms_mask
 from .film import ALL_TERMS, BEND, POISSON, TERM_NAMES, constants, kernels
-from .integrators import SCHEMES, check_time_step, fire_kernels
+from .integrators import check_time_step, fire_kernels
 from .laws import law_of
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe
 from .params import Params
@@ -26,76 +27,8 @@ from .substrate import RIGID
 __all__ = ["Simulation", "SimulationDiverged"]
 
 
-def _checked_arguments(params, geometry, precision, scheme, box_strain, check_every, rest_delta):
-    """Refuse what Simulation cannot run, naming the argument; (box strain, initial status)."""
-    if not isinstance(params, Params):
-        raise TypeError(f"params must be a taichi_film.Params, not {type(params).__name__}")
-    if not isinstance(geometry, (PeriodicBox, Stripe)):
-        raise TypeError(f"geometry must be a PeriodicBox or a Stripe, not {type(geometry).__name__}")
-    if scheme not in SCHEMES:
-        raise ValueError(f"scheme={scheme!r} is not known; allowed: {', '.join(SCHEMES)}")
-    if precision is not None:
-        backend.check_precision(precision)
-    if isinstance(check_every, bool) or not isinstance(check_every, int) or check_every < 1:
-        raise ValueError(f"check_every={check_every!r} is out of range: a positive integer")
-    status = geometry.initial_status()
-    strain = np.zeros((2, 2)) if box_strain is None else np.asarray(box_strain, dtype=float)
-    if strain.shape != (2, 2) or not np.all(np.isfinite(strain)):
-        raise ValueError(f"box_strain={box_strain!r} must be a finite 2x2 matrix")
-    if np.any(strain) and np.any(status == ATTACHED):
-        raise ValueError("box_strain is only allowed for geometries with no attached nodes "
-                         "(the anchors would not follow the strained box)")
-    if rest_delta is not None and (isinstance(rest_delta, bool) or not isinstance(rest_delta, (int, float))
-                                   or not math.isfinite(rest_delta) or rest_delta < 0):
-        raise ValueError(f"rest_delta={rest_delta!r} is out of range: None or a finite number >= 0 (l0)")
-    return strain, status
-
-
 class SimulationDiverged(RuntimeError):
     """A step produced a non-finite or runaway displacement."""
-
-
-def _terms_mask(terms) -> int:
-    if terms is None:
-        return ALL_TERMS
-    if isinstance(terms, str):
-        terms = (terms,)
-    mask = 0
-    for name in terms:
-        if name not in TERM_NAMES:
-            raise ValueError(f"terms={name!r} is not a term of the energy; allowed: {', '.join(TERM_NAMES)}")
-        mask |= TERM_NAMES[name]
-    return mask
-
-
-def _node_mask(mask, nodes: int, name: str = "mask") -> np.ndarray:
-    """``mask`` as a boolean array (nodes,): booleans, or integers 0 and 1 only."""
-    a = np.asarray(mask)
-    if a.shape != (nodes,):
-        raise ValueError(f"{name} of shape {a.shape} does not fit: expected ({nodes},)")
-    if a.dtype == bool:
-        return a
-    if np.issubdtype(a.dtype, np.integer) and np.all((a == 0) | (a == 1)):
-        return a.astype(bool)
-    raise ValueError(f"{name} must be boolean (or integers 0 and 1), not {a.dtype} values such as {a.ravel()[0]!r}")
-
-
-def _per_node(value, nodes: int, name: str) -> np.ndarray:
-    """A scalar or an array (nodes,) of real numbers, as float64 (nodes,)."""
-    a = np.asarray(value)
-    if a.dtype == bool or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
-        raise ValueError(f"{name} must be a real number or an array of them, not {a.dtype}")
-    if a.shape not in ((), (nodes,)):
-        raise ValueError(f"{name} of shape {a.shape} does not fit: a scalar or shape ({nodes},)")
-    return np.broadcast_to(a.astype(np.float64), (nodes,))
-
-
-def _first_bad(value, values: np.ndarray, bad: np.ndarray) -> str:
-    """The offending value as the user gave it: the scalar, or an array's first bad node."""
-    if np.ndim(value) == 0:
-        return repr(value)
-    i = int(np.flatnonzero(bad)[0])
-    return f"{float(values[i])!r} at node {i} ({int(np.count_nonzero(bad))} such nodes)"
 
 
 class Simulation:
@@ -148,7 +81,7 @@ class Simulation:
     def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
                  scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
                  layout: str = "auto", rest_delta: float | None = None, cohesive=None):
-        strain, status = _checked_arguments(params, geometry, precision, scheme, box_strain, check_every, rest_delta)
+        strain, status = checked_arguments(params, geometry, precision, scheme, box_strain, check_every, rest_delta)
         check_time_step(params, scheme)
         #: the interface law (taichi_film.model.laws): the threshold's, or the cohesive law given
         self.law = law_of(cohesive)
@@ -324,35 +257,21 @@ class Simulation:
         self._alive()
         if self.cohesive is None:
             raise ValueError("set_gamma: the threshold law has no Gamma; give cohesive=CohesiveLaw(...)")
-        values = _per_node(value, self.nodes, "gamma")
+        values = per_node(value, self.nodes, "gamma")
         bad = ~np.isfinite(values) | (values <= 0)
         if bad.any():
-            raise ValueError(f"gamma={_first_bad(value, values, bad)} is out of range: finite and > 0")
+            raise ValueError(f"gamma={first_bad(value, values, bad)} is out of range: finite and > 0")
         scale = values / self.cohesive.gamma
         self._check_snap(scale, self.f_max(), self._engine.state.k_h0.to_numpy().reshape(-1).astype(np.float64))
         self._engine.state.scale.from_numpy(scale.reshape(self.ny, self.nx).astype(self._np_real))
 
     def _check_snap(self, scale: np.ndarray, f_max: np.ndarray, k_h: np.ndarray) -> None:
         """Refuse per-node toughness, f_max and k_h with which an attached node's law would snap."""
-        live = self.attached() & np.isfinite(f_max) & (f_max > 0)
-        if not live.any():
-            return
-        need = self.cohesive.snap_ratio(f_max[live], k_h[live], self.params.l0) / scale[live]
-        worst = int(np.argmax(need))
-        if need[worst] >= 1.0:
-            node = int(np.flatnonzero(live)[worst])
-            raise ValueError(f"gamma={self.cohesive.gamma * scale[node]:.4g} at node {node} is out of range: with "
-                             f"its f_max = {f_max[node]:.4g} and k_h = {k_h[node]:.4g} the law would snap; use gamma "
-                             f">= {self.cohesive.gamma * scale[node] * need[worst] * 1.0001:.4g} there, or a smaller "
-                             "f_max")
+        self.cohesive.check_nodes(scale, f_max, k_h, self.attached(), self.params.l0)
 
     def _cohesive_opening(self) -> tuple[np.ndarray, np.ndarray]:
-        """(the normal spring's force, its stored energy) per node: -(1 - d) k_n z and
-        (1 - d) k_n z^2 / 2 on attached nodes, 0 elsewhere."""
-        z = np.maximum(self.displacements()[:, 2], 0.0)
-        w = np.where(self.attached(), 1.0 - self.damage(), 0.0)
-        k_n = self.cohesive.k_n
-        return -w * k_n * z, 0.5 * w * k_n * z * z
+        """(the normal spring's force, its stored energy) per node (CohesiveLaw.opening)."""
+        return self.cohesive.opening(self.displacements()[:, 2], self.damage(), self.attached())
 
     def _chunk(self, left: int) -> int:
         """Steps until the next finiteness check, at most ``left``."""
@@ -544,7 +463,7 @@ class Simulation:
         """Detach the attached nodes where ``mask`` (bool, (nodes,)) is true, for good:
         their k_h becomes 0 and their height free.  Returns how many detached."""
         self._alive()
-        mask = _node_mask(mask, self.nodes)
+        mask = node_mask(mask, self.nodes)
         status = self.status()
         if np.any(mask & (status == CLAMPED)):
             raise ValueError("detach: the mask selects clamped nodes, which never detach")
@@ -566,7 +485,7 @@ class Simulation:
         """Hold the nodes where ``mask`` is true rigidly where they are now, for good
         (a clamped boundary, k_h -> infinity).  Returns how many were clamped."""
         self._alive()
-        mask = _node_mask(mask, self.nodes)
+        mask = node_mask(mask, self.nodes)
         status = self.status()
         newly = mask & (status != CLAMPED)
         status[newly] = CLAMPED
@@ -585,10 +504,10 @@ class Simulation:
     def set_k_h(self, value) -> None:
         """Set k_h of the attached nodes: a scalar or an array of shape (nodes,), >= 0."""
         self._alive()
-        values = _per_node(value, self.nodes, "k_h")
+        values = per_node(value, self.nodes, "k_h")
         bad = ~np.isfinite(values) | (values < 0)
         if bad.any():
-            raise ValueError(f"k_h={_first_bad(value, values, bad)} is out of range: finite and >= 0")
+            raise ValueError(f"k_h={first_bad(value, values, bad)} is out of range: finite and >= 0")
         check_time_step(self.params.replace(k_h=float(values.max(initial=0.0))), self.scheme)
         values = np.where(self.attached(), values, 0.0)
         if self.cohesive is not None:  # the intact spring; the step's field holds the secant one
@@ -607,10 +526,10 @@ class Simulation:
         """Set the detachment threshold: a scalar or an array (nodes,), >= 0; math.inf
         never detaches (stage 1 of the protocol)."""
         self._alive()
-        values = _per_node(value, self.nodes, "f_max")
+        values = per_node(value, self.nodes, "f_max")
         bad = np.isnan(values) | (values < 0)
         if bad.any():
-            raise ValueError(f"f_max={_first_bad(value, values, bad)} is out of range: f_max >= 0 (inf allowed)")
+            raise ValueError(f"f_max={first_bad(value, values, bad)} is out of range: f_max >= 0 (inf allowed)")
         if self.cohesive is not None:
             self._check_snap(self._engine.state.scale.to_numpy().reshape(-1).astype(np.float64), values,
                              self._engine.state.k_h0.to_numpy().reshape(-1).astype(np.float64))
@@ -645,7 +564,7 @@ class Simulation:
         (default all).
         """
         self._alive()
-        mask = _terms_mask(terms)
+        mask = terms_mask(terms)
         self._bond_gradients(mask)
         self._k.total_force(self._fields, mask)
         forces = self._fields.vec_scratch.to_numpy().reshape(-1, 3).astype(np.float64)
@@ -657,7 +576,7 @@ class Simulation:
         """H_i per node (eq. 1 plus the substrate spring), shape (nodes,), float64."""
         self._alive()
         p = self.params
-        mask = _terms_mask(terms)
+        mask = terms_mask(terms)
         self._k.node_energy(self._fields, constants(self._real, p), mask)
         energies = self._fields.scratch.to_numpy().reshape(-1).astype(np.float64)
         if self.cohesive is not None and mask & TERM_NAMES["substrate"]:

@@ -213,6 +213,29 @@ class CohesiveLaw:
                              f"(Gamma A below the energy at onset, f^2/(2 k) of a node); use gamma >= "
                              f"{least:.4g}, {other}, or a smaller f_max")
 
+    def check_nodes(self, scale, f_max, k_h, attached, l0: float = 1.0) -> None:
+        """Refuse per-node toughness (``scale``: each node's Gamma over the law's), f_max and
+        k_h with which an ``attached`` node's law would snap, naming the node and the least
+        Gamma that holds there."""
+        live = attached & np.isfinite(f_max) & (f_max > 0)
+        if not live.any():
+            return
+        need = self.snap_ratio(f_max[live], k_h[live], l0) / scale[live]
+        worst = int(np.argmax(need))
+        if need[worst] >= 1.0:
+            node = int(np.flatnonzero(live)[worst])
+            raise ValueError(f"gamma={self.gamma * scale[node]:.4g} at node {node} is out of range: with "
+                             f"its f_max = {f_max[node]:.4g} and k_h = {k_h[node]:.4g} the law would snap; use gamma "
+                             f">= {self.gamma * scale[node] * need[worst] * 1.0001:.4g} there, or a smaller "
+                             "f_max")
+
+    def opening(self, z, d, attached) -> tuple:
+        """(the normal spring's force, its stored energy) per node at heights ``z`` and damage
+        ``d``: -(1 - d) k_n z and (1 - d) k_n z^2 / 2 on ``attached`` nodes (z > 0), 0 elsewhere."""
+        z = np.maximum(z, 0.0)
+        w = np.where(attached, 1.0 - d, 0.0)
+        return -w * self.k_n * z, 0.5 * w * self.k_n * z * z
+
     def _shear_ratio_that_holds(self, f_max, k_h, l0) -> str:
         """The advice of a law that snaps in shear: the largest shear_ratio that would not
         (bisected; the onset energy grows as its square)."""
