@@ -19,7 +19,7 @@ import sys
 
 from . import __version__
 from .presets import PRESETS, get
-from .runs.checkpoints import out_folder
+from .runs import flags
 
 #: the adhesion laws ``taichi-film material --run`` runs
 LAW_CHOICES = ("threshold", "cohesive")
@@ -77,8 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     material.add_argument("--size", type=int, default=None, help="--run: nodes per side (default the scene's --quick)")
     material.add_argument("--tau", type=float, default=None,
                           help="--run: end time (default the scene's --quick, scaled to the film)")
-    material.add_argument("--out", type=out_folder, default=None,
-                          help="--run: where the runs go, OUT/<law>/ (default renders/material/<NAME>)")
+    flags.add_out(material, None, "renders/material/<NAME>; --run: the runs go to OUT/<law>/")
     return parser
 
 

@@ -296,7 +296,8 @@ def test_a_scene_runs_the_cohesive_law_and_records_it(tmp_path, monkeypatch, cap
     capsys.readouterr()
     assert main(["measure", "renders/brain_like"]) == 0
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import build_parser, settings_from_args
+    from taichi_film.runs.settings import settings_from_args
+    from taichi_film.runs.scene_flags import build_parser
 
     (tmp_path / "law.toml").write_text((tmp_path / "tiny.toml").read_text() + "[cohesive]\ngamma = 0.005\nk_n = 20\n")
     flags[flags.index("tiny.toml")] = "law.toml"
@@ -314,7 +315,8 @@ def test_a_substrate_map_gives_each_node_its_gamma(tmp_path, monkeypatch):
 
     from taichi_film.cli import main
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import UsageError, build_parser, settings_from_args
+    from taichi_film.runs.settings import UsageError, settings_from_args
+    from taichi_film.runs.scene_flags import build_parser
 
     monkeypatch.chdir(tmp_path)
     picture = np.zeros((8, 8), np.uint8)
@@ -345,8 +347,9 @@ def test_the_cohesive_cord_scene_carries_its_law_and_the_flags_change_it():
     0.6 G0 at its eps); a flag changes one constant and keeps the others; --adhesion threshold
     runs the paper's law on the same film."""
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import build_parser, settings_from_args
-    from taichi_film.studies.plate import G0
+    from taichi_film.runs.settings import settings_from_args
+    from taichi_film.runs.scene_flags import build_parser
+    from taichi_film.model.plate import G0
 
     cord = scene("cohesive_cord")
     parse = lambda *flags: settings_from_args(cord, build_parser(cord).parse_args(["--size", "50", *flags]))  # noqa
@@ -364,7 +367,7 @@ def test_a_map_point_runs_the_cohesive_law_at_a_fixed_gamma_over_g0():
     """delamination_map --adhesion cohesive: each point's Gamma_I is gamma_over_g0 x G0 of its
     own eps, recorded with the point; a law that would snap is refused before anything runs."""
     from taichi_film.presets.delamination_map import main as map_main
-    from taichi_film.studies.plate import G0
+    from taichi_film.model.plate import G0
     from taichi_film.studies.regimes import delamination_point
 
     r = delamination_point(eps=0.06, k_h=1.0, f_max=0.02, size=50, end_tau=50.0, min_tau=10.0,
@@ -410,7 +413,8 @@ def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibrat
     model's units (J/m^2 over k_s), not the calibration's f_max; on the soft substrate of
     Fig. 10 the default shear strength would snap in shear, and the refusal says what would do."""
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import UsageError, build_parser, settings_from_args
+    from taichi_film.runs.settings import UsageError, settings_from_args
+    from taichi_film.runs.scene_flags import build_parser
 
     cord = scene("telephone_cord")
     parser = build_parser(cord)
@@ -429,7 +433,8 @@ def test_a_materials_own_shear_toughness_and_strength_make_the_law(tmp_path):
     in the model's units; flags win over the film; giving both shear inputs is refused."""
     from taichi_film.materials import Material
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import build_parser, settings_from_args
+    from taichi_film.runs.settings import settings_from_args
+    from taichi_film.runs.scene_flags import build_parser
 
     film = dict(thickness="100 nm", young_modulus="100 GPa", strain=0.065, substrate_stiffness="6e15 Pa/m",
                 adhesion_energy="20 J/m^2")

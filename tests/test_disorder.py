@@ -74,7 +74,8 @@ def test_bad_disorders_are_refused_naming_the_key(change, message):
 
 def settings_of(*flags):
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import build_parser, settings_from_args
+    from taichi_film.runs.settings import settings_from_args
+    from taichi_film.runs.scene_flags import build_parser
 
     cord = scene("telephone_cord")
     return settings_from_args(cord, build_parser(cord).parse_args(["--size", "120", "--tau", "3", *flags]))
@@ -146,7 +147,8 @@ def test_grown_seeds_counts_the_seeds_whose_region_grew_and_first_growth_finds_t
 
 def test_the_deposition_scene_ramps_its_strain_on_a_disordered_interface():
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import UsageError, build_parser, settings_from_args
+    from taichi_film.runs.settings import UsageError, settings_from_args
+    from taichi_film.runs.scene_flags import build_parser
 
     dep = scene("deposition")
     parser = build_parser(dep)

@@ -72,7 +72,7 @@ def test_island_areas_count_an_island_across_the_edge_once_and_drop_small_ones()
 
 def parse(argv):
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import build_parser
+    from taichi_film.runs.scene_flags import build_parser
 
     cord = scene("telephone_cord")
     parser = build_parser(cord)

@@ -119,15 +119,18 @@ def test_each_layer_imports_only_the_layers_below_it():
 
 
 def test_importing_the_package_changes_nothing_but_sys_modules():
-    """No import hook, and only the public names at the top (the layers are imported by
-    their own paths)."""
+    """No import hook, only the public names at the top (the layers are imported by their own
+    paths), and no Taichi until a simulation or a parser that needs the backend is made
+    (``taichi-film list`` starts none)."""
     import subprocess
     import sys
 
     code = ("import sys; before = list(sys.meta_path); import taichi_film as tf; "
             "assert sys.meta_path == before, sys.meta_path; "
-            "assert tf.Simulation is __import__('taichi_film.model.simulation', fromlist=['x']).Simulation; "
-            "import importlib.util; assert importlib.util.find_spec('taichi_film.simulation') is None")
+            "import importlib.util; assert importlib.util.find_spec('taichi_film.simulation') is None; "
+            "import taichi_film.cli, taichi_film.presets, taichi_film.runs.flags; "
+            "assert 'taichi' not in sys.modules, 'importing the command line started Taichi'; "
+            "assert tf.Simulation is __import__('taichi_film.model.simulation', fromlist=['x']).Simulation")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr
     import taichi_film as tf

@@ -13,7 +13,8 @@ from taichi_film.model.simulation import SimulationDiverged
 from taichi_film.presets import scene
 from taichi_film.runs.folder import RunStart, make_record, open_folder, prepare_output
 from taichi_film.runs.run import StopOnSignals, Stopped
-from taichi_film.runs.settings import UsageError, build_parser, settings_from_args
+from taichi_film.runs.settings import UsageError, settings_from_args
+from taichi_film.runs.scene_flags import build_parser
 from taichi_film.runs.writers import Checkpoints, MetricsCsv, every
 
 

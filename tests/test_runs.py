@@ -162,7 +162,7 @@ def test_memory_stays_flat_over_many_frames_and_checkpoints(make_sim, tmp_path):
 
 
 def test_an_energy_rise_stops_the_run_with_step_and_tau(make_sim):
-    from taichi_film.runs.scene import check_energy
+    from taichi_film.runs.writers import check_energy
     sim = make_sim(tf.Params(), tf.PeriodicBox(8, 8))
     sim.step(3)
     check_energy(10.0, 10.0, sim)

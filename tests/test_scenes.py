@@ -7,7 +7,8 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from taichi_film.runs.scene import OUTPUTS, main
+from taichi_film.runs.scene import main
+from taichi_film.runs.scene_def import OUTPUTS
 from helpers import DELAMINATION, FLAGS, load, tiny
 
 @pytest.mark.parametrize("name", DELAMINATION)
@@ -105,7 +106,8 @@ def test_skipping_the_film_at_rest_is_recorded_and_can_be_turned_off(tmp_path):
         assert all(0 < float(r["active_fraction"]) <= 1 for r in rows)
         runs[name] = rows
     # the network scenes run the full lattice unless told (see scene.FULL_LATTICE_REASON)
-    from taichi_film.runs.scene import build_parser, rest_setting
+    from taichi_film.runs.scene_flags import build_parser
+    from taichi_film.runs.settings import rest_setting
 
     for name, skips in [("polygonal", False), ("brain_like", False), ("halted_blister", True), ("branching", True)]:
         network = load(name)

@@ -47,7 +47,7 @@ class Preset:
         beyond the scene's definition)."""
         prog = prog or f"taichi-film run {self.name}"
         if self.kind == "delamination":
-            from ..runs.settings import build_parser
+            from ..runs.scene_flags import build_parser
         elif self.kind == "stripe":
             from ..runs.stripe_scene import build_parser
         else:

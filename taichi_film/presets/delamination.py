@@ -1,6 +1,6 @@
 """The five delamination scenes of Sec. III (Figs. 6-10), at the paper's numbers.
 
-Each is a :class:`~taichi_film.runs.settings.DelaminationScene`: its parameters, the
+Each is a :class:`~taichi_film.runs.scene_def.DelaminationScene`: its parameters, the
 paper's snapshot times, and how to draw it.  f_max is the calibrated
 ``CALIBRATED_F_MAX`` = sqrt(3) x 0.03 of every delamination scene (``--literal``: the
 printed 0.03; why: docs/reproduction.md).  Run one with ``taichi-film run NAME`` or
@@ -9,7 +9,7 @@ printed 0.03; why: docs/reproduction.md).  Run one with ``taichi-film run NAME``
 from pathlib import Path
 
 from ..model.params import CALIBRATED_F_MAX, Params
-from ..runs.settings import DelaminationScene
+from ..runs.scene_def import DelaminationScene
 from ..studies.protocol import Seed
 
 __all__ = ["BRAIN_LIKE", "HALTED_BLISTER", "POLYGONAL", "BRANCHING", "TELEPHONE_CORD", "GUIDED_CORDS", "COHESIVE_CORD",
@@ -22,7 +22,7 @@ BRAIN_LIKE = DelaminationScene(
     params=Params(eps=0.09, k_h=1.0, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
     snapshots=(5e3, 2e4, 3.5e4, 2e5),
     z_max=12.0,
-    skip_rest=False,  # the network covers every row: see taichi_film.runs.scene.FULL_LATTICE_REASON
+    skip_rest=False,  # the network covers every row: see taichi_film.runs.scene_def.FULL_LATTICE_REASON
     quick_tau=12000.0,
 )
 
@@ -43,7 +43,7 @@ POLYGONAL = DelaminationScene(
     params=Params(eps=0.09, k_h=0.01, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
     snapshots=(1.2e3, 3e3, 5.4e3, 1.8e4),
     z_max=9.0,
-    skip_rest=False,  # the network covers every row: see taichi_film.runs.scene.FULL_LATTICE_REASON
+    skip_rest=False,  # the network covers every row: see taichi_film.runs.scene_def.FULL_LATTICE_REASON
     quick_tau=18000.0,
 )
 

@@ -29,7 +29,7 @@ import sys
 import time
 from pathlib import Path
 
-from taichi_film.runs import out_folder
+from taichi_film.runs import flags
 from taichi_film.studies.sweep import write_rows as write_csv
 
 
@@ -74,9 +74,7 @@ def parse_point(text, parser, flag="--sensitivity", form="EPS:K_H, e.g. 0.065:0.
 def build_parser(prog: str | None = None):
     parser = argparse.ArgumentParser(prog=prog or "python scenes/delamination_map.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=out_folder, default=None,
-                        help="output folder (default renders/delamination_map; with --quick "
-                             "renders/delamination_map_quick)")
+    flags.add_out(parser, None, "renders/delamination_map; with --quick renders/delamination_map_quick")
     parser.add_argument("--size", type=int, default=120, help="nodes per side of every point (default 120)")
     parser.add_argument("--eps", type=float, nargs=3, default=(0.03, 0.10, 0.005), metavar=("MIN", "MAX", "STEP"),
                         help="the eps grid (default 0.03 0.10 0.005)")
@@ -88,10 +86,8 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--also", nargs="+", default=None, metavar="K_H:END_TAU",
                         help="extra rows of the map: the same eps grid at this k_h to this end time (default "
                              "0.01:18000, the end time of Figs. 8 and 10, beside the 1e5 of Fig. 9); 'none' for none")
-    parser.add_argument("--quick", action="store_true",
-                        help="a preview: 60 x 60, eps by 0.01, k_h 1 and 0.01, to tau = 4000")
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
-    parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    flags.add_quick(parser, "60 x 60, eps by 0.01, k_h 1 and 0.01, to tau = 4000")
+    flags.add_sweep(parser)
     parser.add_argument("--plot-only", action="store_true", help="draw the map from the finished points only")
     parser.add_argument("--sensitivity", nargs="+", default=None, metavar="EPS:K_H",
                         help="instead of the map: at each point, vary the seed's size and angle, f_max, the "
@@ -108,7 +104,7 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--disorder-length", type=float, default=None, metavar="XI",
                         help="--disorder-spread: the field's correlation length, l0 (default 5)")
     parser.add_argument("--thumbnail-step", type=float, default=0.01, help="eps between thumbnails (default 0.01)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    flags.add_progress(parser)
     parser.add_argument("--full-lattice", action="store_true",
                         help="update every row of every point every step (default: skip the rows at rest, "
                              "as the delamination scenes do; the points are stored apart from the default's)")
@@ -251,7 +247,7 @@ def check_cohesive(args, fail, also=()) -> None:
         return
     from taichi_film.model.laws.cohesive import CohesiveLaw
     from taichi_film.model.params import Params
-    from taichi_film.studies.plate import G0
+    from taichi_film.model.plate import G0
 
     if args.shear_ratio is not None and len(args.shear_ratio) not in (1, len(args.k_h)):
         fail(f"--shear-ratio {' '.join(map(str, args.shear_ratio))}: give one, or one per --k-h "

@@ -38,7 +38,7 @@ import sys
 import time
 from pathlib import Path
 
-from taichi_film.runs import out_folder
+from taichi_film.runs import flags
 
 C_GRID = (1.6, 1.7, math.sqrt(3.0), 1.8, 1.9)
 
@@ -46,8 +46,7 @@ C_GRID = (1.6, 1.7, math.sqrt(3.0), 1.8, 1.9)
 def build_parser(prog: str | None = None):
     parser = argparse.ArgumentParser(prog=prog or "python scenes/detachment_window.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=out_folder, default=Path("renders/detachment_window"),
-                        help="output folder (default renders/detachment_window)")
+    flags.add_out(parser, Path("renders/detachment_window"))
     parser.add_argument("--size", type=int, default=120, help="nodes per side of every point (default 120)")
     parser.add_argument("--c", type=float, nargs="+", default=None, metavar="C",
                         help="factors c, f_max = c x 0.03 (default 1.6 1.7 sqrt(3) 1.8 1.9)")
@@ -57,10 +56,9 @@ def build_parser(prog: str | None = None):
                         help="multiply every statement's k_h by this (a candidate convention; default 1)")
     parser.add_argument("--tau-factor", type=float, default=1.0,
                         help="multiply every statement's end time by this (default 1)")
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
-    parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    flags.add_sweep(parser)
     parser.add_argument("--plot-only", action="store_true", help="draw from the finished points only")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    flags.add_progress(parser)
     parser.add_argument("--seeds", type=int, nargs="+", default=None, metavar="N",
                         help="every point for several random seeds (the seed blister's height noise): N is the "
                              "seeds 1..N, several numbers those seeds; the window is then found seed by seed and "

@@ -31,7 +31,7 @@ import sys
 import time
 from pathlib import Path
 
-from taichi_film.runs import out_folder
+from taichi_film.runs import flags
 from taichi_film.studies.sweep import write_rows as write_csv
 
 #: (name, the varied key, its values, the fixed keys, lattice size)
@@ -47,8 +47,7 @@ END_TAU = 18000.0
 def build_parser(prog: str | None = None):
     parser = argparse.ArgumentParser(prog=prog or "python scenes/length_scales.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=out_folder, default=None,
-                        help="output folder (default renders/length_scales; --quick: renders/length_scales_quick)")
+    flags.add_out(parser, None, "renders/length_scales; --quick: renders/length_scales_quick")
     parser.add_argument("--series", nargs="+", choices=list(SERIES), default=None, metavar="S",
                         help="which series: " + ", ".join(SERIES) + " (default all)")
     parser.add_argument("--seeds", type=int, nargs="+", default=None, metavar="N",
@@ -56,11 +55,10 @@ def build_parser(prog: str | None = None):
     parser.add_argument("--size", type=int, default=None,
                         help="nodes per side of every point (default 150, the k_h series 200)")
     parser.add_argument("--end-tau", type=float, default=None, help=f"end time of every point (default {END_TAU:g})")
-    parser.add_argument("--quick", action="store_true", help="a preview: 100 x 100, seed 1, to tau = 4000")
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
-    parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    flags.add_quick(parser, "100 x 100, seed 1, to tau = 4000")
+    flags.add_sweep(parser)
     parser.add_argument("--plot-only", action="store_true", help="fit and draw from the finished points only")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    flags.add_progress(parser)
     return parser
 
 

@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from taichi_film.runs import out_folder
+from taichi_film.runs import flags
 
 import numpy as np
 
@@ -62,15 +62,13 @@ def plot(rows, path, eps1):
 def build_parser(prog: str | None = None):
     parser = argparse.ArgumentParser(prog=prog or "python scenes/phase_diagram.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=out_folder, default=Path("renders/phase_diagram"),
-                        help="output folder (default renders/phase_diagram)")
+    flags.add_out(parser, Path("renders/phase_diagram"))
     parser.add_argument("--nu", type=float, nargs="+", default=list(NU), help="Poisson ratios")
     parser.add_argument("--ratios", type=float, nargs="+", default=list(RATIOS), help="values of eps/eps1")
     parser.add_argument("--rows", type=int, default=24)
     parser.add_argument("--length", type=int, default=200)
     parser.add_argument("--eps1", default="lattice", help="'lattice' (default), 'paper' or a number")
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
-    parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    flags.add_sweep(parser)
     parser.add_argument("--ftol", type=float, default=1e-7)
     return parser
 

@@ -40,7 +40,7 @@ import sys
 import time
 from pathlib import Path
 
-from taichi_film.runs import out_folder
+from taichi_film.runs import flags
 
 #: the stripe's statements: id -> the points (nu, eps/eps1, the class the statement wants)
 STRIPE = {
@@ -94,19 +94,16 @@ SCALES_TASK = "taichi_film.studies.scales:scale_point"
 def build_parser(prog: str | None = None):
     parser = argparse.ArgumentParser(prog=prog or "taichi-film reproduce", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=out_folder, default=None,
-                        help="the report's folder (default renders/reproduce; --quick: renders/reproduce_quick)")
-    parser.add_argument("--quick", action="store_true",
-                        help="120 x 120 delamination lattices to the statements' shorter end times, a 6 x 8 stripe "
-                             "grid, no L1/L2 series (default: 300 x 300 to the paper's end times)")
+    flags.add_out(parser, None, "renders/reproduce; --quick: renders/reproduce_quick; the report goes there")
+    flags.add_quick(parser, "120 x 120 delamination lattices to the statements' shorter end times, a 6 x 8 "
+                            "stripe grid, no L1/L2 series (default: 300 x 300 to the paper's end times)")
     parser.add_argument("--only", nargs="+", default=None, metavar="ID",
                         help="these statements alone (ids as in the report, e.g. \"Fig. 7\" sec2.nu_c); the report "
                              "goes to OUT/only/<ids>, the runs are OUT/sweep's")
-    parser.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
-    parser.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786")
+    flags.add_sweep(parser)
     parser.add_argument("--compare", nargs=2, type=Path, default=None, metavar=("DIR_A", "DIR_B"),
                         help="put two reports side by side instead (writes OUT/compare.md)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    flags.add_progress(parser)
     return parser
 
 

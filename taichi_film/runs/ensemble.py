@@ -139,7 +139,7 @@ def run_ensemble(scene, parser, args, argv, run_one) -> Path:
 def member(scene, args, prog: str, seed: int, run_one) -> dict:
     """One member (the sweep's task): run, or resume, or reuse the finished run, then measure it."""
     from .folder import FINAL_FILES
-    from .settings import build_parser
+    from .scene_flags import build_parser
 
     folder = Path(args.out)
     args = copy.copy(args)

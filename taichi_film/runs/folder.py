@@ -52,22 +52,22 @@ def versions() -> dict:
 
 def make_record(settings: Settings) -> dict:
     """params.json: everything needed to repeat the run."""
-    s, p, args = settings, settings.params, settings.args
+    s, p, options = settings, settings.params, settings.options
     return {
         "scene": s.scene.name, "figure": s.scene.figure, "params": dataclasses.asdict(p),
         "detachment": {"f_max": p.f_max, "f_max_printed": PAPER_F_MAX,
                        "factor": p.f_max / PAPER_F_MAX, "calibrated_factor": DETACHMENT_CALIBRATION,
-                       "literal": bool(args.literal), "calibrated": p.f_max == CALIBRATED_F_MAX,
+                       "literal": options.literal, "calibrated": p.f_max == CALIBRATED_F_MAX,
                        "reason": CALIBRATION_REASON},
         "size": s.geometry.nx, "end_tau": s.end_tau,
-        "snapshots": list(s.snapshots), "seed": dataclasses.asdict(s.scene.seed), "random_seed": args.seed,
-        "stage1": dataclasses.asdict(s.scene.stage1), "arch": args.arch, "precision": s.precision,
-        "frame_every": s.frame_every, "metrics_every": s.metrics_every, "fps": args.fps,
-        "vtk": True if args.vtk else None, "z_range": list(s.z_range),
+        "snapshots": list(s.snapshots), "seed": dataclasses.asdict(s.scene.seed), "random_seed": options.seed,
+        "stage1": dataclasses.asdict(s.scene.stage1), "arch": options.arch, "precision": s.precision,
+        "frame_every": s.frame_every, "metrics_every": s.metrics_every, "fps": options.fps,
+        "vtk": True if options.vtk else None, "z_range": list(s.z_range),
         "substrate_map": None if s.substrate is None else s.substrate.record(),
         "versions": versions(),
         "command": " ".join(shlex.quote(a) for a in sys.argv),
-        "params_file": None if args.params is None else str(args.params),
+        "params_file": None if options.params_file is None else str(options.params_file),
         "rest": s.rest,
         "material": None if s.material is None else s.material.to_dict(),
         "units": None if s.units is None else s.units.to_dict(),
@@ -93,11 +93,11 @@ def open_folder(settings: Settings, record: dict, lock: RunLock | None = None) -
     holds it) and prepare it; UsageError if it cannot be used.  Nothing is removed or
     written before the lock is held."""
     out = settings.out
-    if not settings.args.resume:
-        check_target(out, settings.args.overwrite)
+    if not settings.options.resume:
+        check_target(out, settings.options.overwrite)
         if lock is not None:
             lock.acquire()
-        prepare_output(out, settings.args.overwrite)
+        prepare_output(out, settings.options.overwrite)
         (out / "params.json").write_text(json.dumps(record, indent=2, default=str))
         (out / ".snapshots").mkdir(exist_ok=True)
         return RunStart(None)

@@ -40,7 +40,8 @@ def quick_run_argv(name: str, scene: str, law: str, folder: Path, extra=()) -> l
 def check_runs(name: str, scene, laws, out: Path, extra=(), cohesive_extra=()) -> None:
     """Every quick run's flags checked as ``scene`` (a DelaminationScene) checks them, before
     any runs: a UsageError naming the law and the bad flag otherwise."""
-    from .settings import UsageError, build_parser, settings_from_args
+    from .scene_flags import build_parser
+    from .settings import UsageError, settings_from_args
 
     for folder in (out, *out.parents):
         if folder.exists() and not folder.is_dir():

@@ -31,15 +31,6 @@ __all__ = ["Stopped", "FiguresFailed", "StopOnSignals", "Outcome", "preflight", 
 CHUNK = 2000
 
 
-def step_layout(settings: Settings) -> str:
-    """The Simulation layout of the run, as the stepping engine decides it from --skip-by
-    (taichi_film.model.stepping.run_layout)."""
-    from ..model.stepping import run_layout
-
-    g = settings.geometry
-    return run_layout(settings.rest.get("skip_by"), g.nx, g.ny, settings.precision, settings.args.arch)
-
-
 class Stopped(Exception):
     """SIGINT or SIGTERM arrived; ``in_stage1``: before stage 2's first checkpoint."""
 
@@ -110,7 +101,7 @@ def _stage1(sim, settings: Settings, stop: StopOnSignals) -> tuple[int, bool]:
     from tqdm import tqdm
 
     stage1 = settings.scene.stage1
-    with tqdm(unit="step", unit_scale=True, dynamic_ncols=True, disable=settings.args.no_progress, mininterval=1.0,
+    with tqdm(unit="step", unit_scale=True, dynamic_ncols=True, disable=not settings.options.progress, mininterval=1.0,
               desc="stage 1 (the seed relaxes at f_max = inf)") as bar:
         def progress(steps, change):
             bar.set_postfix_str(f"height change {change:.2g} l0 per {stage1.check_steps} steps, ends below "
@@ -124,7 +115,7 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
     """Put the film where stage 2 goes on from: (stage-1 steps, the last step whose
     events are done, the writers' counters)."""
     if checkpoint is None:
-        rng = np.random.default_rng(settings.args.seed)
+        rng = np.random.default_rng(settings.options.seed)
         seed_film(sim, settings.scene.seed, rng)
         if settings.defects:  # the disorder's defects: detached and lifted as the seed is
             seed_defects(sim, settings.defects, rng)
@@ -150,7 +141,7 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
 
 
 def _run_stage2(sim, settings: Settings, writers, checkpoints: Checkpoints, after: int, stop) -> None:
-    bar = _progress(settings.end_tau, settings.args.no_progress)
+    bar = _progress(settings.end_tau, not settings.options.progress)
     bar.update(min(sim.tau, settings.end_tau))
 
     def between(s):
@@ -199,7 +190,7 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     from .offload import offload, use_worker
 
     wall = time.perf_counter()
-    args = settings.args
+    options = settings.options
     empty, folder = kernel_cache()
     if empty and checkpoint is None:
         print(f"compiling Taichi's kernels for the first time on this machine: about a minute before stage 1 "
@@ -207,18 +198,18 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     guard = contextlib.nullcontext(stop) if stop is not None else StopOnSignals()
     with guard as stop, Simulation(settings.params, settings.geometry, precision=settings.precision,
                                    rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive,
-                                   layout=step_layout(settings)) as sim:
+                                   layout=settings.layout) as sim:
         stage1_steps, after, counters = start_film(sim, settings, checkpoint, stop)
         writers = make_writers(settings, sim.nx, sim.ny)
         cores = available_cores()
-        if make_writers is default_writers and use_worker(args.writers, sim.nx * sim.ny,
+        if make_writers is default_writers and use_worker(options.writers, sim.nx * sim.ny,
                                                           backend.ensure_initialized().threads or cores, cores):
             writers = offload(settings, writers, sim.nx, sim.ny)  # frames and rows beside the step
         try:
             for w in writers:
                 w.open(counters)
-            checkpoints = Checkpoints(settings.out, writers, stage1_steps, sim.tau, args.checkpoint_minutes,
-                                      args.checkpoint_every)
+            checkpoints = Checkpoints(settings.out, writers, stage1_steps, sim.tau, options.checkpoint_minutes,
+                                      options.checkpoint_every)
             if checkpoint is None:
                 checkpoints.write(sim, events_done_to=-1)  # nothing has fired yet
             _run_stage2(sim, settings, writers, checkpoints, after, stop)
@@ -230,7 +221,7 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
                     pass
             raise
         write_final_state(settings.out / "final_state.npz", sim, sim.params)  # eps: the substrate's at the end
-        if args.vtk:
+        if options.vtk:
             from ..io import to_vtk
 
             to_vtk(settings.out / "final_state.npz")

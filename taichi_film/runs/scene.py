@@ -23,15 +23,14 @@ import sys
 from pathlib import Path
 
 from ..model import backend
-from .folder import FINAL_FILES, WORKFILES, is_our_run, make_record, open_folder, resume_command  # noqa: F401
+from .folder import FINAL_FILES, make_record, open_folder, resume_command
 from .lock import RunLock
 from .run import FiguresFailed, StopOnSignals, Stopped, execute, finish, preflight
-from .settings import (FULL_LATTICE_REASON, OUTPUTS, DelaminationScene, UsageError, build_parser,  # noqa: F401
-                       read_param_file, rest_setting, settings_from_args)
-from .writers import ENERGY_RISE, check_energy  # noqa: F401
+from .scene_def import DelaminationScene
+from .scene_flags import build_parser
+from .settings import UsageError, settings_from_args
 
-__all__ = ["DelaminationScene", "main", "build_parser", "OUTPUTS", "read_param_file", "rest_setting",
-           "check_energy"]
+__all__ = ["main", "run_parsed"]
 
 
 def main(scene: DelaminationScene, argv=None, prog: str | None = None) -> Path:

@@ -21,7 +21,7 @@ import numpy as np
 from ..model import backend
 from ..studies.stripe import resolve_eps1, stripe_params  # re-exported (old path)
 from . import checks
-from .checkpoints import out_folder
+from . import flags
 from .folder import check_target, prepare_output, versions
 from .lock import RunLock
 
@@ -47,7 +47,7 @@ def build_parser(scene: StripeScene, prog: str | None = None) -> argparse.Argume
                     f"for eps/eps1 = {', '.join(f'{r:g}' for r in scene.ratios)} (24 rows, 200 sites, "
                     "clamped sides, k_b = 0.05), relaxed with FIRE and classified.",
         epilog="Outputs: panels.png, results.csv, states.npz, params.json.")
-    parser.add_argument("--out", type=out_folder, default=None, help=f"output folder (default renders/{scene.name})")
+    flags.add_out(parser, None, f"renders/{scene.name}")
     parser.add_argument("--rows", type=int, default=24, help="detached rows (default 24)")
     parser.add_argument("--length", type=int, default=200, help="sites along the stripe (default 200)")
     parser.add_argument("--eps1", default="lattice",
@@ -58,9 +58,8 @@ def build_parser(scene: StripeScene, prog: str | None = None) -> argparse.Argume
                              "that starts each strain from the previous one's state")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the perturbation (default 0)")
     parser.add_argument("--ftol", type=float, default=1e-7, help="FIRE force tolerance (default 1e-7)")
-    parser.add_argument("--precision", default="f64", choices=sorted(backend.PRECISIONS))
-    parser.add_argument("--threads", type=int, default=None)
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing output folder")
+    flags.add_backend(parser, "f64", arch=False)
+    flags.add_folder(parser, resume=False)
     return parser
 
 

@@ -232,11 +232,11 @@ def default_writers(settings, nx: int, ny: int) -> list:
     """Frames and movie, metrics rows, snapshots: the outputs of every delamination scene."""
     out, end = settings.out, settings.end_tau
     picture = Picture(nx, ny, settings.z_range, settings.scene.cmap, (settings.substrate_arrays or {}).get("map"))
-    writers = [FramesAndMovie(out, picture, settings.title, settings.args.fps, every(settings.frame_every, end),
+    writers = [FramesAndMovie(out, picture, settings.title, settings.options.fps, every(settings.frame_every, end),
                               scale=settings.scale),
                MetricsCsv(out, every(settings.metrics_every, end), loading=settings.loading is not None),
                Snapshots(out, picture, settings.snapshots)]
-    if settings.args.vtk:
+    if settings.options.vtk:
         writers.append(VtkFrames(out, every(settings.frame_every, end), settings.params.substrate_spacing))
     if settings.loading is not None:  # first: the events of a step see the substrate of that step
         writers.insert(0, Loading(settings.loading, end))

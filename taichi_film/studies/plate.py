@@ -1,7 +1,7 @@
 r"""Both adhesion laws against plate fracture mechanics, in the rigid-substrate limit.
 
-Hutchinson and Suo (Adv. Appl. Mech. 29, 63 (1992)) give, for a straight blister of
-width 2b clamped at its edges under the equibiaxial mismatch strain eps of a film with
+Hutchinson and Suo (Adv. Appl. Mech. 29, 63 (1992); their closed forms are
+:mod:`taichi_film.model.plate`) give, for a straight blister of width 2b clamped at its edges under the equibiaxial mismatch strain eps of a film with
 biaxial stiffness B d = E h / (1 - nu) and Poisson ratio nu (the lattice's own, eq. 2;
 docs/cohesive.md derives them from the plate equations in these constants):
 
@@ -41,9 +41,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..model.params import Params
+from ..model.plate import G0, arrest_x, side_mixity, side_release, tunnel_release
 
-__all__ = ["G0", "tunnel_release", "side_release", "arrest_x", "side_mixity", "table", "extrapolated", "figure", "lattice_tunnel_release", "tunnel_front",
-           "side_arrest", "tunnel_point", "side_point", "EPS", "K_B", "K_H", "F_MAX_COHESIVE"]
+__all__ = ["table", "extrapolated", "figure", "lattice_tunnel_release", "tunnel_front", "side_arrest", "tunnel_point",
+           "side_point", "EPS", "K_B", "K_H", "F_MAX_COHESIVE"]
 
 #: the validation's film: the paper's k_b, a mismatch with small slopes, a stiff substrate
 EPS, K_B, K_H = 0.02, 0.05, 4.0
@@ -62,28 +63,6 @@ def _params(eps=EPS, k_b=K_B, k_h=K_H, f_max=math.inf) -> Params:
 
     p = Params(k_b=k_b, k_h=k_h, eps=eps, f_max=f_max)
     return p.replace(dtau=0.8 * stable_dtau(p))
-
-
-def G0(params: Params) -> float:
-    """(1 + nu) B d eps^2 / 2: the energy per area of the flat, compressed film (units of k_s)."""
-    return 0.5 * (1.0 + params.poisson_ratio) * params.biaxial_modulus * params.eps ** 2
-
-
-def tunnel_release(x: float) -> float:
-    """G_ss / G0 of the tunnel front at x = eps_c / eps (0 at and below the threshold)."""
-    return (1.0 - x) ** 2 if x < 1 else 0.0
-
-
-def side_release(x: float) -> float:
-    """G_side / G0 of the straight sides at x = eps_c / eps (0 at and below the threshold)."""
-    return (1.0 - x) * (1.0 + 3.0 * x) if x < 1 else 0.0
-
-
-def arrest_x(g: float) -> float:
-    """x at which the sides arrest for Gamma / G0 = g in (1, 4/3)."""
-    if not 1.0 < g < 4.0 / 3.0:
-        raise ValueError(f"g={g!r} is out of range: the sides arrest only for 1 < Gamma/G0 < 4/3")
-    return (1.0 - math.sqrt(4.0 - 3.0 * g)) / 3.0
 
 
 def _euler(params: Params, rows: int) -> float:
@@ -352,17 +331,6 @@ def points(quick: bool = False) -> list[dict]:
     sides = [{"experiment": "side", "law": "cohesive", "value": g} for g in SIDE_GAMMAS[:1 if quick else None]]
     sides += [{"experiment": "side", "law": "threshold", "value": f} for f in SIDE_F_MAX[:1 if quick else None]]
     return [{**p, "quick": quick} for p in tunnel + sides]
-
-
-def side_mixity(x: float, omega: float = 52.07) -> float:
-    """Hutchinson and Suo's phase angle psi (degrees) of the straight sides' edge at x =
-    sigma_c / sigma: tan psi = (4 cos w + sqrt(3) xi sin w) / (-4 sin w + sqrt(3) xi cos w),
-    xi = delta / h = sqrt((4/3)(1/x - 1)); omega = 52.07 degrees is the homogeneous
-    bimaterial's (their Sec. 4; it moves by a few degrees with a stiff substrate)."""
-    w = math.radians(omega)
-    xi = math.sqrt(max(4.0 / 3.0 * (1.0 / x - 1.0), 0.0))
-    return math.degrees(math.atan2(4 * math.cos(w) + math.sqrt(3) * xi * math.sin(w),
-                                   -4 * math.sin(w) + math.sqrt(3) * xi * math.cos(w)) - math.pi)
 
 
 def extrapolated(runs: list[dict], least: float = 1.0, most: float = 8.0) -> float:

@@ -193,7 +193,7 @@ def _point_law(params, gamma_over_g0, shear_ratio, rule, lam):
     if gamma_over_g0 is None:
         return None
     from ..model.laws.cohesive import CohesiveLaw
-    from .plate import G0
+    from ..model.plate import G0
 
     return CohesiveLaw(gamma=gamma_over_g0 * G0(params), shear_ratio=shear_ratio, rule=rule, lam=lam)
 
@@ -218,7 +218,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     ``rest_delta``: skip the film at rest (Simulation's; default simulation.REST_DELTA,
     None for the full lattice).  ``gamma_over_g0``: the cohesive law instead of the
     threshold, with Gamma_I = gamma_over_g0 x G0 of the point's eps (plate theory's flat-film
-    energy, studies.plate.G0), ``f_max`` its peak opening force, and ``shear_ratio``,
+    energy, model.plate.G0), ``f_max`` its peak opening force, and ``shear_ratio``,
     ``rule``, ``lam`` as CohesiveLaw's (mode-independent by default).  ``disorder_spread``:
     f_max per node from the lognormal random field of :mod:`.disorder` (correlation length
     ``disorder_length``), drawn from ``random_seed``.  ``snapshots``: times (tau) whose
@@ -294,7 +294,7 @@ def scalar_rows(results) -> list[dict]:
     point's Gamma_I / G0 and shear ratio as columns of their own (``gamma_over_g0``,
     ``shear_ratio``), read from its law's record."""
     from ..model.params import Params
-    from .plate import G0
+    from ..model.plate import G0
 
     rows = []
     for r in results:
