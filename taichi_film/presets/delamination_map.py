@@ -347,7 +347,8 @@ def map_results(args, points) -> dict:
 def thumbnails(args, points, results, rows) -> None:
     """thumbnails.png: the final state of every --thumbnail-step in eps (of the first seed)."""
     from taichi_film.render import LatticeRaster, colourise
-    from taichi_film.studies.regimes import thumbnail_figure
+    from taichi_film.render.regimes import thumbnail_figure
+    from taichi_film.studies.regimes import thumbnail_data
     from taichi_film.studies.sweep import load_arrays, point_key
 
     raster = LatticeRaster(args.size, args.size, pixels_per_node=2)
@@ -365,7 +366,7 @@ def thumbnails(args, points, results, rows) -> None:
             images[(p["eps"], p["k_h"], results[key]["end_tau"], p.get("gamma_over_g0"))] = colourise(
                 raster, arrays["heights"], arrays["attached"], (0.0, 8.0), "viridis", shade=0.3)
     if images:
-        thumbnail_figure(rows, images, args.out / "thumbnails.png",
+        thumbnail_figure(thumbnail_data(rows, images), args.out / "thumbnails.png",
                          f"Final states ({args.size} x {args.size}; white: attached; height 0-8 l0)")
 
 
@@ -374,7 +375,8 @@ def main(argv=None, prog: str | None = None):
     args = parser.parse_args(argv)
     check(args, parser)
 
-    from taichi_film.studies.regimes import boundaries, boundary_spread, map_figure, scalar_rows
+    from taichi_film.render.regimes import map_figure
+    from taichi_film.studies.regimes import boundaries, boundary_spread, map_data, scalar_rows
 
     try:
         (args.out / "sweep").mkdir(parents=True, exist_ok=True)
@@ -401,7 +403,7 @@ def main(argv=None, prog: str | None = None):
            if gammas else "")
     title = (f"Delamination regimes, {args.size} x {args.size}, f_max = {args.f_max:g}{law}, nu = 1/3, k_b = 0.05 "
              f"({len(rows)} of {len(points)} points); numbers: delaminated fraction")
-    map_figure(rows, args.out / "map.png", title)
+    map_figure(map_data(rows), args.out / "map.png", title)
     thumbnails(args, points, results, rows)
     for b in spread or found:
         at = f", Gamma = {b['gamma_over_g0']:g} G0" if "gamma_over_g0" in b else ""

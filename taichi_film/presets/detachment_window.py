@@ -190,7 +190,8 @@ def main(argv=None, prog: str | None = None):
     args = parser.parse_args(argv)
     cs, cases = check(args, parser)
 
-    from taichi_film.studies.regimes import window_figure, window_of
+    from taichi_film.render.regimes import window_figure
+    from taichi_film.studies.regimes import window_data, window_of
     from taichi_film.studies.sweep import load_results, run_sweep
 
     labelled = window_points(args, cs, cases)
@@ -217,7 +218,7 @@ def main(argv=None, prog: str | None = None):
          for r in rows], cases, cs)  # several seeds: where the statements hold for every one
     if len(seeds) > 1:
         write_spread(args.out, windows)
-    window_figure(rows, cases, args.out / "window.png", window,
+    window_figure(window_data(rows, cases, window), args.out / "window.png",
                   f"The paper's Sec. III statements against f_max = c x 0.03 ({args.size} x {args.size}"
                   + (f"; k_h x {args.k_h_factor:.4g}, end tau x {args.tau_factor:.4g}"
                      if (args.k_h_factor, args.tau_factor) != (1.0, 1.0) else "") + ")")

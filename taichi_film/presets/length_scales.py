@@ -170,41 +170,30 @@ def fits(rows, size: int | None = None) -> list[dict]:
 
 
 def figure(rows, found, path, size: int | None = None) -> None:
-    """Two log-log panels: the stripes' width against L1 (a colour per series), the sectors'
-    size against L2; each with its fit and the paper's slope through the data's middle."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Two log-log panels (render.plots.length_scales_figure): the stripes' width against L1
+    (a colour per series), the sectors' size against L2; each with its fit."""
     import numpy as np
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
-    panels = ((axes[0], "L1", "stripe_width", [s for s in SERIES if s != "k_h"], "stripe width ~ L1^b",
-               r"$L_1 = \sqrt{\varepsilon}\,k_b / f_{max}$ ($l_0$)", "width of the delaminated stripes ($l_0$)"),
-              (axes[1], "L2", "cell_size", ["k_h"], "sector size ~ L2^b", r"$L_2 = l_0\sqrt{k_s/k_h}$ ($l_0$)",
-               "sector size: sqrt(median island area) ($l_0$)"))
-    for ax, x, y, names, fit_name, xlabel, ylabel in panels:
-        shown = []
-        for i, name in enumerate(names):
+    from taichi_film.render.plots import length_scales_figure
+
+    panels = []
+    for x, y, names, fit_name, xlabel, ylabel in (
+            ("L1", "stripe_width", [s for s in SERIES if s != "k_h"], "stripe width ~ L1^b",
+             r"$L_1 = \sqrt{\varepsilon}\,k_b / f_{max}$ ($l_0$)", "width of the delaminated stripes ($l_0$)"),
+            ("L2", "cell_size", ["k_h"], "sector size ~ L2^b", r"$L_2 = l_0\sqrt{k_s/k_h}$ ($l_0$)",
+             "sector size: sqrt(median island area) ($l_0$)")):
+        series, shown = [], []
+        for name in names:
             pts = [r for r in rows if name in series_of(r, size) and np.isfinite(r[y]) and (x == "L2" or stripes(r))]
-            ax.plot([r[x] for r in pts], [r[y] for r in pts], "o", ms=4, color=f"C{i}", label=f"{name} varied")
+            series.append((f"{name} varied", [r[x] for r in pts], [r[y] for r in pts]))
             shown += pts
         fit = next((f for f in found if f["fit"] == fit_name), None)
-        if fit is not None:
-            xs = np.array(sorted(r[x] for r in shown))
-            if xs.size:
-                ax.plot(xs, fit["prefactor"] * xs ** fit["exponent"], "k-", lw=1,
-                        label=f"fit: slope {fit['exponent']:.2f} [{fit['lo']:.2f}, {fit['hi']:.2f}]")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(ylabel)
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3, which="both")
-    fig.suptitle("The paper's length scales (each dot a run; 95 % intervals of the slopes)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+        xs = np.array(sorted(r[x] for r in shown))
+        line = None if fit is None or not xs.size else (
+            xs, fit["prefactor"] * xs ** fit["exponent"],
+            f"fit: slope {fit['exponent']:.2f} [{fit['lo']:.2f}, {fit['hi']:.2f}]")
+        panels.append((series, line, xlabel, ylabel))
+    length_scales_figure(panels, path)
 
 
 def main(argv=None, prog: str | None = None):

@@ -20,43 +20,15 @@ from pathlib import Path
 
 from taichi_film.runs import flags
 
-import numpy as np
 
 NU = (-0.2, -0.1, 0.0, 0.05, 0.075, 0.15, 0.2, 0.255, 0.3, 1 / 3)
 RATIOS = (1.2, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.6, 6.25, 7.0, 8.0, 10.0, 15.0, 25.0)
-MARKERS = {"flat": ("s", "0.6"), "euler": ("o", "tab:blue"), "undulating": ("^", "tab:red"),
-           "varicose": ("D", "tab:green"), "varicose_deep": ("v", "tab:purple")}
-
-
 def plot(rows, path, eps1):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """Fig. 2 (render.plots.phase_diagram_figure) of the grid's points."""
+    from taichi_film.render.plots import phase_diagram_figure
     from taichi_film.studies.stripe import PATTERNS
 
-    nus = sorted({r["nu"] for r in rows})
-    ratios = sorted({r["ratio"] for r in rows})
-    index = {p: k for k, p in enumerate(PATTERNS)}
-    grid = np.full((len(ratios), len(nus)), np.nan)
-    for r in rows:
-        grid[ratios.index(r["ratio"]), nus.index(r["nu"])] = index[r["pattern"]]
-    fig, ax = plt.subplots(figsize=(7, 5.5))
-    X, Y = np.meshgrid(nus, ratios)
-    for pattern in PATTERNS:  # boundaries: where each class's indicator crosses one half
-        if (grid == index[pattern]).any() and (grid != index[pattern]).any():
-            ax.contour(X, Y, (grid == index[pattern]).astype(float), levels=[0.5], colors="k", linewidths=0.8)
-    for pattern, (marker, colour) in MARKERS.items():
-        pts = [(r["nu"], r["ratio"]) for r in rows if r["pattern"] == pattern]
-        if pts:
-            ax.scatter(*zip(*pts), marker=marker, c=colour, s=45, label=pattern.replace("_", " "), zorder=3)
-    ax.set_yscale("log")
-    ax.set_xlabel(r"Poisson ratio $\nu$")
-    ax.set_ylabel(r"$\varepsilon/\varepsilon_1$")
-    ax.set_title(f"Stripe of 24 rows: stable patterns ($\\varepsilon_1$ = {eps1:.5f})")
-    ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    phase_diagram_figure(rows, PATTERNS, path, eps1)
 
 
 def build_parser(prog: str | None = None):

@@ -288,15 +288,12 @@ def _figure(name: str, path: Path, title: str | None = None) -> dict:
 
 def phase_figure(results: dict, quick: bool, eps1: float, out: Path) -> list[dict]:
     """Fig. 2 from the grid's points."""
-    import matplotlib.pyplot as plt
-
     from taichi_film.presets.phase_diagram import plot
 
     grid = grid_results(results, quick)
     if grid is None:
         return []
     plot(grid, out / "fig2_phase_diagram.png", eps1)
-    plt.close("all")
     return [_figure("Fig. 2", out / "fig2_phase_diagram.png", "Fig. 2: the stripe's phase diagram")]
 
 

@@ -166,30 +166,6 @@ def calibrate(rows=(10, 14, 20), ratios=(1.5, 2.0, 3.0, 4.0, 6.0), k_b: float = 
     return points
 
 
-def calibration_figure(points: list[dict], path) -> None:
-    """C = Gamma k_b / f_max^2 against eps/eps_c, one line per width and substrate."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.2, 3.6), dpi=110)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    styles = {1.0: "-", 0.1: "--", 0.01: ":"}
-    for k_h in sorted({p["k_h"] for p in points}, reverse=True):
-        for n in sorted({p["rows"] for p in points}):
-            line = sorted((p["eps"] / p["eps_c"], p["gamma"] * p["k_b"] / p["pull"] ** 2)
-                          for p in points if p["k_h"] == k_h and p["rows"] == n)
-            ax.plot(*zip(*line), styles.get(k_h, "-."), marker="o", ms=3,
-                    label=f"k_h = {k_h:g}, {n} rows")
-    ax.set_xlabel(r"$\varepsilon / \varepsilon_c$ of the straight blister")
-    ax.set_ylabel(r"$C = \Gamma\, k_b / f_{max}^2$")
-    ax.set_title("Adhesion energy of f_max, measured on straight blisters", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=6, ncol=3)
-    fig.tight_layout()
-    fig.savefig(path)
-
-
 def main(argv=None) -> None:
     """``python -m taichi_film.studies.adhesion OUT.csv [OUT.png]``: measure the table again."""
     import csv
@@ -209,6 +185,8 @@ def main(argv=None) -> None:
         writer.writeheader()
         writer.writerows(points)
     if len(args) > 1:
+        from ..render.plots import calibration_figure
+
         calibration_figure(points, args[1])
 
 

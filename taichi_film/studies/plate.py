@@ -43,7 +43,7 @@ import numpy as np
 from ..model.params import Params
 from ..model.plate import G0, arrest_x, side_mixity, side_release, tunnel_release
 
-__all__ = ["table", "extrapolated", "figure", "lattice_tunnel_release", "tunnel_front", "side_arrest", "tunnel_point",
+__all__ = ["table", "extrapolated", "figure_data", "lattice_tunnel_release", "tunnel_front", "side_arrest", "tunnel_point",
            "side_point", "EPS", "K_B", "K_H", "F_MAX_COHESIVE"]
 
 #: the validation's film: the paper's k_b, a mismatch with small slopes, a stiff substrate
@@ -407,73 +407,21 @@ def table(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def figure(results: dict, path) -> None:
-    """Gamma / G0 against sigma / sigma_c: Hutchinson and Suo's G_ss and G_side, the
-    lattice's G_ss, the cohesive tunnel threshold (bracket and speed -> 0), the Gamma the
-    threshold law's f_c stands for, and the sides' end states."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.4, 4.0), dpi=110)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+def figure_data(results: dict) -> dict:
+    """What the plate figure (render.plots.plate_figure) draws: the closed forms' G_ss and
+    G_side / G0 over sigma / sigma_c from 1 to 8, and per experiment (sigma / sigma_c, ...):
+    the cohesive tunnel's bracket, its speed -> 0 and the lattice's G_ss; the Gamma each
+    threshold f_c stands for; the cohesive sides' Gamma where they stopped."""
     r = np.linspace(1.0, 8.0, 300)
-    ax.plot(r, [tunnel_release(1 / v) for v in r], "k-", lw=1, label="tunnel front $G_{ss}$ (Hutchinson-Suo)")
-    ax.plot(r, [side_release(1 / v) for v in r], "k--", lw=1, label="sides $G_{side}$ (Hutchinson-Suo)")
     tunnel = [v for v in results.values() if v["experiment"] == "tunnel"]
-    for c in (v for v in tunnel if v["law"] == "cohesive"):
-        x = 1 / c["x"]
-        ax.plot([x, x], [c["lo"], c["hi"]], color="C0", lw=3, alpha=0.5)
-        ax.plot(x, extrapolated(c["runs"]), "o", color="C0", ms=5)
-        ax.plot(x, c["lattice_tunnel"], "s", mfc="none", color="k", ms=6)
+    threshold = []
     for t in (v for v in tunnel if v["law"] == "threshold"):
         f_c = extrapolated(t["runs"])
         f_c = f_c if math.isfinite(f_c) else 0.5 * (t["lo"] + t["hi"])
-        ax.plot(1 / t["x"], t["side_gamma"] * (f_c / t["side_pull"]) ** 2, "^", color="C3", ms=6)
-    for s_ in (v for v in results.values() if v["experiment"] == "side" and v["law"] == "cohesive"):
-        ax.plot(1 / s_["x_final"], s_["value"], "D", color="C2", ms=5)
-    ax.plot([], [], "s", mfc="none", color="k", label="lattice $G_{ss}$ (relaxed energies)")
-    ax.plot([], [], "o", color="C0", label=r"cohesive: front stops at $\Gamma_c$ (speed $\to$ 0; bar: bracket)")
-    ax.plot([], [], "^", color="C3", label="threshold: the $\\Gamma$ its $f_c$ stands for (sides' C)")
-    ax.plot([], [], "D", color="C2", label=r"cohesive sides: $\Gamma$ at the width they stopped")
-    ax.set_xlabel(r"$\sigma/\sigma_c = \varepsilon/\varepsilon_c$ of the blister")
-    ax.set_ylabel(r"$\Gamma / G_0$")
-    ax.set_ylim(0, 4.5)
-    ax.set_title("Straight blisters on a stiff substrate: both adhesion laws against plate theory", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=6.5, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path)
-
-
-def main(argv=None) -> None:
-    """``python -m taichi_film.studies.plate OUT [--quick] [--workers N]``: run the study
-    (resumable: finished points are kept in OUT/sweep) and write OUT/plate.csv, the table."""
-    import argparse
-    import csv
-    from pathlib import Path
-
-    from .sweep import run_sweep
-
-    parser = argparse.ArgumentParser(prog="python -m taichi_film.studies.plate", description=main.__doc__)
-    parser.add_argument("out", type=Path)
-    parser.add_argument("--quick", action="store_true", help="one width and one point of each side experiment")
-    parser.add_argument("--workers", type=int, default=2)
-    args = parser.parse_args(argv)
-    results = run_sweep("taichi_film.studies.plate:point", points(args.quick), args.out / "sweep",
-                        workers=args.workers)
-    rows = [{k: v for k, v in r.items() if k != "runs"} for r in results.values()]
-    keys = sorted({k for r in rows for k in r})
-    with open(args.out / "plate.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=keys)
-        writer.writeheader()
-        writer.writerows(rows)
-    text = table(results)
-    (args.out / "plate.md").write_text(text)
-    figure(results, args.out / "plate.png")
-    print(text)
-    print(f"wrote {args.out / 'plate.csv'}, {args.out / 'plate.md'} and {args.out / 'plate.png'}")
-
-
-if __name__ == "__main__":
-    main()
+        threshold.append((1 / t["x"], t["side_gamma"] * (f_c / t["side_pull"]) ** 2))
+    return {"ratios": r, "tunnel": [tunnel_release(1 / v) for v in r], "side": [side_release(1 / v) for v in r],
+            "cohesive": [(1 / c["x"], c["lo"], c["hi"], extrapolated(c["runs"]), c["lattice_tunnel"])
+                         for c in tunnel if c["law"] == "cohesive"],
+            "threshold": threshold,
+            "sides": [(1 / s_["x_final"], s_["value"]) for s_ in results.values()
+                      if s_["experiment"] == "side" and s_["law"] == "cohesive"]}

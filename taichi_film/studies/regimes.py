@@ -1,10 +1,10 @@
 """The delamination regime map: one run of the paper's protocol per point, classified.
 
-    from taichi_film.regimes import delamination_point
+    from taichi_film.studies.regimes import delamination_point
     result = delamination_point(eps=0.07, k_h=0.01)          # a JSON-able dict
     result["morphology"]                                      # e.g. "branching_network"
 
-A point is the protocol of :mod:`taichi_film.protocol` (the same seed, stage 1 and
+A point is the protocol of :mod:`taichi_film.studies.protocol` (the same seed, stage 1 and
 stage 2 as the scenes) on a periodic ``size`` x ``size`` lattice, run until its class
 is **settled** or to its end time, whichever comes first.  The rule, checked every
 ``check_every`` tau of stage 2:
@@ -19,7 +19,7 @@ is **settled** or to its end time, whichever comes first.  The rule, checked eve
    stiffness (:func:`end_tau_for`).
 
 The final detached mask and fraction history go to
-:func:`taichi_film.morphology.classify_morphology`; the heights and attached flags
+:func:`taichi_film.analysis.morphology.classify_morphology`; the heights and attached flags
 are returned as arrays (``"_arrays"``), which the sweep runner stores beside the
 point's JSON (for thumbnails).
 """
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["end_tau_for", "delamination_point", "PAPER_CASES", "reclassify", "scalar_rows", "boundaries", "map_figure",
-           "thumbnail_figure", "classify_run", "SEC3_STATEMENTS", "statement_holds", "window_of", "window_figure"]
+__all__ = ["end_tau_for", "delamination_point", "PAPER_CASES", "reclassify", "scalar_rows", "boundaries", "map_data",
+           "thumbnail_data", "classify_run", "SEC3_STATEMENTS", "statement_holds", "window_of", "window_data"]
 
 #: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class, its end time)
 PAPER_CASES = {
@@ -267,13 +267,7 @@ def delamination_point(eps: float, k_h: float, f_max: float = 0.03, size: int = 
     }
 
 
-# ------------------------------------------------------------------ the map and its figures
-#: a colour per class, in the order of taichi_film.morphology.MORPHOLOGIES
-CLASS_COLOURS = {"no_growth": "#bdbdbd", "halted_blister": "#d9b26f", "growing_blister": "#f7e08a",
-                 "single_cord": "#d7301f",
-                 "branching_network": "#fd8d3c", "polygonal_network": "#41ab5d", "almost_complete": "#2b8cbe"}
-SHORT = {"no_growth": "none", "halted_blister": "halt", "growing_blister": "grow", "single_cord": "cord",
-         "branching_network": "branch", "polygonal_network": "poly", "almost_complete": "full"}
+# ------------------------------------------------------------------ the map and the numbers of its figures
 
 
 def reclassify(result: dict, attached: np.ndarray) -> dict:
@@ -364,114 +358,94 @@ def boundary_spread(found, seeds: int) -> list[dict]:
 
 def cell_shares(rows) -> dict:
     """Per cell of the map, (eps, *line): each class's share of its seeds, in the order of
-    CLASS_COLOURS, and the mean delaminated fraction."""
+    the classes (analysis.morphology.MORPHOLOGIES), and the mean delaminated fraction."""
+    from ..analysis.morphology import MORPHOLOGIES
+
     cells: dict = {}
     for r in rows:
         cells.setdefault((r["eps"], *line_of(r)), []).append(r)
     out = {}
     for key, members in cells.items():
-        shares = {c: sum(m["morphology"] == c for m in members) / len(members) for c in CLASS_COLOURS}
+        shares = {c: sum(m["morphology"] == c for m in members) / len(members) for c in MORPHOLOGIES}
         out[key] = {"shares": {c: v for c, v in shares.items() if v > 0}, "seeds": len(members),
                     "fraction": float(np.mean([m["fraction"] for m in members])),
-                    "modal": max(shares, key=lambda c: (shares[c], -list(CLASS_COLOURS).index(c)))}
+                    "modal": max(shares, key=lambda c: (shares[c], -MORPHOLOGIES.index(c)))}
     return out
 
 
-def map_figure(rows, path, title: str = "", paper_cases: dict = PAPER_CASES) -> None:
-    """The regime map: a row per (k_h, end time), a cell per point coloured by class,
-    black lines at the boundaries, the paper's cases as stars coloured by the class the
-    paper reports (on the row of their k_h whose end time is nearest the figure's)."""
-    import matplotlib
+def present_classes(rows) -> list[str]:
+    """The classes the rows reach, in the classes' order."""
+    from ..analysis.morphology import MORPHOLOGIES
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch
+    return [c for c in MORPHOLOGIES if any(r["morphology"] == c for r in rows)]
 
+
+def map_data(rows, paper_cases: dict = PAPER_CASES) -> dict:
+    """What the regime map (render.regimes.map_figure) draws: the lines' labels, the eps
+    grid and its step, each cell (eps, line, class shares, its label, seeds), the measured
+    boundaries between the classes most seeds reach (eps, line), the paper's cases as
+    (name, eps, line, class) on the line of their k_h whose end time is nearest theirs,
+    and the paper's boundaries (eps, line)."""
     lines = map_lines(rows)
     eps = sorted({r["eps"] for r in rows})
-    step = min(np.diff(eps)) if len(eps) > 1 else 0.005
-    fig, ax = plt.subplots(figsize=(11, 1.3 + (1.1 if all(g is None for *_, g in lines) else 0.75) * len(lines)))
     cells = cell_shares(rows)
-    for (e, *line), c in cells.items():  # a cell: its classes side by side, each as wide as its share of seeds
-        y, left = lines.index(tuple(line)), e - step / 2
-        for cls, share in c["shares"].items():
-            ax.add_patch(plt.Rectangle((left, y - 0.45), step * share, 0.9, color=CLASS_COLOURS[cls], lw=0))
-            left += step * share
-        label = f"{c['fraction']:.2f}" + (f"\n{c['seeds']} seeds" if c["seeds"] > 1 else "")
-        ax.text(e, y - 0.3, label, ha="center", va="center", fontsize=6 if c["seeds"] == 1 else 5)
+    drawn = [(e, lines.index(tuple(line)), c["shares"],
+              f"{c['fraction']:.2f}" + (f"\n{c['seeds']} seeds" if c["seeds"] > 1 else ""), c["seeds"])
+             for (e, *line), c in cells.items()]
     modal = [{**dict(zip(("k_h", "end_tau", "gamma_over_g0"), line)), "eps": e, "morphology": c["modal"]}
              for (e, *line), c in cells.items()]
-    for b in boundaries(modal):  # between the classes most seeds reach
-        y = lines.index(line_of(b))
-        ax.plot([b["eps"]] * 2, [y - 0.47, y + 0.47], color="k", lw=2)
+    stars = []
     for name, (e, k, cls, t) in paper_cases.items():
         candidates = [(abs(math.log(lt / t)), lines.index((lk, lt, g))) for lk, lt, g in lines if lk == k and g is None]
         if candidates:
-            y = min(candidates)[1]
-            ax.scatter([e], [y + 0.18], marker="*", s=260, c=CLASS_COLOURS[cls], edgecolors="k", linewidths=1.0,
-                       zorder=4)
-            ax.annotate(name, (e, y + 0.18), xytext=(0, 9), textcoords="offset points", ha="center", fontsize=7)
-    for e, k in PAPER_BOUNDARIES:
-        for y, (lk, _, g) in enumerate(lines):
-            if lk == k and g is None and eps[0] <= e <= eps[-1]:
-                ax.plot([e] * 2, [y - 0.47, y + 0.47], color="k", lw=1.2, ls="--")
-    ax.set_xlim(eps[0] - step / 2, eps[-1] + step / 2)
-    ax.set_ylim(-0.5, len(lines) - 0.5)
-    ax.set_yticks(range(len(lines)), [line_label(line) for line in lines])
-    ax.set_xlabel(r"mismatch strain $\varepsilon$")
-    ax.set_ylabel(r"substrate spring $k_h$ (end time $\tau$)")
-    present = [c for c in CLASS_COLOURS if any(r["morphology"] == c for r in rows)]
-    handles = [Patch(color=CLASS_COLOURS[c], label=c.replace("_", " ")) for c in present]
-    threshold = any(g is None for *_, g in lines)  # the paper's cases and boundaries are its law's
-    if threshold:
-        handles.append(plt.Line2D([], [], marker="*", ls="", mfc="w", mec="k", ms=12,
-                                  label="paper's case (fill: paper's class)"))
-    handles.append(plt.Line2D([], [], color="k", lw=2, label="measured boundary" + (
-        " (most seeds' class; a cell's colours: its seeds' classes)" if any(
-            c["seeds"] > 1 for c in cells.values()) else "")))
-    if threshold:
-        handles.append(plt.Line2D([], [], color="k", lw=1.2, ls="--", label="paper's boundary"))
-    ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+            stars.append((name, e, min(candidates)[1], cls))
+    paper = [(e, y) for e, k in PAPER_BOUNDARIES for y, (lk, _, g) in enumerate(lines)
+             if lk == k and g is None and eps[0] <= e <= eps[-1]]
+    return {"labels": [line_label(line) for line in lines], "eps": eps,
+            "step": min(np.diff(eps)) if len(eps) > 1 else 0.005, "cells": drawn,
+            "boundaries": [(b["eps"], lines.index(line_of(b))) for b in boundaries(modal)], "stars": stars,
+            "paper_boundaries": paper, "present": present_classes(rows),
+            "threshold": any(g is None for *_, g in lines), "all_threshold": all(g is None for *_, g in lines),
+            "several_seeds": any(c["seeds"] > 1 for c in cells.values())}
 
 
-def thumbnail_figure(rows, images: dict, path, title: str = "") -> None:
-    """Final states at chosen points: a row per (k_h, end time), a column per eps;
-    ``images`` maps (eps, *line_of(point)) to an RGB image."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def thumbnail_data(rows, images: dict) -> dict:
+    """What the thumbnails (render.regimes.thumbnail_figure) draw: ``images`` maps
+    (eps, *line_of(point)) to an RGB image; a row per line (its label, and per eps the
+    image and its class, or None), the stiffest substrate first."""
     lines = [kt for kt in reversed(map_lines(rows)) if any(key[1:] == kt for key in images)]
     eps = sorted({key[0] for key in images})
     classes = {(r["eps"], *line_of(r)): r["morphology"] for r in rows}
-    fig, axes = plt.subplots(len(lines), len(eps), figsize=(1.25 * len(eps), 1.35 * len(lines) + 0.4),
-                             squeeze=False)
-    for i, line in enumerate(lines):
-        k, t, g = line
-        for j, e in enumerate(eps):
-            ax = axes[i, j]
-            ax.set_xticks([])
-            ax.set_yticks([])
-            if (e, *line) in images:
-                ax.imshow(images[(e, *line)], interpolation="nearest")
-                cls = classes.get((e, *line), "")
-                ax.set_xlabel(SHORT.get(cls, cls), fontsize=7, color=CLASS_COLOURS.get(cls, "k"), labelpad=1)
-            else:
-                ax.axis("off")
-            if i == 0:
-                ax.set_title(f"$\\varepsilon$={e:g}", fontsize=7)
-            if j == 0:
-                ax.set_ylabel(f"$k_h$={k:g}\n$\\tau$ {t:.2g}" + ("" if g is None else f"\n$\\Gamma$={g:g}$G_0$"),
-                              fontsize=7)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    out = []
+    for k, t, g in lines:
+        label = f"$k_h$={k:g}\n$\\tau$ {t:.2g}" + ("" if g is None else f"\n$\\Gamma$={g:g}$G_0$")
+        out.append((label, [(images[(e, k, t, g)], classes.get((e, k, t, g), "")) if (e, k, t, g) in images else None
+                            for e in eps]))
+    return {"rows": out, "eps": eps}
+
+
+def window_data(rows, cases, window=None) -> dict:
+    """What the window figure (render.regimes.window_figure) draws: a row per statement of
+    ``cases``, a cell per factor c (x, y, class shares, seeds that hold, seeds, mean
+    fraction), the ticks and labels, and the ``window`` (of :func:`window_of`) as indices."""
+    from ..analysis.morphology import MORPHOLOGIES
+
+    cs = sorted({r["c"] for r in rows})
+    grouped: dict = {}
+    for r in rows:  # several seeds: a cell per (case, c), its classes side by side, the share that holds
+        grouped.setdefault((r["case"], r["c"]), []).append(r)
+    cells = []
+    for (case, c), members in grouped.items():
+        shares = {cls: sum(m["morphology"] == cls for m in members) / len(members) for cls in MORPHOLOGIES}
+        cells.append((cs.index(c), len(cases) - 1 - cases.index(case), {k: v for k, v in shares.items() if v},
+                      sum(bool(m["holds"]) for m in members), len(members),
+                      float(np.mean([m["fraction"] for m in members]))))
+    labels = [f"{n}: eps {SEC3_STATEMENTS[n].eps:g}, k_h {SEC3_STATEMENTS[n].k_h:g}\n"
+              f"want {SEC3_STATEMENTS[n].wanted.replace('_', ' ')}" for n in cases]
+    ticks = [("sqrt3" if abs(c - math.sqrt(3)) < 1e-12 else f"{c:g}") + f"\n{c * 0.03:.4f}" for c in cs]
+    return {"cells": cells, "ticks": ticks, "labels": labels, "present": present_classes(rows),
+            "window": None if not window else (cs.index(window[0]), cs.index(window[1])),
+            "window_note": "" if not window else f";\nall hold for c = {window[0]:.3g}-{window[1]:.3g} (box)"}
 
 
 def classify_run(folder) -> tuple[str, dict]:
@@ -516,51 +490,3 @@ def window_of(rows, cases, cs, centre: float = math.sqrt(3.0)):
     while j < len(cs) - 1 and cs[j + 1] in good:
         j += 1
     return cs[i], cs[j]
-
-
-def window_figure(rows, cases, path, window=None, title: str = "") -> None:
-    """A row per statement, a cell per factor c coloured by the class found, a tick where
-    the statement holds and a cross where it fails; the window boxed."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch
-
-    cs = sorted({r["c"] for r in rows})
-    fig, ax = plt.subplots(figsize=(1.6 + 0.95 * len(cs), 1.0 + 0.55 * len(cases)))
-    cells: dict = {}
-    for r in rows:  # several seeds: a cell per (case, c), its classes side by side, the share that holds
-        cells.setdefault((r["case"], r["c"]), []).append(r)
-    for (case, c), members in cells.items():
-        x, y, left = cs.index(c), len(cases) - 1 - cases.index(case), cs.index(c) - 0.46
-        for cls in CLASS_COLOURS:
-            share = sum(m["morphology"] == cls for m in members) / len(members)
-            if share:
-                ax.add_patch(plt.Rectangle((left, y - 0.42), 0.92 * share, 0.84, color=CLASS_COLOURS[cls], lw=0))
-                left += 0.92 * share
-        held = sum(bool(m["holds"]) for m in members)
-        mark = ("\u2713" if held == len(members) else "\u2717") + ("" if len(members) == 1 else f" {held}/{len(members)}")
-        ax.text(x, y + 0.12, mark, ha="center", va="center", fontsize=12 if len(members) == 1 else 9,
-                color="k" if held == len(members) else "#b00000")
-        ax.text(x, y - 0.22, f"{np.mean([m['fraction'] for m in members]):.3f}", ha="center", va="center",
-                fontsize=6)
-    if window:
-        lo, hi = cs.index(window[0]), cs.index(window[1])
-        ax.add_patch(plt.Rectangle((lo - 0.5, -0.5), hi - lo + 1, len(cases), fill=False, lw=2.5, ec="k"))
-    ax.set_xlim(-0.5, len(cs) - 0.5)
-    ax.set_ylim(-0.5, len(cases) - 0.5)
-    ax.set_xticks(range(len(cs)), [("sqrt3" if abs(c - math.sqrt(3)) < 1e-12 else f"{c:g}") + f"\n{c * 0.03:.4f}"
-                                   for c in cs], fontsize=7)
-    labels = [f"{n}: eps {SEC3_STATEMENTS[n].eps:g}, k_h {SEC3_STATEMENTS[n].k_h:g}\n"
-              f"want {SEC3_STATEMENTS[n].wanted.replace('_', ' ')}" for n in cases]
-    ax.set_yticks(range(len(cases)), labels[::-1], fontsize=7)
-    ax.set_xlabel("factor c (second line: f_max = c x 0.03)")
-    present = [c for c in CLASS_COLOURS if any(r["morphology"] == c for r in rows)]
-    ax.legend(handles=[Patch(color=CLASS_COLOURS[c], label=c.replace("_", " ")) for c in present], fontsize=7,
-              loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
-    ax.set_title(title + ("" if not window else f";\nall hold for c = {window[0]:.3g}-{window[1]:.3g} (box)"),
-                 fontsize=8, wrap=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
