@@ -5,7 +5,8 @@ import math
 import pytest
 
 from taichi_film.model.params import CALIBRATED_F_MAX, CALIBRATION_REASON, DETACHMENT_CALIBRATION, PAPER_F_MAX
-from taichi_film.studies.regimes import PAPER_CASES, SEC3_STATEMENTS, delamination_point, statement_holds, window_of
+from taichi_film.studies.regimes import delamination_point, statement_holds, window_of
+from taichi_film.studies.catalogue import PAPER_CASES, SEC3_STATEMENTS
 from helpers import DELAMINATION, load
 
 

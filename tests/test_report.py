@@ -55,7 +55,8 @@ def test_reproduce_compare_exits_1_where_a_verdict_differs(tmp_path, capsys):
 def test_the_statements_wanted_classes_and_their_verdicts():
     """stripe_rows: eps1 within 15 % of the paper's 0.0032 holds, 25 % off does not; a class
     other than the one wanted fails its row."""
-    from taichi_film.presets.reproduce import STRIPE, stripe_rows
+    from taichi_film.presets.reproduce import stripe_rows
+    from taichi_film.studies.catalogue import STRIPE
 
     results = {("stripe", nu, r): {"nu": nu, "ratio": r, "pattern": want} for pts in STRIPE.values()
                for nu, r, want in pts}
@@ -140,7 +141,8 @@ def test_eps2_is_bracketed_by_the_last_column_and_the_first_wrinkle_at_nu_one_th
 def test_the_figures_come_from_the_kept_arrays_beside_the_papers_captions(tmp_path):
     """Figs. 3-5 from the stripe points' heights, Figs. 6-10 from the runs' snapshots, each
     with the paper's caption; a statement whose arrays are missing gets no figure."""
-    from taichi_film.presets.reproduce import CAPTIONS, delamination_figures, stripe_figures, stripe_scenes
+    from taichi_film.presets.reproduce import delamination_figures, stripe_figures, stripe_scenes
+    from taichi_film.studies.catalogue import CAPTIONS
 
     third = stripe_scenes()[0]
     band = np.abs(np.sin(np.linspace(0, 6, 200)))[None, :] * np.ones((24, 1), np.float32)

@@ -88,7 +88,7 @@ class FieldSet:
             ny, nx, precision = self.key[:3]
             check_fits(f"the interface law's fields of a {nx} x {ny} lattice in {precision}", nx * ny,
                        LAW_BYTES_PER_FIELD[precision] * len(names), hint="choose a smaller lattice")
-            self._law[names] = LawFields(ny, nx, self._real, names)
+            self._law[names] = LawFields((ny, nx), self._real, names)
         return self._law[names]
 
     def destroy(self) -> None:
@@ -104,17 +104,18 @@ class FieldSet:
 
 
 class LawFields:
-    """An interface law's per-node state, in a tree of its own: one (ny, nx) field per name
-    (as attributes; the cohesive law's: damage, k_h0, dissipated, scale), and ``packed``,
-    the fields in the order of ``names``."""
+    """An interface law's per-node state, in a tree of its own: one field per name, of
+    ``shape`` (as attributes; the cohesive law's: damage, k_h0, dissipated, scale), and
+    ``packed``, the fields in the order of ``names``.  ``lanes``: vectors of that many lanes
+    (the lane step's mirror, taichi_film.model.lanes), else one number a node."""
 
-    def __init__(self, ny: int, nx: int, real, names: tuple[str, ...]):
+    def __init__(self, shape: tuple, real, names: tuple[str, ...], lanes: int | None = None):
         fb = ti.FieldsBuilder()
         self.names = names
-        self.packed = tuple(ti.field(real) for _ in names)
+        self.packed = tuple(ti.field(real) if lanes is None else ti.Vector.field(lanes, real) for _ in names)
         for name, field in zip(names, self.packed):
             setattr(self, name, field)
-            fb.dense(ti.ij, (ny, nx)).place(field)
+            fb.dense(ti.ij, shape).place(field)
         self._tree = fb.finalize()
 
     def destroy(self) -> None:

@@ -1,7 +1,7 @@
 """The detachment window: over which factor c (f_max = c x 0.03) do the paper's six
 statements of Sec. III hold at the paper's own eps and k_h?
 
-The six statements (taichi_film.studies.regimes.SEC3_STATEMENTS), each a point of the regime
+The six statements (taichi_film.studies.catalogue.SEC3_STATEMENTS), each a point of the regime
 map's protocol (rotated 24 x 8 seed, stage 1, stage 2 from tau = 0, the settle rule)
 and the class it must come out as:
 
@@ -68,7 +68,7 @@ def build_parser(prog: str | None = None):
 
 def check(args, parser) -> tuple[list, list]:
     """(factors c, statements) of the flags; exits 2 on a bad one, before anything runs."""
-    from taichi_film.studies.regimes import SEC3_STATEMENTS
+    from taichi_film.studies.catalogue import SEC3_STATEMENTS
 
     def fail(message):
         parser.exit(2, f"{parser.prog}: error: {message}\n")
@@ -116,7 +116,7 @@ def f_max_of(c: float) -> float:
 def window_points(args, cs, cases) -> list[tuple]:
     """(case, c, point) of every statement at every c, nearest to sqrt(3) first."""
     from taichi_film.model.params import DETACHMENT_CALIBRATION
-    from taichi_film.studies.regimes import SEC3_STATEMENTS
+    from taichi_film.studies.catalogue import SEC3_STATEMENTS
 
     labelled = []
     for seed in args.seeds or [1]:  # seed 1, the default, is left out of the stored keys
@@ -132,7 +132,8 @@ def window_points(args, cs, cases) -> list[tuple]:
 
 def window_rows(args, labelled, done) -> list[dict]:
     """A row per finished point: its class by the current classifier, and whether its statement holds."""
-    from taichi_film.studies.regimes import SEC3_STATEMENTS, reclassify, statement_holds
+    from taichi_film.studies.regimes import reclassify, statement_holds
+    from taichi_film.studies.catalogue import SEC3_STATEMENTS
     from taichi_film.studies.sweep import load_arrays, point_key
 
     rows = []

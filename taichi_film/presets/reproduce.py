@@ -41,51 +41,13 @@ import time
 from pathlib import Path
 
 from taichi_film.runs import flags
+from taichi_film.studies.catalogue import CAPTIONS, QUICK_NETWORK, STRIPE, WORDS
 
-#: the stripe's statements: id -> the points (nu, eps/eps1, the class the statement wants)
-STRIPE = {
-    "sec2.eps2": ((1 / 3, 6.25, "euler"), (1 / 3, 7.5, "undulating")),
-    "sec2.symmetric": ((0.075, 4.0, "euler"), (0.075, 4.7, "varicose")),
-    "sec2.wrinkle": ((0.075, 6.9, "undulating"),),
-    "sec2.deep": ((0.0, 4.37, "varicose_deep"),),
-}
-WORDS = {
-    "sec2.eps2": "the instability of the Euler column corresponds to a non-symmetric pattern for nu > nu_c ~ 0.25 "
-                 "(nu = 1/3; eps2/eps1 ~ 6.5)",
-    "sec2.symmetric": "... whereas it corresponds to a symmetric one for nu < nu_c (nu = 0.075)",
-    "sec2.wrinkle": "for sufficiently large values of eps the undulated wrinkle pattern is observed always to be the "
-                    "stable one (Fig. 4e)",
-    "sec2.deep": "deep valleys interrupting the normal sequence of small hills and shallow valleys (Fig. 5c, nu = 0)",
-}
 #: the grid of stripe points for nu_c, the wedge and Fig. 2: --quick's (nu, ratios), and the
 #: full report's, phase_diagram.py's grid with the points around nu_c and eps2 added
 QUICK_GRID = ((0.0, 0.075, 0.15, 0.22, 0.24, 0.3), (4.0, 4.7, 5.0, 5.3, 5.6, 6.0, 6.5, 7.5))
 EXTRA_NU, EXTRA_RATIOS = (0.22, 0.24), (4.7, 5.3, 6.0, 6.5, 7.5)
-#: --quick's tolerance for Fig. 8: on 120 x 120 the network closes one or two attached islands,
-#: and the classifier's polygonal/branching boundary moves with the seed there (docs/ensembles.md:
-#: 4 of 5 seeds polygonal at eps = 0.09), so a branching network over this share of the film holds
-QUICK_NETWORK = {"Fig. 8": 0.5}
-#: the paper's captions (Figs. 6-10 abridged to their times)
-CAPTIONS = {
-    "Fig. 2": "The nu-eps parameter space, with the different sectors in which different qualitative behavior is "
-              "observed. The lines separating different regimes were obtained by doing independent simulation at "
-              "different point of the eps-nu plane.",
-    "Fig. 3": "The buckled configuration of the stripe, for nu = 1/3, and eps/eps1 = 6.25, 7.5, 9.4, 12.5, and 25, "
-              "respectively from (a) to (e).",
-    "Fig. 4": "Same as Fig. 3 for nu = 0.075, and eps/eps1 = 4.0, 4.7, 5.6, 6.25, and 6.9.",
-    "Fig. 5": "Same as Fig. 3 for nu = 0, and eps/eps1 = 3.12, 3.75, 4.37, 6.25, and 6.9.",
-    "Fig. 6": "Temporal evolution of the delaminated regions for eps = 0.09, k_b/(k_s l0^2) = 0.05, "
-              "f_max/(k_s l0) = 0.03, and k_h = k_s ... tau = 5e3, 2e4, 3.5e4, and 2e5.",
-    "Fig. 7": "Same as Fig. 6 for eps = 0.085, and k_h = k_s, at times tau = 5e3, 2e4, 3.5e4, and 2e5. Note in "
-              "particular that the last panel shows a stable configuration in which the film does not delaminate "
-              "further.",
-    "Fig. 8": "Same as Fig. 6 for eps = 0.09, k_h = k_s/100, at times tau = 1.2e3, 3e3, 5.4e3, and 1.8e4.",
-    "Fig. 9": "Same as Fig. 6 for eps = 0.07, k_h = k_s/100, at times tau = 2.4e3, 5.4e3, 3.5e4, and 1e5.",
-    "Fig. 10": "Same as Fig. 6 for eps = 0.065, k_h = k_s/100, at times tau = 6e2, 3.6e3, 8.4e3, and 1.4e4. The "
-               "curvature observed is due to a residual effect of the triangular lattice that defines the model.",
-    "below": "(the text below Fig. 10) For lower values of eps (not shown) the original blister is not able to "
-             "grow at all. Here eps = 0.06, k_h = k_s/100, at Fig. 10's times.",
-}
+
 STRIPE_TASK = "taichi_film.studies.stripe:classify_point"
 SEC3_TASK = "taichi_film.studies.regimes:delamination_point"
 SCALES_TASK = "taichi_film.studies.scales:scale_point"
@@ -109,7 +71,7 @@ def build_parser(prog: str | None = None):
 
 def statement_ids(quick: bool) -> list[str]:
     """Every statement's id, in the report's order."""
-    from taichi_film.studies.regimes import SEC3_STATEMENTS
+    from taichi_film.studies.catalogue import SEC3_STATEMENTS
 
     return (["sec2.eps1", "sec2.eps1_formula", "sec2.nu_c", "sec2.wedge", "sec2.deep_spacing", *STRIPE, *SEC3_STATEMENTS]
             + ([] if quick else ["sec3.L1", "sec3.L2"]))
@@ -162,7 +124,7 @@ def delamination_scenes() -> dict:
 
 def end_tau(name: str, quick: bool) -> float:
     """A statement's end time: the window scan's (--quick), else the paper's figure's."""
-    from taichi_film.studies.regimes import PAPER_CASES, SEC3_STATEMENTS
+    from taichi_film.studies.catalogue import PAPER_CASES, SEC3_STATEMENTS
 
     short = SEC3_STATEMENTS[name].end_tau
     return short if quick or name not in PAPER_CASES else max(short, PAPER_CASES[name][3])
@@ -185,7 +147,7 @@ def stripe_points(quick: bool, eps1: float, only) -> list:
 def points(quick: bool, eps1: float, only=None) -> list:
     """(label, task, point) of every run the report (or ``only`` those statements) needs."""
     from taichi_film.model.params import CALIBRATED_F_MAX
-    from taichi_film.studies.regimes import SEC3_STATEMENTS
+    from taichi_film.studies.catalogue import SEC3_STATEMENTS
 
     out = stripe_points(quick, eps1, only)
     size = 120 if quick else 300
@@ -218,7 +180,8 @@ def scale_results(results: dict) -> list[dict]:
 def stripe_rows(eps1: float, results: dict, thresholds: dict | None = None, quick: bool = True) -> list[dict]:
     """The Sec. II rows: eps1 and its formula (from ``thresholds``, (rows, k_b) -> eps1; by
     default eps1 alone), nu_c and the wedge from the grid, and the stripe's classes."""
-    from taichi_film.studies.paper import NU_C_PAPER, deep_spacing_row, eps1_rows, nu_c_boundary, nu_c_row, wedge_row
+    from taichi_film.studies.paper import deep_spacing_row, eps1_rows, nu_c_boundary, nu_c_row, wedge_row
+    from taichi_film.studies.catalogue import NU_C_PAPER
 
     rows = eps1_rows(thresholds or {(24, 0.05): eps1})
     if thresholds is None:
@@ -252,7 +215,8 @@ def eps2_bracket(grid) -> str:
 
 def delamination_rows(results: dict, quick: bool) -> list[dict]:
     """The Sec. III rows: each statement's class at the calibrated f_max."""
-    from taichi_film.studies.regimes import SEC3_STATEMENTS, statement_holds
+    from taichi_film.studies.regimes import statement_holds
+    from taichi_film.studies.catalogue import SEC3_STATEMENTS
 
     rows = []
     for name, s in SEC3_STATEMENTS.items():
@@ -411,7 +375,7 @@ def run_points(args, labelled) -> tuple[dict, dict]:
 def thresholds() -> dict:
     """(rows, k_b) -> the lattice's eps1, for the formula's row."""
     from taichi_film.model.params import Params
-    from taichi_film.studies.paper import FORMULA_K_B, FORMULA_ROWS
+    from taichi_film.studies.catalogue import FORMULA_K_B, FORMULA_ROWS
     from taichi_film.studies.stripe import euler_threshold
 
     return {(n, k_b): euler_threshold(Params(k_b=k_b), n) for n in FORMULA_ROWS for k_b in FORMULA_K_B}

@@ -17,25 +17,11 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["eps1_rows", "first_instabilities", "nu_c_boundary", "nu_c_row", "wedge_row", "deep_spacing_row", "length_rows", "EPS1_PAPER", "NU_C_PAPER"]
+__all__ = ["eps1_rows", "first_instabilities", "nu_c_boundary", "nu_c_row", "wedge_row", "deep_spacing_row", "length_rows"]
 
-EPS1_PAPER = 0.0032
-EPS1_TOLERANCE = 0.15
-#: the widths (rows) and bending stiffnesses over which the formula is tested
-FORMULA_ROWS = (12, 24, 48)
-FORMULA_K_B = (0.05, 0.1)
-#: the formula holds if one width offset delta (rows) fits every threshold within this ...
-FORMULA_TOLERANCE = 0.01
-#: ... and delta is between 0 (the detached rows) and 3 (the clamped rows on each side, and one more)
-FORMULA_DELTA = (0.0, 3.0)
-NU_C_PAPER = 0.25
-NU_C_TOLERANCE = 0.05
-#: the widest zone of nu where either mode may come first (the modes are degenerate at nu_c)
-NU_C_ZONE = 0.1
-#: "a rather small wedge": the symmetric pattern's range, from its lowest strain to the first
-#: undulating one above it, spans at most this factor in eps at every nu >= WEDGE_NU
-WEDGE_FACTOR = 1.75
-WEDGE_NU = 0.05
+from .catalogue import (EPS1_PAPER, EPS1_TOLERANCE, FORMULA_DELTA, FORMULA_TOLERANCE, NU_C_PAPER, NU_C_TOLERANCE,
+                        NU_C_ZONE, WEDGE_FACTOR, WEDGE_NU)
+
 SYMMETRIC = ("varicose", "varicose_deep")
 STRIPE_COMMAND = "python scenes/phase_diagram.py --nu {nu} --ratios {ratios}"
 

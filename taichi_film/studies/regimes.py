@@ -27,59 +27,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["end_tau_for", "delamination_point", "PAPER_CASES", "reclassify", "scalar_rows", "boundaries", "map_data",
-           "thumbnail_data", "classify_run", "SEC3_STATEMENTS", "statement_holds", "window_of", "window_data"]
+from .catalogue import PAPER_BOUNDARIES, PAPER_CASES, SEC3_STATEMENTS
 
-#: the paper's five cases of Sec. III: figure -> (eps, k_h, the paper's class, its end time)
-PAPER_CASES = {
-    "Fig. 6": (0.09, 1.0, "almost_complete", 2e5),
-    "Fig. 7": (0.085, 1.0, "halted_blister", 2e5),
-    "Fig. 8": (0.09, 0.01, "polygonal_network", 1.8e4),
-    "Fig. 9": (0.07, 0.01, "branching_network", 1e5),
-    "Fig. 10": (0.065, 0.01, "single_cord", 1.4e4),
-}
-
-
-#: the boundaries the paper states (eps, k_h): no growth below 0.065 at k_h = 0.01
-#: (Fig. 10's text), the sharp change from Fig. 7 to Fig. 6 between 0.085 and 0.09
-PAPER_BOUNDARIES = ((0.0625, 0.01), (0.0875, 1.0))
-
-
-@dataclass(frozen=True)
-class Statement:
-    """One of the paper's statements of Sec. III, as a run and the class it must give."""
-
-    eps: float
-    k_h: float
-    #: the end time of the window scan's run (tau)
-    end_tau: float
-    #: the class the paper's words mean (``"spreading"``: not halted, still growing)
-    wanted: str
-    #: the paper's words
-    words: str
-
-
-#: the six statements of Sec. III that one detachment factor must reproduce.  End times:
-#: the paper's for Figs. 8 and 10 and below Fig. 10; Fig. 9's third snapshot (its
-#: branches close into polygons later on a small box); 2e4 for the stiff substrate,
-#: where a halt happens by tau ~ 5,000 and the spreading of Fig. 6 is well under way
-SEC3_STATEMENTS = {
-    "Fig. 6": Statement(0.09, 1.0, 2e4, "spreading", "the film delaminates almost completely"),
-    "Fig. 7": Statement(0.085, 1.0, 2e4, "halted_blister",
-                        "after the delamination of a small region near the original defect, the evolution stopped "
-                        "completely"),
-    "Fig. 8": Statement(0.09, 0.01, 1.8e4, "polygonal_network", "a pattern of polygons bounded by undulated wrinkles"),
-    "Fig. 9": Statement(0.07, 0.01, 3.5e4, "branching_network", "the branching of the undulated blisters reduces"),
-    "Fig. 10": Statement(0.065, 0.01, 1.4e4, "single_cord",
-                         "a single one dimensional delaminated region (a telephone cord)"),
-    "below": Statement(0.06, 0.01, 1.4e4, "no_growth",
-                       "for lower values of eps the original blister is not able to grow at all"),
-}
-
+__all__ = ["end_tau_for", "delamination_point", "reclassify", "scalar_rows", "boundaries", "map_data",
+           "thumbnail_data", "classify_run", "statement_holds", "window_of", "window_data"]
 
 def statement_holds(name: str, result: dict, settled: float = 0.02) -> bool:
     """Whether a finished point shows the statement's class.  ``"spreading"`` (Fig. 6)

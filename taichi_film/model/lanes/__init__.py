@@ -63,8 +63,8 @@ memory per call, not per step.
 from .algebra import HUGE, lane_algebra
 from .bands import BANDS, BandPolicy, band_count, band_edges
 from .kernels import BAND_STRIDE, lane_bands, lane_geometry, lane_step, lane_transfer, run_type
-from .layout import LANE_WIDTHS, MAX_TILES, SLOTS, LaneFields, LaneLawFields, lane_width, tiling
+from .layout import LANE_WIDTHS, MAX_TILES, SLOTS, LaneFields, lane_width, tiling
 
 __all__ = ["LANE_WIDTHS", "MAX_TILES", "SLOTS", "HUGE", "BAND_STRIDE", "lane_width", "tiling", "band_count",
-           "band_edges", "BandPolicy", "BANDS", "LaneFields", "LaneLawFields", "lane_algebra", "lane_geometry",
+           "band_edges", "BandPolicy", "BANDS", "LaneFields", "lane_algebra", "lane_geometry",
            "lane_bands", "lane_step", "lane_transfer", "run_type"]

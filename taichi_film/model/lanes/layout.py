@@ -6,7 +6,7 @@ Node (j, i) is lane l of cell (j, b) with ``i = l W + b`` (strided lanes) or ``i
 from ..backend import available_cores, ti
 from .bands import band_count
 
-__all__ = ["LANE_WIDTHS", "lane_width", "MAX_TILES", "tiling", "SLOTS", "LaneFields", "LaneLawFields"]
+__all__ = ["LANE_WIDTHS", "lane_width", "MAX_TILES", "tiling", "SLOTS", "LaneFields"]
 
 #: Rows of bond gradients a band keeps: its first and last rows and the rows beyond
 #: them, and a ring of three for the rows in between.
@@ -100,11 +100,14 @@ class LaneFields:
         self._real = real
         self._law = {}
 
-    def law_fields(self, names: tuple[str, ...]) -> "LaneLawFields":
-        """The lane mirror of an interface law's per-node fields ``names`` (vectors of L), in
-        a tree of its own made on first use, so that a run of the threshold law carries none."""
+    def law_fields(self, names: tuple[str, ...]):
+        """The lane mirror of an interface law's per-node fields ``names`` (vectors of L: a
+        taichi_film.model.fields.LawFields), in a tree of its own made on first use, so that a
+        run of the threshold law carries none."""
         if names not in self._law:
-            self._law[names] = LaneLawFields(self.ny, self.width, self.lanes, self._real, names)
+            from ..fields import LawFields
+
+            self._law[names] = LawFields((self.ny, self.width), self._real, names, lanes=self.lanes)
         return self._law[names]
 
     def destroy(self) -> None:
@@ -114,20 +117,3 @@ class LaneFields:
                 fields.destroy()
         self._tree = None
         self._law = {}
-
-
-class LaneLawFields:
-    """An interface law's per-node state in lanes: one (ny, W) field of L-vectors per name
-    (as attributes), and ``packed``, the fields in the order of ``names``."""
-
-    def __init__(self, ny: int, width: int, lanes: int, real, names: tuple[str, ...]):
-        fb = ti.FieldsBuilder()
-        self.names = names
-        self.packed = tuple(ti.Vector.field(lanes, real) for _ in names)
-        for name, field in zip(names, self.packed):
-            setattr(self, name, field)
-            fb.dense(ti.ij, (ny, width)).place(field)
-        self._tree = fb.finalize()
-
-    def destroy(self) -> None:
-        self._tree.destroy()
