@@ -83,9 +83,11 @@ def test_the_line_rule_counts_what_it_should():
 
 def test_no_import_cycle():
     graph = {name: imports(name, path) for name, path in modules()}
-    # a package's __init__ importing its own submodules is how re-exports work, not a cycle
-    graph = {n: {d for d in deps if not (d.startswith(n + ".") and (PACKAGE.parent / n.replace(".", "/") / "__init__.py").exists())}
-             for n, deps in graph.items()}
+    # ``from . import sibling`` names the package itself beside the sibling: a module's edge to
+    # its own ancestor package is that, not a dependency on the package's __init__ (a
+    # package's __init__ importing its submodules stays an edge: a module that imports the
+    # package and is imported by one of its submodules is a real cycle)
+    graph = {n: {d for d in deps if not n.startswith(d + ".")} for n, deps in graph.items()}
     state, cycles = {}, []
 
     def visit(node, stack):

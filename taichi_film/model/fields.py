@@ -13,8 +13,9 @@ from collections import OrderedDict
 
 from . import backend
 from .backend import ti
+from .law_fields import LawFields
 
-__all__ = ["FieldSet", "LawFields", "acquire", "release", "clear_pool"]
+__all__ = ["FieldSet", "acquire", "release", "clear_pool"]
 
 #: Idle field sets kept for reuse (the least recently used beyond are destroyed).
 POOL_SIZE = 4
@@ -101,25 +102,6 @@ class FieldSet:
         self._tree = None
         self._lanes = {}
         self._law = {}
-
-
-class LawFields:
-    """An interface law's per-node state, in a tree of its own: one field per name, of
-    ``shape`` (as attributes; the cohesive law's: damage, k_h0, dissipated, scale), and
-    ``packed``, the fields in the order of ``names``.  ``lanes``: vectors of that many lanes
-    (the lane step's mirror, taichi_film.model.lanes), else one number a node."""
-
-    def __init__(self, shape: tuple, real, names: tuple[str, ...], lanes: int | None = None):
-        fb = ti.FieldsBuilder()
-        self.names = names
-        self.packed = tuple(ti.field(real) if lanes is None else ti.Vector.field(lanes, real) for _ in names)
-        for name, field in zip(names, self.packed):
-            setattr(self, name, field)
-            fb.dense(ti.ij, shape).place(field)
-        self._tree = fb.finalize()
-
-    def destroy(self) -> None:
-        self._tree.destroy()
 
 
 _pool: "OrderedDict[int, FieldSet]" = OrderedDict()

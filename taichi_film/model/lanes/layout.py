@@ -4,6 +4,7 @@ Node (j, i) is lane l of cell (j, b) with ``i = l W + b`` (strided lanes) or ``i
 (tiles: consecutive lanes), ``W = nx / L`` cells a row (the package's docstring says why).
 """
 from ..backend import available_cores, ti
+from ..law_fields import LawFields
 from .bands import band_count
 
 __all__ = ["LANE_WIDTHS", "lane_width", "MAX_TILES", "tiling", "SLOTS", "LaneFields"]
@@ -102,11 +103,9 @@ class LaneFields:
 
     def law_fields(self, names: tuple[str, ...]):
         """The lane mirror of an interface law's per-node fields ``names`` (vectors of L: a
-        taichi_film.model.fields.LawFields), in a tree of its own made on first use, so that a
+        taichi_film.model.law_fields.LawFields), in a tree of its own made on first use, so that a
         run of the threshold law carries none."""
         if names not in self._law:
-            from ..fields import LawFields
-
             self._law[names] = LawFields((self.ny, self.width), self._real, names, lanes=self.lanes)
         return self._law[names]
 
