@@ -114,9 +114,9 @@ def package_launcher(model, sim, tracking: bool, bands: int):
     lf = f.lanes(sim.lanes)
     law = laws.THRESHOLD
     steps = lanes.lane_step(real, sim.lanes, sim.tiled, law.lane_update(real, sim.lanes, sim.scheme == "semi-implicit"),
-                            film.constants_type(real), law.constants_type(real), sim._step_terms, tracking)
+                            film.constants_type(real), sim._step_terms, tracking)
     tiles, tile_cells = lanes.tiling(lf.width, sim.tiled)
-    fc, lc = film.constants(real, p, p.dtau), law.constants(real, p)
+    fc = film.constants(real, p, p.dtau)
     run = lanes.run_type(real)(delta=-1.0, limit=1e30, n=100, bands=bands, tiles=tiles, tile_cells=tile_cells,
                                zero=0)
 
@@ -125,7 +125,7 @@ def package_launcher(model, sim, tracking: bool, bands: int):
             lf.changed.fill((1 << tiles) - 1)
         lf.barrier[None] = 0
         lf.work[None] = 0
-        steps(lf, f, lf, fc, lc, run)
+        steps(lf, f, lf, fc, run)
     return launch
 
 

@@ -54,13 +54,13 @@ def main(argv=None):
         seed_film(sim, Seed(length=24, width=8), np.random.default_rng(1))
         sim.step(5)
         p, engine = sim.params, sim._engine
-        fc, lc = film_constants(sim._real, p, p.dtau / p.k_s), sim.law.constants(sim._real, p)
+        fc = film_constants(sim._real, p, p.dtau / p.k_s)
 
         def pass1(terms):
             return lambda: sim._k.bond_gradients(sim._fields, fc, terms)
 
         def pass2():
-            engine.nodes.update(sim._fields, engine.state, fc, lc)
+            engine.nodes.update(sim._fields, engine.state, fc)
 
         rows = [("pass 1, no term (writes only)", pass1(0)),
                 ("pass 1, stretching", pass1(STRETCH)),
@@ -87,17 +87,16 @@ def profile_lanes(args, params):
         engine.transfer.pack(f, lf)
         bands = min(band_count(sim.ny, backend.config().threads or backend.available_cores()), lf.bands)
         lf.edges.from_numpy(engine.band_edges(bands))
-        fc, lc = film_constants(real, p, p.dtau / p.k_s), sim.law.constants(real, p)
+        fc = film_constants(real, p, p.dtau / p.k_s)
         run_args = run_type(real)(delta=0.0, limit=1e6, n=args.steps, bands=bands, tiles=1, tile_cells=lf.width, zero=0)
         update = sim.law.lane_update(real, sim.lanes, True)
 
         def launch(terms):
-            steps = lane_step(real, sim.lanes, False, update, film_constants_type(real), sim.law.constants_type(real),
-                              terms, False)
+            steps = lane_step(real, sim.lanes, False, update, film_constants_type(real), terms, False)
 
             def run():
                 lf.barrier[None] = 0
-                steps(lf, f, lf, fc, lc, run_args)
+                steps(lf, f, lf, fc, run_args)
             return run
 
         rows = [("no term (sweep, gather, update, barriers)", 0), ("stretching", STRETCH), ("bending", BEND),

@@ -133,7 +133,6 @@ def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
         engine = sim._engine
         run_t = lanes.run_type(sim._real)
         engine.steps(lf, f, engine.lane_state, film_constants(sim._real, p, p.dtau / p.k_s),
-                     sim.law.constants(sim._real, p),
                      run_t(delta=0.0, limit=1e6, n=30, bands=bands, tiles=1, tile_cells=lf.width, zero=0))
         assert lf.barrier[None] == bands * 61  # the ghost fill's barrier and two per step
         results.append((lf.u.to_numpy(), lf.status.to_numpy()))

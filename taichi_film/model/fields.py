@@ -80,17 +80,17 @@ class FieldSet:
             self._lanes[lanes] = LaneFields(ny, nx, lanes, self._real)
         return self._lanes[lanes]
 
-    def law_fields(self, names: tuple[str, ...]) -> "LawFields":
-        """An interface law's per-node fields ``names`` of this lattice (taichi_film.model.laws),
-        made once, in a tree of their own."""
-        if names not in self._law:
+    def law_fields(self, names: tuple[str, ...], constants: tuple[str, ...] = ()) -> "LawFields":
+        """An interface law's per-node fields ``names`` and its ``constants`` (0-D) for this
+        lattice (taichi_film.model.laws), made once, in a tree of their own."""
+        if (names, constants) not in self._law:
             from .resources import LAW_BYTES_PER_FIELD, check_fits
 
             ny, nx, precision = self.key[:3]
             check_fits(f"the interface law's fields of a {nx} x {ny} lattice in {precision}", nx * ny,
                        LAW_BYTES_PER_FIELD[precision] * len(names), hint="choose a smaller lattice")
-            self._law[names] = LawFields((ny, nx), self._real, names)
-        return self._law[names]
+            self._law[names, constants] = LawFields((ny, nx), self._real, names, constants=constants)
+        return self._law[names, constants]
 
     def destroy(self) -> None:
         if self._tree is not None and self.key[3] == backend.generation:

@@ -50,19 +50,19 @@ SCHEMES = ("semi-implicit", "explicit")
 
 
 @functools.cache
-def node_step(real, attached, law_type, terms: int, implicit: bool) -> SimpleNamespace:
-    """The per-node step under an interface law: ``attached(film, state, lc, j, i, f, h) -> free``
-    is the law's move of an attached node (taichi_film.model.laws), ``law_type`` the struct
-    of its constants.  ``update(film, state, fc, lc)`` is the second pass of one step in
-    parallel over nodes (the first is ``film.kernels(real).bond_gradients``);
-    ``serial(n, film, state, fc, lc)`` runs ``n`` whole steps in one launch on one thread,
+def node_step(real, attached, terms: int, implicit: bool) -> SimpleNamespace:
+    """The per-node step under an interface law: ``attached(film, state, j, i, f, h) -> free``
+    is the law's move of an attached node (taichi_film.model.laws).  ``update(film, state,
+    fc)`` is the second pass of one step in parallel over nodes (the first is
+    ``film.kernels(real).bond_gradients``); ``serial(n, film, state, fc)`` runs ``n`` whole
+    steps in one launch on one thread,
     for small lattices, where the launch costs more than the arithmetic.  ``film``: the
     simulation's FieldSet, ``state`` the law's fields, ``fc`` film.constants_type."""
     fk = film_kernels(real)
     fc_type = film_constants(real)
 
     @ti.func
-    def update_node(film: ti.template(), state: ti.template(), lc, j, i, h):
+    def update_node(film: ti.template(), state: ti.template(), j, i, h):
         """One step of eq. 4 for node (j, i), ``du/dtau = F/k_s``, ``h = dtau/k_s``: an
         attached node moves under the law (or detaches now, and moves as a detached node:
         ``free``); detached nodes move freely above the hard wall z >= 0; clamped nodes never
@@ -72,7 +72,7 @@ def node_step(real, attached, law_type, terms: int, implicit: bool) -> SimpleNam
             f = fk.film_force(film.grad, j, i)
             free = 1
             if s == ATTACHED:
-                free = attached(film, state, lc, j, i, f, h)
+                free = attached(film, state, j, i, f, h)
             if free == 1:
                 un = film.u[j, i]
                 un += h * f
@@ -80,13 +80,13 @@ def node_step(real, attached, law_type, terms: int, implicit: bool) -> SimpleNam
                 film.u[j, i] = un
 
     @ti.kernel
-    def update(film: ti.template(), state: ti.template(), fc: fc_type, lc: law_type):
+    def update(film: ti.template(), state: ti.template(), fc: fc_type):
         """The second pass of one step, in parallel over nodes."""
         for j, i in film.u:
-            update_node(film, state, lc, j, i, fc.h)
+            update_node(film, state, j, i, fc.h)
 
     @ti.kernel
-    def serial(n: ti.i32, film: ti.template(), state: ti.template(), fc: fc_type, lc: law_type):
+    def serial(n: ti.i32, film: ti.template(), state: ti.template(), fc: fc_type):
         """``n`` whole steps in one launch, on one thread.  Same per-node operations."""
         ny, nx = film.u.shape[0], film.u.shape[1]
         ti.loop_config(serialize=True)
@@ -94,7 +94,7 @@ def node_step(real, attached, law_type, terms: int, implicit: bool) -> SimpleNam
             for j, i in ti.ndrange(ny, nx):
                 fk.store_bond_gradients(film.u, film.ref, film.grad, j, i, fc.k_s, fc.k_b, fc.k_nu, fc.l0, terms)
             for j, i in ti.ndrange(ny, nx):
-                update_node(film, state, lc, j, i, fc.h)
+                update_node(film, state, j, i, fc.h)
 
     return SimpleNamespace(update=update, serial=serial)
 

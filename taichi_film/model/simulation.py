@@ -141,6 +141,7 @@ class Simulation:
             state.dissipated.fill(0)
             state.scale.fill(1)
             state.k_h0.from_numpy(k_h.reshape(ny, nx).astype(self._np_real))
+            state.constants.write(self.law.constant_values(params))
         self.set_f_max(params.f_max)
         f.detached[None] = 0
         #: the work the substrate's changes of eps did on the film (set_eps): H - load_work never rises
@@ -220,8 +221,7 @@ class Simulation:
         p = self.params
         self._fields.detached[None] = 0
         fc = constants(self._real, p, p.dtau / p.k_s)
-        lc = self.law.constants(self._real, p)
-        self._engine.step(n, fc, lc, self, self.RUNAWAY * max(self.box), self.rest_delta)
+        self._engine.step(n, fc, self, self.RUNAWAY * max(self.box), self.rest_delta)
         return int(self._fields.detached[None])
 
     # ----------------------------------------------------------------- the cohesive law's state

@@ -101,8 +101,7 @@ class Engine:
         self.fields, self.law, self.substrate, self.layout = fields, law, substrate, layout
         self.real = backend.real_type(precision)
         self.terms, self.implicit = terms, implicit
-        self.law_type = law.constants_type(self.real)
-        self.state = fields.law_fields(law.node_fields) if law.node_fields else fields
+        self.state = fields.law_fields(law.node_fields, law.constants) if law.node_fields else fields
         self.rest_known = False  # the lane fields' flags describe this state
         self._edges_for = None  # the band count the lane fields' edges were set for
         self._launches = 0
@@ -110,46 +109,46 @@ class Engine:
         self.row_updates = self.row_steps = 0
         if layout.lanes is None:
             update = law.node_update(self.real, implicit)
-            self.nodes = node_step(self.real, update, self.law_type, terms, implicit)
+            self.nodes = node_step(self.real, update, terms, implicit)
             self.film = film_kernels(self.real)
         else:
             L = layout.lanes
             self.lanes = fields.lanes(L)
-            self.lane_state = self.lanes.law_fields(law.node_fields) if law.node_fields else self.lanes
+            self.lane_state = self.lanes.law_fields(self.state) if law.node_fields else self.lanes
             update = law.lane_update(self.real, L, implicit)
             self.transfer = lane_transfer(self.real, L, layout.tiled)
-            self.steps = lane_step(self.real, L, layout.tiled, update, film_constants(self.real), self.law_type,
-                                   terms, layout.skipping)
+            self.steps = lane_step(self.real, L, layout.tiled, update, film_constants(self.real), terms,
+                                   layout.skipping)
             self.tiles, self.tile_cells = tiling(self.lanes.width, layout.tiled)
 
     def forget_rest(self) -> None:
         """The state changed outside a step: every tile counts as moving at the next step."""
         self.rest_known = False
 
-    def step(self, n: int, fc, lc, clock, limit: float, rest_delta=None) -> None:
-        """``n`` steps; ``fc`` the film's constants (with h), ``lc`` the law's, ``clock`` the
+    def step(self, n: int, fc, clock, limit: float, rest_delta=None) -> None:
+        """``n`` steps; ``fc`` the film's constants (with h), ``clock`` the
         simulation (its ``_chunk(left)`` and ``_advance(chunk, last, lanes)``: the step count
         and the divergence check), ``limit`` the runaway displacement, ``rest_delta`` the rest
         tolerance when skipping (l0; a negative one counts every tile as moving)."""
         if self.layout.lanes is None:
-            self._step_nodes(n, fc, lc, clock)
+            self._step_nodes(n, fc, clock)
         else:
-            self._step_lanes(n, fc, lc, clock, limit, 0.0 if rest_delta is None else float(rest_delta))
+            self._step_lanes(n, fc, clock, limit, 0.0 if rest_delta is None else float(rest_delta))
 
-    def _step_nodes(self, n: int, fc, lc, clock) -> None:
+    def _step_nodes(self, n: int, fc, clock) -> None:
         f, done = self.fields, 0
         while done < n:
             chunk = clock._chunk(n - done)
             if self.layout.serial:
-                self.nodes.serial(chunk, f, self.state, fc, lc)
+                self.nodes.serial(chunk, f, self.state, fc)
             else:
                 for _ in range(chunk):
                     self.film.bond_gradients(f, fc, self.terms)
-                    self.nodes.update(f, self.state, fc, lc)
+                    self.nodes.update(f, self.state, fc)
             done += chunk
             clock._advance(chunk, done == n, None)
 
-    def _step_lanes(self, n: int, fc, lc, clock, limit: float, delta: float) -> None:
+    def _step_lanes(self, n: int, fc, clock, limit: float, delta: float) -> None:
         """Pack, step, unpack (also when it diverges)."""
         f, lf, law = self.fields, self.lanes, self.law
         self.transfer.pack(f, lf)
@@ -177,7 +176,7 @@ class Engine:
                 run = run_t(delta=delta, limit=limit, n=chunk, bands=bands, tiles=self.tiles,
                             tile_cells=self.tile_cells, zero=0)
                 wall, cpu = time.perf_counter(), time.process_time()
-                self.steps(lf, f, self.lane_state, fc, lc, run)
+                self.steps(lf, f, self.lane_state, fc, run)
                 self.row_updates += int(lf.work[None])
                 self.row_steps += chunk * ny * lf.width  # cells
                 if self._warm:  # a first launch may have compiled the kernel, on one core

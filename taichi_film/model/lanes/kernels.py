@@ -283,14 +283,14 @@ def lane_bands(real, lanes: int) -> SimpleNamespace:
 
 
 @functools.cache
-def lane_step(real, lanes: int, tiled: bool, update, film_type, law_type, terms: int, track: bool):
-    """The step kernel ``steps(lane, film, state, fc, lc, run)``: ``run.n`` overdamped steps of
+def lane_step(real, lanes: int, tiled: bool, update, film_type, terms: int, track: bool):
+    """The step kernel ``steps(lane, film, state, fc, run)``: ``run.n`` overdamped steps of
     the lane fields ``lane`` (a :class:`~taichi_film.model.lanes.layout.LaneFields`) in one
     launch; ``film`` the per-node fields (the reference bonds ``ref`` and the counter
-    ``detached``), ``state`` the law's lane fields, ``fc`` the film's constants
-    (``film_type``), ``lc`` the law's (``law_type``), ``run`` a :func:`run_type`.
+    ``detached``), ``state`` the law's lane fields (and its constants), ``fc`` the film's
+    constants (``film_type``), ``run`` a :func:`run_type`.
 
-    ``update(lane, film, state, lc, j, b, f, h, track)`` is the interface law's move of the
+    ``update(lane, film, state, j, b, f, h, track)`` is the interface law's move of the
     L nodes of cell (j, b) under the film's force ``f`` (3 x L): it writes the cell's
     displacements (and its status, k_h and the law's state), counts the nodes it detaches
     into ``film.detached`` and returns, lane by lane, the largest change of a displacement
@@ -328,33 +328,33 @@ def lane_step(real, lanes: int, tiled: bool, update, film_type, law_type, terms:
     vl, run_t = A.vl, run_type(real)
 
     @ti.func
-    def update_cells(lane: ti.template(), film: ti.template(), state: ti.template(), fc, lc, t, j, b0, b1, below,
+    def update_cells(lane: ti.template(), film: ti.template(), state: ti.template(), fc, t, j, b0, b1, below,
                      here, above):
         """Update cells b0 .. b1-1 of row j; the largest change of each lane (zeros without
         ``track``)."""
         biggest = vl(0)
         for b in range(b0, b1):
             f = geo.gather(lane.grad, j, b, t, below, here, above)
-            change = update(lane, film, state, lc, j, b, f, fc.h, track)
+            change = update(lane, film, state, j, b, f, fc.h, track)
             if ti.static(track):
                 biggest = ti.max(biggest, change)
         return biggest
 
     @ti.func
-    def update_row(lane: ti.template(), film: ti.template(), state: ti.template(), fc, lc, run, t, j, mask, below,
+    def update_row(lane: ti.template(), film: ti.template(), state: ti.template(), fc, run, t, j, mask, below,
                    here, above):
         """Update row j (its tiles in ``mask`` with ``track``); the cells updated, and with
         ``track`` the row's flags (the tiles that moved more than ``delta``)."""
         width = lane.status.shape[1]
         updates, flags = 0, 0
         if ti.static(not track):
-            update_cells(lane, film, state, fc, lc, t, j, 0, width, below, here, above)
+            update_cells(lane, film, state, fc, t, j, 0, width, below, here, above)
             updates += width
         else:
             for T in range(run.tiles):
                 if (mask >> T) & 1:
                     b1 = ti.min((T + 1) * run.tile_cells, width)
-                    biggest = update_cells(lane, film, state, fc, lc, t, j, T * run.tile_cells, b1, below, here,
+                    biggest = update_cells(lane, film, state, fc, t, j, T * run.tile_cells, b1, below, here,
                                            above)
                     updates += b1 - T * run.tile_cells
                     flags |= ti.select((biggest > run.delta).any(), 1 << T, 0)
@@ -362,7 +362,7 @@ def lane_step(real, lanes: int, tiled: bool, update, film_type, law_type, terms:
         return updates, flags
 
     @ti.func
-    def sweep(lane: ti.template(), film: ti.template(), state: ti.template(), fc, lc, run, t, j0, j1, p, arrived):
+    def sweep(lane: ti.template(), film: ti.template(), state: ti.template(), fc, run, t, j0, j1, p, arrived):
         """One step of band t (rows j0 .. j1-1; ``changed[p]`` the step before), meeting the
         other bands once (the barrier after the four rows they share, at ``arrived + bands``);
         returns the cells updated.
@@ -398,7 +398,7 @@ def lane_step(real, lanes: int, tiled: bool, update, film_type, law_type, terms:
                 if ti.static(track):
                     mask = bk.spread(bk.any_changed(changed, p, j, 2, ny), run.tiles, 1)
                 if ti.static(not track) or mask != 0:
-                    done, flags = update_row(lane, film, state, fc, lc, run, t, j, mask, bk.slot_of(j - 1, j0, j1),
+                    done, flags = update_row(lane, film, state, fc, run, t, j, mask, bk.slot_of(j - 1, j0, j1),
                                              bk.slot_of(j, j0, j1), bk.slot_of(j + 1, j0, j1))
                     updates += done
                     if ti.static(track):
@@ -424,7 +424,7 @@ def lane_step(real, lanes: int, tiled: bool, update, film_type, law_type, terms:
         return quiet
 
     @ti.func
-    def band(lane: ti.template(), film: ti.template(), state: ti.template(), fc, lc, run, t):
+    def band(lane: ti.template(), film: ti.template(), state: ti.template(), fc, run, t):
         """Band t's ``run.n`` steps, then its rows' soundness check and its counts."""
         width = lane.status.shape[1]
         j0, j1 = lane.edges[t], lane.edges[t + 1]
@@ -445,7 +445,7 @@ def lane_step(real, lanes: int, tiled: bool, update, film_type, law_type, terms:
                 arrived += run.bands
                 bk.band_barrier(lane.barrier, arrived, run.zero)
             else:
-                updates += sweep(lane, film, state, fc, lc, run, t, j0, j1, p, arrived)
+                updates += sweep(lane, film, state, fc, run, t, j0, j1, p, arrived)
                 arrived += run.bands
             arrived += run.bands
             bk.band_barrier(lane.barrier, arrived, run.zero)
@@ -463,13 +463,12 @@ def lane_step(real, lanes: int, tiled: bool, update, film_type, law_type, terms:
         ti.atomic_add(lane.work[None], updates)
 
     @ti.kernel
-    def steps(lane: ti.template(), film: ti.template(), state: ti.template(), fc: film_type, lc: law_type,
-              run: run_t):
+    def steps(lane: ti.template(), film: ti.template(), state: ti.template(), fc: film_type, run: run_t):
         """``run.n`` steps in one launch, a band of rows per thread (see :func:`lane_step`)."""
         ti.loop_config(block_dim=1)
         for index in range(run.bands * BAND_STRIDE):
             if index % BAND_STRIDE == 0:
-                band(lane, film, state, fc, lc, run, index // BAND_STRIDE)
+                band(lane, film, state, fc, run, index // BAND_STRIDE)
 
     return steps
 

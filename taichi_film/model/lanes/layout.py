@@ -101,13 +101,15 @@ class LaneFields:
         self._real = real
         self._law = {}
 
-    def law_fields(self, names: tuple[str, ...]):
-        """The lane mirror of an interface law's per-node fields ``names`` (vectors of L: a
-        taichi_film.model.law_fields.LawFields), in a tree of its own made on first use, so that a
-        run of the threshold law carries none."""
-        if names not in self._law:
-            self._law[names] = LawFields((self.ny, self.width), self._real, names, lanes=self.lanes)
-        return self._law[names]
+    def law_fields(self, nodes):
+        """The lane mirror of an interface law's per-node fields ``nodes`` (a
+        taichi_film.model.law_fields.LawFields: the same names as vectors of L, sharing its
+        constants), in a tree of its own made on first use, so that a run of the threshold law
+        carries none."""
+        if nodes.names not in self._law:
+            self._law[nodes.names] = LawFields((self.ny, self.width), self._real, nodes.names, lanes=self.lanes,
+                                               constants=nodes.constants)
+        return self._law[nodes.names]
 
     def destroy(self) -> None:
         if self._tree is not None:

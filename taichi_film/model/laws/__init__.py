@@ -7,10 +7,10 @@ compiles into the step, so that one serial step and one lane step serve every la
 ``node_fields``               the law's per-node fields beside the film's (names), and
 ``stepped``                   the indices of those a step changes (what the lanes unpack)
 ``variant``                   what the compiled kernels depend on (hashable; not the values)
-``constants_type(real)``      the struct of constants its kernels read, by name, and
-``constants(real, params)``   its value for a simulation
-``node_update(real, implicit)``       ti.func ``attached(film, state, lc, j, i, f, h) -> free``
-``lane_update(real, L, implicit)``    ti.func ``update(lane, film, state, lc, j, b, f, h, track) -> change``
+``constants``                 the names of its constants, which its kernels read by name from
+``constant_values(params)``   0-D fields of its state (``state.constants``), and their values
+``node_update(real, implicit)``       ti.func ``attached(film, state, j, i, f, h) -> free``
+``lane_update(real, L, implicit)``    ti.func ``update(lane, film, state, j, b, f, h, track) -> change``
 ``record()``                  what params.json says of it
 
 :mod:`.threshold` is the paper's force threshold, :mod:`.cohesive` the cohesive zone with

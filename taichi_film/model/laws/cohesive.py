@@ -69,6 +69,12 @@ MAX_KN = 1e4
 NODE_FIELDS = ("damage", "k_h0", "dissipated", "scale")
 #: the indices of NODE_FIELDS that a step changes (damage, dissipated)
 STEPPED = (0, 2)
+#: the law's constants as its kernels read them, by name (0-D fields of its state, written
+#: once: CohesiveLaw.constant_values): k_n, Gamma_I, Gamma_II, eta, lambda, the node's area A
+#: and (f_max / f_II)^2.  Loaded from memory where the update uses them, as every step
+#: before: as kernel arguments LLVM's reassociation regrouped the products they enter (an
+#: ulp in the damage at some nodes of some runs)
+CONSTANTS = ("k_n", "gamma_i", "gamma_ii", "eta", "lam", "area", "inv_shear2")
 
 
 def node_area(l0: float = 1.0) -> float:
@@ -259,6 +265,7 @@ class CohesiveLaw:
     name = "cohesive"
     node_fields = NODE_FIELDS
     stepped = STEPPED
+    constants = CONSTANTS
 
     @property
     def variant(self) -> tuple:
@@ -267,16 +274,12 @@ class CohesiveLaw:
         step's time), not the constants' values."""
         return ("cohesive", 2 if self.rule == "bk" and self.eta == 2.0 else {"bk": 0, "hs": 1}[self.rule])
 
-    def constants_type(self, real):
-        return constants_type(real)
-
-    def constants(self, real, params):
-        """The law's constants for the kernels (:func:`constants_type`)."""
-        return constants_type(real)(k_n=self.k_n, gamma_i=self.gamma,
-                                    gamma_ii=self.gamma if self.gamma_ii is None else self.gamma_ii, eta=self.eta,
-                                    lam=0.0 if self.lam is None else self.lam,
-                                    area=params.l0 ** 2 * math.sqrt(3.0) / 2.0,
-                                    inv_shear2=1.0 / self.shear_ratio ** 2)
+    def constant_values(self, params) -> dict:
+        """The values of CONSTANTS for a simulation of ``params`` (written into the law's fields
+        once: the kernels read them from there, by name)."""
+        return {"k_n": self.k_n, "gamma_i": self.gamma, "gamma_ii": self.gamma if self.gamma_ii is None else self.gamma_ii,
+                "eta": self.eta, "lam": 0.0 if self.lam is None else self.lam,
+                "area": params.l0 ** 2 * math.sqrt(3.0) / 2.0, "inv_shear2": 1.0 / self.shear_ratio ** 2}
 
     def node_update(self, real, implicit: bool):
         if not implicit:
@@ -289,47 +292,40 @@ class CohesiveLaw:
         return lane_update(real, lanes, self.variant[1])
 
 
-@functools.cache
-def constants_type(real):
-    """The law's constants as the kernels take them: k_n, Gamma_I, Gamma_II, eta, lambda, the
-    node's area A and (f_max / f_II)^2 = 1 / shear_ratio^2."""
-    return ti.types.struct(k_n=real, gamma_i=real, gamma_ii=real, eta=real, lam=real, area=real, inv_shear2=real)
-
-
 @ti.func
-def toughness(B, lc, rule: ti.template()):
+def toughness(B, c: ti.template(), rule: ti.template()):
     """Gamma(B) for a mixity B (a number, or a vector of lanes): BK (rule 0), Hutchinson-Suo
-    (rule 1), BK with eta = 2 (rule 2); ``lc`` the law's constants (:func:`constants_type`)."""
+    (rule 1), BK with eta = 2 (rule 2); ``c`` the law's constants (0-D fields by name)."""
     g = B * 0
     if ti.static(rule == 0):
-        g = lc.gamma_i + (lc.gamma_ii - lc.gamma_i) * ti.pow(B, lc.eta)
+        g = c.gamma_i[None] + (c.gamma_ii[None] - c.gamma_i[None]) * ti.pow(B, c.eta[None])
     elif ti.static(rule == 2):
-        g = lc.gamma_i + (lc.gamma_ii - lc.gamma_i) * (B * B)
+        g = c.gamma_i[None] + (c.gamma_ii[None] - c.gamma_i[None]) * (B * B)
     else:
-        psi = (1 - lc.lam) * ti.asin(ti.sqrt(B))
+        psi = (1 - c.lam[None]) * ti.asin(ti.sqrt(B))
         t = ti.sin(psi) / ti.cos(psi)
-        g = lc.gamma_i * (1 + t * t)
+        g = c.gamma_i[None] * (1 + t * t)
     return g
 
 
 @functools.cache
 def node_update(real, rule: int):
-    """``attached(film, state, lc, j, i, f, h) -> free`` (always 0: the node moves under the
+    """``attached(film, state, j, i, f, h) -> free`` (always 0: the node moves under the
     law): an attached node moves with its secant springs (1 - d) k_h, (1 - d) k_n taken
     implicitly, above the wall; then its damage follows the bilinear law from the new
     state, never decreasing, and the energy it releases (phi dd) is added to
     ``dissipated``; at d = 1 it detaches (counted atomically).  ``film.k_h`` holds the
     secant spring (1 - d) k_h0, so that the film kernels' forces and energies see it;
-    ``state`` holds NODE_FIELDS."""
+    ``state`` holds NODE_FIELDS and the law's ``constants``."""
 
     @ti.func
-    def attached(film: ti.template(), state: ti.template(), lc, j, i, f, h):
+    def attached(film: ti.template(), state: ti.template(), j, i, f, h):
         un = film.u[j, i]
         one = ti.cast(1, real)
         zero = ti.cast(0, real)
         half = ti.cast(0.5, real)
         d = state.damage[j, i]
-        kh, kn = state.k_h0[j, i], lc.k_n
+        kh, kn = state.k_h0[j, i], state.constants.k_n[None]
         w = one - d
         un.x = (un.x + h * f.x) / (one + h * w * kh)
         un.y = (un.y + h * f.y) / (one + h * w * kh)
@@ -340,12 +336,12 @@ def node_update(real, rule: int):
         # the quadratic traction criterion, q = (T_n / f_max)^2 + (T_s / f_II)^2 = phi / phi_0:
         # past the onset where q > 1 (no square root or B needed to know)
         fm = film.f_max[j, i]
-        q = (kn * kn * un.z * un.z + kh * kh * s2 * lc.inv_shear2) / (fm * fm)
+        q = (kn * kn * un.z * un.z + kh * kh * s2 * state.constants.inv_shear2[None]) / (fm * fm)
         if q > one:
             B = phi_s / phi
             e = ti.sqrt(phi)
             e0 = ti.sqrt(phi / q)
-            ef = state.scale[j, i] * toughness(B, lc, rule) * lc.area / e0
+            ef = state.scale[j, i] * toughness(B, state.constants, rule) * state.constants.area[None] / e0
             dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
             if dn > d:
                 state.dissipated[j, i] += phi * (dn - d)
@@ -366,16 +362,16 @@ def node_update(real, rule: int):
 
 @functools.cache
 def lane_update(real, lanes: int, rule: int):
-    """``update(lane, film, state, lc, j, b, f, h, track) -> change``: :func:`node_update`
+    """``update(lane, film, state, j, b, f, h, track) -> change``: :func:`node_update`
     lane by lane, in its order of operations (the secant springs implicitly, then the damage
     from the new state, never decreasing; detached at d = 1), clamped and detached lanes
-    included; ``state`` the lanes of NODE_FIELDS.  Returns the largest change of a
+    included; ``state`` the lanes of NODE_FIELDS and the law's ``constants``.  Returns the largest change of a
     displacement component per lane (HUGE where a node detached), zeros without ``track``."""
     A = lane_algebra(real, lanes)
     L, vl, ml, comp = A.L, A.vl, A.ml, A.comp
 
     @ti.func
-    def update(lane: ti.template(), film: ti.template(), state: ti.template(), lc, j, b, f, h, track: ti.template()):
+    def update(lane: ti.template(), film: ti.template(), state: ti.template(), j, b, f, h, track: ti.template()):
         s = lane.status[j, b]
         uc = lane.u[j, b]
         zero, one, half, two = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real), ti.cast(2, real)
@@ -383,7 +379,7 @@ def lane_update(real, lanes: int, rule: int):
         clamped = s == CLAMPED
         d = state.damage[j, b]
         kh = state.k_h0[j, b]
-        kn = lc.k_n
+        kn = state.constants.k_n[None]
         w = one - d
         x, y, z = comp(uc, 0), comp(uc, 1), comp(uc, 2)
         fx, fy, fz = comp(f, 0), comp(f, 1), comp(f, 2)
@@ -397,7 +393,7 @@ def lane_update(real, lanes: int, rule: int):
         # the quadratic traction criterion q = phi / phi_0 (node_update): a cell none of whose
         # lanes is past its onset changes no damage, and skips the rest
         fm = lane.f_max[j, b]
-        q = (kn * kn * zn * zn + kh * kh * s2 * lc.inv_shear2) / (fm * fm)
+        q = (kn * kn * zn * zn + kh * kh * s2 * state.constants.inv_shear2[None]) / (fm * fm)
         grows = attached & (q > one)
         gone = clamped & attached  # no lane: only a lane whose damage grows to 1 below is gone
         if ti.select(grows, 1, 0).sum() > 0:
@@ -406,7 +402,7 @@ def lane_update(real, lanes: int, rule: int):
             B = phi_s / phi_l
             e = ti.sqrt(phi_l)
             e0 = ti.sqrt(phi_l / q_l)
-            ef = state.scale[j, b] * toughness(B, lc, rule) * lc.area / e0
+            ef = state.scale[j, b] * toughness(B, state.constants, rule) * state.constants.area[None] / e0
             dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
             up = grows & (dn > d)
             state.dissipated[j, b] += ti.select(up, phi * (dn - d), zero)

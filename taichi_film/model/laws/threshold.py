@@ -19,20 +19,13 @@ __all__ = ["ThresholdLaw", "THRESHOLD"]
 
 
 @functools.cache
-def constants_type(real):
-    """The threshold law has no constants of its own (f_max is a per-node field): a struct
-    of one unused member, so that every law's kernels have the same shape."""
-    return ti.types.struct(unused=ti.i32)
-
-
-@functools.cache
 def node_update(real, implicit: bool):
-    """``attached(film, state, lc, j, i, f, h) -> free``: the step of attached node (j, i)
+    """``attached(film, state, j, i, f, h) -> free``: the step of attached node (j, i)
     under the film's force ``f``; ``free`` = 1 where it detached now (the caller moves it as
     a detached node), else it has moved and ``u[j, i]`` is written."""
 
     @ti.func
-    def attached(film: ti.template(), state: ti.template(), lc, j, i, f, h):
+    def attached(film: ti.template(), state: ti.template(), j, i, f, h):
         free = 0
         if f.z > film.f_max[j, i]:
             film.status[j, i] = ti.cast(DETACHED, ti.i8)
@@ -58,7 +51,7 @@ def node_update(real, implicit: bool):
 
 @functools.cache
 def lane_update(real, lanes: int, implicit: bool):
-    """``update(lane, film, state, lc, j, b, f, h, track) -> change``: the step of the L nodes
+    """``update(lane, film, state, j, b, f, h, track) -> change``: the step of the L nodes
     of cell (j, b) (:func:`taichi_film.model.lanes.lane_step`), lane by lane as
     :func:`node_update`, clamped and detached lanes included.  Returns the largest change
     of a displacement component per lane (HUGE where a node detached), zeros without
@@ -69,7 +62,7 @@ def lane_update(real, lanes: int, implicit: bool):
     L, vl, ml, comp = A.L, A.vl, A.ml, A.comp
 
     @ti.func
-    def update(lane: ti.template(), film: ti.template(), state: ti.template(), lc, j, b, f, h, track: ti.template()):
+    def update(lane: ti.template(), film: ti.template(), state: ti.template(), j, b, f, h, track: ti.template()):
         s = lane.status[j, b]
         kh = lane.k_h[j, b]
         uc = lane.u[j, b]
@@ -120,17 +113,15 @@ class ThresholdLaw:
     #: the law's per-node fields beside the film's (none), and those a step changes
     node_fields = ()
     stepped = ()
+    constants = ()
 
     @property
     def variant(self) -> tuple:
         """What the compiled kernels depend on."""
         return ("threshold",)
 
-    def constants_type(self, real):
-        return constants_type(real)
-
-    def constants(self, real, params):
-        return constants_type(real)(unused=0)
+    def constant_values(self, params) -> dict:
+        return {}
 
     def node_update(self, real, implicit: bool):
         return node_update(real, implicit)
