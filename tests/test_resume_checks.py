@@ -108,3 +108,20 @@ def test_counters_beyond_the_files_on_disk_fall_back_or_are_refused(finished, tm
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and "rows in metrics.csv, the folder holds 0" in err and "--overwrite" in err
     assert sorted(p.name for p in out.rglob("*")) == files  # nothing changed
+
+
+def test_a_run_of_the_cohesive_law_resumes_from_its_checkpoint(tmp_path):
+    """Under the cohesive law an attached node stands above z = 0 (its normal spring holds
+    it): the resume check must read the checkpoint as the cohesive law's, not refuse it as
+    a threshold state that lifts attached nodes; the resumed run ends bitwise the straight one."""
+    scene = tiny(load("cohesive_cord"))
+    straight = tmp_path / "straight"
+    main(scene, RUN + ["--out", str(straight)])
+    with np.load(checkpoint_files(straight)[0]) as data:
+        assert "damage" in data.files and (data["u"][..., 2][data["status"] == 1] > 0).any()  # what is checked
+    out = unfinished(straight, tmp_path)
+    checkpoint_files(out)[-1].unlink()  # go on from the older one: steps are left to take
+    main(scene, RUN + ["--out", str(out), "--resume"])
+    with np.load(straight / "final_state.npz") as a, np.load(out / "final_state.npz") as b:
+        for name in a.files:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)

@@ -173,7 +173,8 @@ def _usable(settings: Settings, path: Path, header: dict, arrays: dict) -> None:
     from ..model.state_io import check_state_arrays
 
     try:
-        check_state_arrays(arrays, header["nx"], header["ny"], header["precision"])
+        check_state_arrays(arrays, header["nx"], header["ny"], header["precision"],
+                           cohesive=settings.cohesive is not None)
     except ValueError as exc:
         raise CheckpointError(f"checkpoint {path.name}: {exc}") from None
     found = files_on_disk(settings.out)
