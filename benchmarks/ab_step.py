@@ -4,7 +4,8 @@ than the machine's drift.
     python benchmarks/ab_step.py d07e936                    # that commit's step against this tree's
     python benchmarks/ab_step.py d07e936 HEAD~3 --threads 2 # several revisions, two threads
     python benchmarks/ab_step.py d07e936 --state renders/brain_like/checkpoint-0000450000.npz
-    python benchmarks/ab_step.py my_lanes.py --restore      # a lanes.py file, not a revision
+    python benchmarks/ab_step.py my_lanes.py --restore      # a single-file lanes.py, not a revision
+    python benchmarks/ab_step.py /tmp/variant/model         # a model package's folder
 
 Runs (and processes) of the same code on this 2-vCPU virtual machine differ in speed by up
 to 2x, so a 5 % change in the step cannot be seen by timing two runs, nor two processes
@@ -62,12 +63,15 @@ def load_module(name: str, path: Path, package: bool = False):
 
 
 def load_revision(rev: str, folder: Path):
-    """("file", module) for a lanes.py file or a revision with a single-file lanes.py (loaded as
+    """("package", model) for a folder holding a model package (loaded as
+    taichi_film.model_ab<n>); ("file", module) for a lanes.py file or a revision with a single-file lanes.py (loaded as
     taichi_film.model.lanes_ab<n>, its relative imports reading this tree's package, its
     ``toughness`` from that revision's integrators.py); ("package", model) for a revision
     whose model has the stepping engine (its whole taichi_film/model, loaded as the package
     taichi_film.model_ab<n>)."""
     tag = f"ab{len(sys.modules)}"
+    if Path(rev).is_dir():  # a model package's folder (benchmarks/shared_bonds.py writes one)
+        return "package", load_module(f"taichi_film.model_{tag}", Path(rev) / "__init__.py", package=True)
     if rev.endswith(".py"):
         try:
             text = Path(rev).read_text()
@@ -239,7 +243,7 @@ def main(argv=None) -> None:
     for name in ("threads", "rounds", "launches", "size"):
         if getattr(args, name) < 1:
             parser.error(f"--{name}={getattr(args, name)} must be at least 1")
-    names = ["this tree"] + [Path(r).name if r.endswith(".py") else r for r in args.revisions]
+    names = ["this tree"] + [Path(r).name if r.endswith(".py") or Path(r).is_dir() else r for r in args.revisions]
     with tempfile.TemporaryDirectory() as tmp:  # kept to the end: Taichi reads a kernel's source at its first launch
         modules = [("package", this_model)] + [load_revision(r, Path(tmp)) for r in args.revisions]
         for name, (kind, module) in zip(names, modules):

@@ -6,8 +6,8 @@ building it (docs/speed.md, "The limit").
 
 Each node's step computes all six of its bonds (vector, length, square root, divide), so
 every bond is computed twice, once from each end.  Sharing them would compute three per
-node and read the other three from the neighbours.  This writes a *stand-in* of
-``taichi_film/model/lanes.py`` that does the arithmetic and the memory traffic of that:
+node and read the other three from the neighbours.  This writes a *stand-in* of the model
+package (its ``lanes/kernels.py`` changed) that does the arithmetic and the memory traffic of that:
 each cell computes its bonds 0-2, stores their unit vectors, lengths and inverse lengths
 in a field beside the gradients, and reads bonds 3-5 back from that field at a neighbour
 cell's address (with the gradients' addressing), negated.  It leaves out the extra ring
@@ -17,6 +17,7 @@ every block of launches from the same state.  Then it runs that comparison: the 
 against this tree's step, in one process, launch by launch.
 """
 import argparse
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -46,7 +47,9 @@ SHARED = COMPUTED.replace("range(6)", "range(3)", 1) + """            BOND_A[t, 
 """
 ANCHOR = """    @ti.func
     def store_bond_gradients("""
-FIELDS = """    BOND_A = ti.Matrix.field(3, L, real, shape=(BANDS_MOST, SLOTS, COLUMNS, 3), offset=(0, 0, -1, 0))
+FIELDS = """    from .layout import SLOTS
+
+    BOND_A = ti.Matrix.field(3, L, real, shape=(BANDS_MOST, SLOTS, COLUMNS, 3), offset=(0, 0, -1, 0))
     BOND_N = ti.Vector.field(L, real, shape=(BANDS_MOST, SLOTS, COLUMNS, 3), offset=(0, 0, -1, 0))
     BOND_I = ti.Vector.field(L, real, shape=(BANDS_MOST, SLOTS, COLUMNS, 3), offset=(0, 0, -1, 0))
 
@@ -55,14 +58,16 @@ FIELDS = """    BOND_A = ti.Matrix.field(3, L, real, shape=(BANDS_MOST, SLOTS, C
 
 #: cells of a row the stand-in's bond field holds, at most (nx / L for nx up to 8192)
 CELLS = 2048
+#: the file of the step the stand-in changes
+KERNELS = Path("taichi_film/model/lanes/kernels.py")
 
 
 def stand_in(source: str, columns: int, bands: int) -> str:
-    """The stand-in's lanes.py from this tree's; SystemExit if the bond loop it replaces
+    """The stand-in's lanes/kernels.py from this tree's; SystemExit if the bond loop it replaces
     has changed (then this script must follow it)."""
     for what, text in (("the bond loop", COMPUTED), ("store_bond_gradients", ANCHOR)):
         if source.count(text) != 1:
-            raise SystemExit(f"{ab_step.LANES}: {what} is not where this stand-in expects it; update "
+            raise SystemExit(f"{KERNELS}: {what} is not where this stand-in expects it; update "
                              f"benchmarks/shared_bonds.py to the current step")
     fields = FIELDS.replace("BANDS_MOST", str(bands)).replace("COLUMNS", str(columns + 2))
     return source.replace(COMPUTED, SHARED).replace(ANCHOR, fields + ANCHOR)
@@ -76,12 +81,13 @@ def main(argv=None) -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--rounds", type=int, default=30)
     args = parser.parse_args(argv)
-    source = (ROOT / ab_step.LANES).read_text()
+    source = (ROOT / KERNELS).read_text()
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "lanes_shared_bonds.py"
-        path.write_text(stand_in(source, columns=CELLS, bands=args.threads))
+        model = Path(tmp) / "model"
+        shutil.copytree(ROOT / "taichi_film" / "model", model, ignore=shutil.ignore_patterns("__pycache__"))
+        (model / "lanes" / "kernels.py").write_text(stand_in(source, columns=CELLS, bands=args.threads))
         rest = ["--state", args.state] if args.state else []
-        ab_step.main([str(path), "--restore", "--precision", args.precision, "--threads", str(args.threads),
+        ab_step.main([str(model), "--restore", "--precision", args.precision, "--threads", str(args.threads),
                       "--rounds", str(args.rounds)] + rest)
 
 
