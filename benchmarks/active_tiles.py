@@ -33,7 +33,7 @@ rows), through the scene's own command line
 relative difference of the delaminated-fraction curve from the full run's over the
 metrics rows (rows where the full fraction is above twice the seed's), the morphology
 classes, the intersection over union of the final detached masks, the mean active
-fraction and the wall times.  The issue's bar: fraction within 1 %, same class,
+fraction and the wall times.  The bar: fraction within 1 %, same class,
 IoU >= 98 %.  Runs go to --out (default renders/active_tiles/), are kept, and are
 reused when their folder is complete (delete it to rerun).
 """

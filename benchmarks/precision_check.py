@@ -4,7 +4,7 @@
 
 A seed in a 150 x 150 film (k_h = 0.01, eps = 0.07), stage 1, then a few thousand
 steps of stage 2 in each precision; prints both curves and their largest relative
-difference (the issue's tolerance: 2 %).
+difference (the tolerance asked for: 2 %).
 """
 import argparse
 

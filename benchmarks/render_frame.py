@@ -1,4 +1,4 @@
-"""Time the rendering of one 300 x 300 frame to PNG (the issue's budget: 50 ms).
+"""Time the rendering of one 300 x 300 frame to PNG (the budget asked for: 50 ms).
 
     python benchmarks/render_frame.py [--size 300] [--repeat 20]
 

@@ -142,6 +142,7 @@ def run_hash(threads, precision, layout):
 @pytest.mark.parametrize("precision, layout", [pytest.param("f32", "auto", marks=pytest.mark.slow),
                                                pytest.param("f64", "auto", marks=pytest.mark.slow),
                                                pytest.param("f64", "nodes", marks=pytest.mark.slow)])
+@pytest.mark.cores
 def test_runs_are_bitwise_identical_for_any_thread_count(precision, layout):
     """``auto`` is the lane step on this 96 x 96 lattice, ``nodes`` the per-node step."""
     hashes = {run_hash(2, precision, layout), run_hash(2, precision, layout), run_hash(1, precision, layout)}

@@ -14,7 +14,7 @@ from taichi_film.model import backend, lanes
 from taichi_film.model.film import constants as film_constants
 
 # measured largest relative difference of the displacements after 30 steps, lanes against
-# nodes: f64 8e-16, f32 1.6e-7 (the issue's bounds: 1e-13 and 1e-6, about 100x and 6x)
+# nodes: f64 8e-16, f32 1.6e-7 (the bounds asked of the lane step: 1e-13 and 1e-6, about 100x and 6x)
 TOLERANCE = {"f64": 1e-13, "f32": 1e-6}
 
 
@@ -117,6 +117,7 @@ def packed(sim):
 
 
 @pytest.mark.slow
+@pytest.mark.cores
 @pytest.mark.skipif(backend.available_cores() < 2, reason="two bands need two cores")
 def test_the_step_is_bitwise_the_same_in_one_band_and_in_two(make_sim):
     """The bands split 10 rows 5 + 5 (the second band starts on an odd row; the wrap across the last row

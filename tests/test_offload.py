@@ -57,6 +57,7 @@ def test_an_energy_rise_found_in_the_worker_stops_the_run_as_in_the_main_process
 
 
 @pytest.mark.slow
+@pytest.mark.cores
 def test_a_run_stopped_by_sigint_and_resumed_with_the_worker_ends_as_the_straight_run(tmp_path):
     from helpers import scene, wait_for_checkpoints
 

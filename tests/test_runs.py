@@ -22,6 +22,7 @@ def straight_run(tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.cores
 def test_resume_after_sigkill_is_bitwise_identical(straight_run, tmp_path):
     out = tmp_path / "run"
     proc = scene(out)
@@ -314,6 +315,7 @@ def test_a_missing_backend_leaves_no_folder_and_spares_an_old_run(straight_run, 
 
 
 @pytest.mark.slow
+@pytest.mark.cores
 def test_sigterm_checkpoints_exits_143_and_resume_equals_the_straight_run(straight_run, tmp_path):
     """Defects caught: SIGTERM not handled (exit -15, no checkpoint) or mapped to
     SIGINT's 130; a stop that loses or repeats a frame or metrics row on resume."""

@@ -198,3 +198,25 @@ def test_geometries_are_frozen_and_the_default_stripe_is_the_papers():
     assert (stripe.length, stripe.rows) == (200, 24)  # Sec. II: a stripe of 24 rows, 200 sites long
     with pytest.raises(AttributeError):
         stripe.rows = 12
+
+
+def test_a_state_missing_an_array_every_run_writes_is_refused_naming_it():
+    """load (eps and the load's work), a cohesive state's gamma_scale, and moving_tiles beside
+    moving are written by every run; a state without one is refused in one line naming it
+    (no shim guesses what a run that never shipped would have meant)."""
+    from taichi_film.model.state_io import check_state_arrays
+
+    nx, ny = 4, 6
+    real = np.float64
+    base = {"u": np.zeros((ny, nx, 3), real), "status": np.ones((ny, nx), np.int8), "k_h": np.ones((ny, nx), real),
+            "f_max": np.full((ny, nx), 0.03, real), "clock": np.array([0.0, 0.0]), "load": np.array([0.05, 0.0])}
+    check_state_arrays(base, nx, ny, "f64")
+    with pytest.raises(ValueError, match="state load"):
+        check_state_arrays({k: v for k, v in base.items() if k != "load"}, nx, ny, "f64")
+    with pytest.raises(ValueError, match="moving_tiles"):
+        check_state_arrays({**base, "moving": np.zeros(ny, np.int32)}, nx, ny, "f64")
+    cohesive = {**base, **{k: np.zeros((ny, nx), real) for k in ("damage", "k_h0", "dissipated")},
+                "gamma_scale": np.ones((ny, nx), real)}
+    check_state_arrays(cohesive, nx, ny, "f64", cohesive=True)
+    with pytest.raises(ValueError, match="gamma_scale"):
+        check_state_arrays({k: v for k, v in cohesive.items() if k != "gamma_scale"}, nx, ny, "f64", cohesive=True)

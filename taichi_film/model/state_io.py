@@ -64,6 +64,9 @@ def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive:
         raise ValueError("state u puts detached nodes below the substrate (z < 0)")
     if clock[0] < 0 or clock[0] != int(clock[0]):
         raise ValueError(f"state clock has {clock[0]!r} steps: a whole number >= 0")
+    if "moving" in arrays and "moving_tiles" not in arrays:
+        raise ValueError("state moving (the rows at rest) comes without moving_tiles (how many tiles a row's flags "
+                         "cover)")
     load = arrays.get("load")
     if load is None or np.shape(load) != (2,) or not np.all(np.isfinite(load)):
         raise ValueError("state load (the substrate's eps and the work its changes did) is missing or not two "

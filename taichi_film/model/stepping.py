@@ -221,7 +221,7 @@ class Engine:
         if not self.layout.skipping or moving is None:
             return
         lf = self.lanes
-        saved = int(arrays.get("moving_tiles", 1))
+        saved = int(arrays["moving_tiles"])
         moving = np.asarray(moving).astype(np.int64)
         if moving.shape != (lf.ny,) or saved < 1 or np.any((moving < 0) | (moving >= 1 << saved)):
             raise ValueError(f"state moving of shape {moving.shape} must be {lf.ny} masks of "
