@@ -1,9 +1,11 @@
 """The Simulation: Taichi fields of one film on its substrate, and its public methods.
 
 What is fixed (geometry, anchors, reference bonds) lives beside what evolves
-(displacements, status, per-node k_h and f_max); the integrator is the overdamped
-step of :mod:`taichi_film.integrators`.  Positions are stored as displacements ``u``
-from the substrate anchors, so that f32 keeps strains of 1e-4 accurate and no
+(displacements, status, per-node k_h and f_max); the overdamped step is the stepping
+engine's (:mod:`taichi_film.model.stepping`: the per-node kernels of
+:mod:`taichi_film.model.integrators`, the lanes of :mod:`taichi_film.model.lanes`, the
+interface law of :mod:`taichi_film.model.laws`).  Positions are stored as displacements
+``u`` from the substrate anchors, so that f32 keeps strains of 1e-4 accurate and no
 periodic wrap-around enters the bond vectors.
 """
 from __future__ import annotations
@@ -53,8 +55,8 @@ class Simulation:
         Steps between checks for non-finite or runaway displacements (default 100).
     layout : "auto" (default), "lanes", "tiles" or "nodes"
         How the step walks the lattice: ``"lanes"`` packs L nodes of a row into one
-        SIMD vector (:mod:`taichi_film.lanes`; the CPU only, nx a multiple of a lane
-        count of :data:`taichi_film.lanes.LANE_WIDTHS`), strided across the row (nodes
+        SIMD vector (:mod:`taichi_film.model.lanes`; the CPU only, nx a multiple of a lane
+        count of :data:`taichi_film.model.lanes.LANE_WIDTHS`), strided across the row (nodes
         i, i + W, ...); ``"tiles"`` packs L consecutive nodes, so that skipping the film
         at rest skips tiles of L nodes of a row, not whole rows (about 10 % slower where
         everything moves); ``"nodes"`` steps node by node; ``"auto"`` takes lanes where
@@ -441,7 +443,7 @@ class Simulation:
         return self.displacements()[:, 2].reshape(self.ny, self.nx)
 
     def status(self) -> np.ndarray:
-        """Status per node: 0 detached, 1 attached, 2 clamped (see taichi_film.lattice)."""
+        """Status per node: 0 detached, 1 attached, 2 clamped (see taichi_film.model.lattice)."""
         self._alive()
         return self._fields.status.to_numpy().reshape(-1)
 

@@ -16,7 +16,7 @@ row is computed, so that every cell reads its neighbours the same way: one copy 
 the compiled step (an edge copy beside an interior copy took 3x the compile time; a
 branch at each neighbour instead ran at 0.4x the speed).  Rows are not folded, so the
 row neighbours and the odd-row shift of the triangular lattice stay as in
-:mod:`taichi_film.film`, one per cell (all lanes of a cell share the row).
+:mod:`taichi_film.model.film`, one per cell (all lanes of a cell share the row).
 
 The step is the per-node step of :mod:`taichi_film.model.stepping`, term for term and in
 the same order of operations: the bond gradients ``G[c, k] = dH_c/db_k`` of every
