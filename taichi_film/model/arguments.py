@@ -8,11 +8,12 @@ from .film import ALL_TERMS, TERM_NAMES
 from .integrators import SCHEMES
 from .lattice import ATTACHED, PeriodicBox, Stripe
 from .params import Params
+from .stepping import LAYOUTS
 
 __all__ = ["checked_arguments", "terms_mask", "node_mask", "per_node", "first_bad"]
 
 
-def checked_arguments(params, geometry, precision, scheme, box_strain, check_every, rest_delta):
+def checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout, rest_delta):
     """Refuse what Simulation cannot run, naming the argument; (box strain, initial status)."""
     if not isinstance(params, Params):
         raise TypeError(f"params must be a taichi_film.Params, not {type(params).__name__}")
@@ -31,6 +32,8 @@ def checked_arguments(params, geometry, precision, scheme, box_strain, check_eve
     if np.any(strain) and np.any(status == ATTACHED):
         raise ValueError("box_strain is only allowed for geometries with no attached nodes "
                          "(the anchors would not follow the strained box)")
+    if layout not in LAYOUTS:  # before Taichi starts (the engine's choose_layout decides the rest)
+        raise ValueError(f"layout={layout!r} is not known; allowed: {', '.join(LAYOUTS)}")
     if rest_delta is not None and (isinstance(rest_delta, bool) or not isinstance(rest_delta, (int, float))
                                    or not math.isfinite(rest_delta) or rest_delta < 0):
         raise ValueError(f"rest_delta={rest_delta!r} is out of range: None or a finite number >= 0 (l0)")

@@ -50,7 +50,7 @@ SCHEMES = ("semi-implicit", "explicit")
 
 
 @functools.cache
-def node_step(real, attached, terms: int, implicit: bool) -> SimpleNamespace:
+def node_step(real, attached, terms: int) -> SimpleNamespace:
     """The per-node step under an interface law: ``attached(film, state, j, i, f, h) -> free``
     is the law's move of an attached node (taichi_film.model.laws).  ``update(film, state,
     fc)`` is the second pass of one step in parallel over nodes (the first is

@@ -83,7 +83,8 @@ class Simulation:
     def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
                  scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
                  layout: str = "auto", rest_delta: float | None = None, cohesive=None):
-        strain, status = checked_arguments(params, geometry, precision, scheme, box_strain, check_every, rest_delta)
+        strain, status = checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout,
+                                           rest_delta)
         check_time_step(params, scheme)
         #: the interface law (taichi_film.model.laws): the threshold's, or the cohesive law given
         self.law = law_of(cohesive)
@@ -108,6 +109,7 @@ class Simulation:
         self._real = backend.real_type(self.precision)
         self._np_real = np.float32 if self.precision == "f32" else np.float64
         self._k = kernels(self._real)
+        self._constants_of = None  # the Params that _film_constants' struct was made of
         # terms whose constant is zero are left out of the step at compile time
         self._step_terms = ALL_TERMS & ~(POISSON if params.k_nu == 0 else 0) & ~(BEND if params.k_b == 0 else 0)
 
@@ -130,7 +132,7 @@ class Simulation:
         params, nx, ny = self.params, self.nx, self.ny
         self._fields = f = fields.acquire(ny, nx, self.precision)
         self._release = weakref.finalize(self, fields.release, self._fields)
-        self._engine = Engine(f, self.law, self.substrate, self.layout, self.precision, self._step_terms,
+        self._engine = Engine(f, self.law, self.layout, self.precision, self._step_terms,
                               self.scheme == "semi-implicit")
         self.box, self._anchors = self.substrate.place(f, nx, ny, params.substrate_spacing, strain, self._np_real)
         f.u.fill(0)
@@ -220,10 +222,8 @@ class Simulation:
         self._alive()
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"n={n!r} is out of range: a non-negative integer")
-        p = self.params
         self._fields.detached[None] = 0
-        fc = constants(self._real, p, p.dtau / p.k_s)
-        self._engine.step(n, fc, self, self.RUNAWAY * max(self.box), self.rest_delta)
+        self._engine.step(n, self._film_constants(), self, self.RUNAWAY * max(self.box), self.rest_delta)
         return int(self._fields.detached[None])
 
     # ----------------------------------------------------------------- the cohesive law's state
@@ -275,6 +275,14 @@ class Simulation:
         """(the normal spring's force, its stored energy) per node (CohesiveLaw.opening)."""
         return self.cohesive.opening(self.displacements()[:, 2], self.damage(), self.attached())
 
+    def _film_constants(self):
+        """The kernels' struct of eq. 1's constants and the step h = dtau / k_s, made again only
+        when the parameters change (a struct costs ~130 us to build: a fifth of a small step)."""
+        if self._constants_of is not self.params:
+            p = self.params
+            self._constants, self._constants_of = constants(self._real, p, p.dtau / p.k_s), p
+        return self._constants
+
     def _chunk(self, left: int) -> int:
         """Steps until the next finiteness check, at most ``left``."""
         return min(left, self.check_every - (self._steps - self._last_good_step))
@@ -311,14 +319,14 @@ class Simulation:
                 raise ValueError(f"{name}={value!r} is out of range: a positive number")
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
             raise ValueError(f"max_steps={max_steps!r} is out of range: a positive integer")
-        f, p = self._fields, self.params
+        f = self._fields
         self._engine.forget_rest()
         f.velocity.fill(0)
         f.fire.from_numpy(np.array([dt, 0.1, 0.0, np.inf], dtype=self._np_real))
         steps = 0
         while steps < max_steps:
             n = min(check_every, max_steps - steps)
-            done = fire_kernels(self._real).fire_serial(n, f, constants(self._real, p), ftol, dt_max,
+            done = fire_kernels(self._real).fire_serial(n, f, self._film_constants(), ftol, dt_max,
                                                         self._step_terms)
             steps += int(done)
             u = f.u.to_numpy()
@@ -556,7 +564,7 @@ class Simulation:
 
     # ----------------------------------------------------------------- energy
     def _bond_gradients(self, mask: int) -> None:
-        self._k.bond_gradients(self._fields, constants(self._real, self.params), mask)
+        self._k.bond_gradients(self._fields, self._film_constants(), mask)
 
     def forces(self, terms=None) -> np.ndarray:
         """Minus the gradient of the energy, shape (nodes, 3), before any constraint
@@ -577,9 +585,8 @@ class Simulation:
     def node_energies(self, terms=None) -> np.ndarray:
         """H_i per node (eq. 1 plus the substrate spring), shape (nodes,), float64."""
         self._alive()
-        p = self.params
         mask = terms_mask(terms)
-        self._k.node_energy(self._fields, constants(self._real, p), mask)
+        self._k.node_energy(self._fields, self._film_constants(), mask)
         energies = self._fields.scratch.to_numpy().reshape(-1).astype(np.float64)
         if self.cohesive is not None and mask & TERM_NAMES["substrate"]:
             energies += self._cohesive_opening()[1]  # the cohesive law's stored energy is the substrate term

@@ -5,11 +5,10 @@ steps node by node (one serial launch per batch on the CPU for small lattices, t
 parallel passes elsewhere), or in lanes of L nodes of a row packed into SIMD vectors
 (:mod:`taichi_film.model.lanes`), strided across the row or as consecutive tiles, and
 with or without skipping the film at rest.  :class:`Engine` holds what that needs: the
-compiled kernels (keyed on the float type, the layout, the energy's terms, the interface
-law's and the substrate's variants and the implicit spring), the law's fields, the
+compiled kernels (keyed on the float type, the layout, the energy's terms and the
+interface law's update, itself keyed on what its code depends on), the law's fields, the
 bands, the rest flags and their bookkeeping.  The interface law (taichi_film.model.laws)
-is one object whose update the kernels call; the substrate (taichi_film.model.substrate)
-another.  The step is a gather: bitwise the same for any thread count and any bands.
+is one object whose update the kernels call.  The step is a gather: bitwise the same for any thread count and any bands.
 """
 import time
 from dataclasses import dataclass
@@ -48,10 +47,6 @@ class Layout:
     skipping: bool
     serial: bool
 
-    @property
-    def name(self) -> str:
-        return "nodes" if self.lanes is None else ("tiles" if self.tiled else "lanes")
-
 
 def choose_layout(layout: str, nx: int, ny: int, precision: str, arch: str, rest_delta) -> Layout:
     """The layout of Simulation's ``layout`` argument.  ``"auto"`` keeps lattices of up to
@@ -86,8 +81,7 @@ def run_layout(skip_by: str | None, nx: int, ny: int, precision: str, arch: str)
 class Engine:
     """The step of one simulation in its layout (module docstring).
 
-    ``fields`` the simulation's FieldSet, ``law`` its interface law, ``substrate`` its
-    substrate, ``layout`` a :class:`Layout`, ``terms`` the energy's terms the step computes,
+    ``fields`` the simulation's FieldSet, ``law`` its interface law, ``layout`` a :class:`Layout`, ``terms`` the energy's terms the step computes,
     ``implicit`` whether the substrate spring is taken implicitly.  The rest flags
     (``moving``) describe the state only while :attr:`rest_known`; whoever changes the state
     outside a step calls :meth:`forget_rest`."""
@@ -97,19 +91,20 @@ class Engine:
     #: wholly at rest; where the edges lie changes no result (bitwise the same in any bands).
     REBALANCE_LAUNCHES = 10
 
-    def __init__(self, fields, law, substrate, layout: Layout, precision: str, terms: int, implicit: bool):
-        self.fields, self.law, self.substrate, self.layout = fields, law, substrate, layout
+    def __init__(self, fields, law, layout: Layout, precision: str, terms: int, implicit: bool):
+        self.fields, self.law, self.layout = fields, law, layout
         self.real = backend.real_type(precision)
-        self.terms, self.implicit = terms, implicit
+        self.terms = terms
         self.state = fields.law_fields(law.node_fields, law.constants) if law.node_fields else fields
         self.rest_known = False  # the lane fields' flags describe this state
         self._edges_for = None  # the band count the lane fields' edges were set for
         self._launches = 0
         self._warm = False
         self.row_updates = self.row_steps = 0
+        self._runs = {}  # (delta, limit, steps, bands) -> the launch's struct
         if layout.lanes is None:
             update = law.node_update(self.real, implicit)
-            self.nodes = node_step(self.real, update, terms, implicit)
+            self.nodes = node_step(self.real, update, terms)
             self.film = film_kernels(self.real)
         else:
             L = layout.lanes
@@ -162,7 +157,7 @@ class Engine:
             self.rest_known = True
             self._edges_for = None
         lf.touched.fill(1)  # what came in from the per-node fields is checked by the first launch
-        run_t, done = run_type(self.real), 0
+        done = 0
         try:
             while done < n:
                 chunk = min(clock._chunk(n - done), most)
@@ -173,8 +168,7 @@ class Engine:
                 self._launches += 1
                 lf.barrier[None] = 0
                 lf.work[None] = 0
-                run = run_t(delta=delta, limit=limit, n=chunk, bands=bands, tiles=self.tiles,
-                            tile_cells=self.tile_cells, zero=0)
+                run = self._run_struct(delta, limit, chunk, bands)
                 wall, cpu = time.perf_counter(), time.process_time()
                 self.steps(lf, f, self.lane_state, fc, run)
                 self.row_updates += int(lf.work[None])
@@ -188,6 +182,17 @@ class Engine:
             self.transfer.unpack(lf, f)
             if law.stepped:
                 self.transfer.unpack_law(self.lane_state, self.state, law.stepped)
+
+    def _run_struct(self, delta: float, limit: float, chunk: int, bands: int):
+        """The launch's numbers (lanes.run_type), kept for the few combinations a run uses (a
+        struct costs ~130 us to build, as much as a launch of a few steps at 100^2)."""
+        key = (delta, limit, chunk, bands)
+        if key not in self._runs:
+            if len(self._runs) > 16:
+                self._runs.clear()
+            self._runs[key] = run_type(self.real)(delta=delta, limit=limit, n=chunk, bands=bands, tiles=self.tiles,
+                                                  tile_cells=self.tile_cells, zero=0)
+        return self._runs[key]
 
     def band_edges(self, bands: int) -> np.ndarray:
         """The first row of each band and ny: equal shares of the rows that will move."""

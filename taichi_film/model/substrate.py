@@ -6,13 +6,13 @@ elasticity is the per-node spring k_h between a node and its anchor, which the i
 law holds (taichi_film.model.laws).  A substrate owns the anchors, the periodic box and the
 film's reference bonds (which follow the box), and changes of eps in a run.
 
-The seam for a compliant substrate: a substrate has a ``variant`` that the stepping engine
-adds to the key of every step kernel it compiles (as an interface law's), so that a
-substrate whose surface moves under the film (a Winkler foundation: a local normal spring
-beside k_h) is a static branch of the laws' node and lane updates, and one whose response
-is non-local (an elastic half-space, solved in Fourier space) is a force computed between
-launches of the local step, beside it, as a long-range solver sits beside pair forces.
-The rigid substrate adds nothing to either.
+The seam for a compliant substrate: ``Simulation.substrate`` is the one object that places
+the film.  A substrate whose surface moves under the film locally (a Winkler foundation: a
+normal spring beside k_h) becomes a compile-time branch of the laws' node and lane updates,
+keyed as the laws' are; one whose response is non-local (an elastic half-space, solved in
+Fourier space) is a force computed between launches of the local step, beside it, as a
+long-range solver sits beside pair forces.  The rigid substrate needs neither, so the step
+knows nothing of it today.
 """
 from dataclasses import dataclass
 
@@ -27,13 +27,6 @@ __all__ = ["RigidSubstrate", "RIGID"]
 class RigidSubstrate:
     """The paper's rigid substrate (module docstring)."""
 
-    name = "rigid"
-
-    @property
-    def variant(self) -> tuple:
-        """What the compiled step kernels depend on (nothing, for the rigid substrate)."""
-        return ("rigid",)
-
     def place(self, fields, nx: int, ny: int, spacing: float, strain: np.ndarray, np_real) -> tuple:
         """Anchor a film of nx x ny nodes on the substrate of lattice constant ``spacing``
         under the box strain: writes the anchors and the reference bond vectors (the step
@@ -45,9 +38,6 @@ class RigidSubstrate:
         fields.ref.from_numpy(ref.astype(np_real))
         fields.anchor.from_numpy(anchors.reshape(ny, nx, 2).astype(np_real))
         return box, anchors
-
-    def record(self) -> dict:
-        return {"substrate": self.name}
 
 
 #: the rigid substrate (it has no constants: one value serves every simulation)

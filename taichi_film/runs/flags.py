@@ -27,13 +27,13 @@ def add_progress(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def add_sweep(parser, workers: str = "local processes (default: all cores)", scheduler: str = "",
+def add_sweep(parser, workers: str = "local processes (default: all cores)", scheduler: str = SCHEDULER_HELP,
               group: argparse._ArgumentGroup | None = None, default_workers: int | None = None) -> None:
-    """--workers and --scheduler: where a sweep's points (or an ensemble's runs) go."""
+    """--workers and --scheduler: where a sweep's points (or an ensemble's runs) go; ``workers``
+    and ``scheduler`` their help."""
     target = group or parser
     target.add_argument("--workers", type=int, default=default_workers, help=workers)
-    target.add_argument("--scheduler", default=None, help=(scheduler or "") + SCHEDULER_HELP
-                        + ("" if not scheduler else ", instead of local processes"))
+    target.add_argument("--scheduler", default=None, help=scheduler)
 
 
 def add_backend(parser, precision: str = "f32", arch: bool = True) -> None:

@@ -190,4 +190,5 @@ def _add_ensemble_flags(parser, scene) -> None:
                           help="one number N: the seeds 1..N; several: those seeds (--out default "
                                f"renders/{scene.name}_seeds)")
     flags.add_sweep(parser, "--seeds: runs at once on this machine (default: as many as cores, at most one per seed; "
-                            "the threads are shared among them)", "--seeds: ", group=ensemble)
+                            "the threads are shared among them)",
+                    f"--seeds: a {flags.SCHEDULER_HELP}, instead of local processes", group=ensemble)

@@ -7,8 +7,9 @@ transfers between the per-node and the lane fields (:func:`lane_transfer`).
 Every kernel takes the lane fields, the per-node fields and the law's fields as whole
 objects (``ti.template()``: read by name) and its numbers as a few structs, so that no
 kernel takes more than a handful of arguments; every compile-time choice (the float type,
-the lanes, tiles or strided, the energy's terms, the law's variant, the implicit spring,
-tracking the film at rest) is a key of the cached factory that builds it.
+the lanes, tiles or strided, the energy's terms, the law's update, itself keyed on its rule
+and the implicit spring, tracking the film at rest) is a key of the cached factory that
+builds it.
 """
 import functools
 from types import SimpleNamespace

@@ -3,15 +3,17 @@
 A law is one frozen value (its constants) that the stepping engine asks for what it
 compiles into the step, so that one serial step and one lane step serve every law:
 
-``name``                      "threshold", "cohesive", ...
 ``node_fields``               the law's per-node fields beside the film's (names), and
 ``stepped``                   the indices of those a step changes (what the lanes unpack)
-``variant``                   what the compiled kernels depend on (hashable; not the values)
 ``constants``                 the names of its constants, which its kernels read by name from
-``constant_values(params)``   0-D fields of its state (``state.constants``), and their values
+                              0-D fields of its state (``state.constants``; the cohesive law's
+                              ``constant_values(params)`` gives their values)
 ``node_update(real, implicit)``       ti.func ``attached(film, state, j, i, f, h) -> free``
 ``lane_update(real, L, implicit)``    ti.func ``update(lane, film, state, j, b, f, h, track) -> change``
-``record()``                  what params.json says of it
+
+The two update factories are cached on what the compiled code depends on (the float type,
+the lanes, the implicit spring, the cohesive law's rule), never on a law's values, so two
+laws that differ only in Gamma share one compiled step.
 
 :mod:`.threshold` is the paper's force threshold, :mod:`.cohesive` the cohesive zone with
 its damage; a third law is a third module with the same members.

@@ -262,17 +262,16 @@ class CohesiveLaw:
         return {"adhesion": "cohesive", **asdict(self), "gamma_shear": self.gamma_shear}
 
     # --------------------------------------------------------------- the kernels' side
-    name = "cohesive"
     node_fields = NODE_FIELDS
     stepped = STEPPED
     constants = CONSTANTS
 
     @property
-    def variant(self) -> tuple:
-        """What the compiled kernels depend on: the rule (0 BK, 1 Hutchinson-Suo, 2 BK with
+    def _rule_code(self) -> int:
+        """What the compiled update depends on: the rule (0 BK, 1 Hutchinson-Suo, 2 BK with
         eta = 2: B * B instead of pow, a call per lane that took most of the cohesive lane
         step's time), not the constants' values."""
-        return ("cohesive", 2 if self.rule == "bk" and self.eta == 2.0 else {"bk": 0, "hs": 1}[self.rule])
+        return 2 if self.rule == "bk" and self.eta == 2.0 else {"bk": 0, "hs": 1}[self.rule]
 
     def constant_values(self, params) -> dict:
         """The values of CONSTANTS for a simulation of ``params`` (written into the law's fields
@@ -282,14 +281,17 @@ class CohesiveLaw:
                 "area": params.l0 ** 2 * math.sqrt(3.0) / 2.0, "inv_shear2": 1.0 / self.shear_ratio ** 2}
 
     def node_update(self, real, implicit: bool):
-        if not implicit:
-            raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
-        return node_update(real, self.variant[1])
+        _implicit_only(implicit)
+        return node_update(real, self._rule_code)
 
     def lane_update(self, real, lanes: int, implicit: bool):
-        if not implicit:
-            raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
-        return lane_update(real, lanes, self.variant[1])
+        _implicit_only(implicit)
+        return lane_update(real, lanes, self._rule_code)
+
+
+def _implicit_only(implicit: bool) -> None:
+    if not implicit:
+        raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
 
 
 @ti.func

@@ -109,28 +109,16 @@ class ThresholdLaw:
     """The paper's force threshold (module docstring): no constants beyond the per-node
     f_max and k_h, which the film's fields hold."""
 
-    name = "threshold"
-    #: the law's per-node fields beside the film's (none), and those a step changes
+    #: the law's per-node fields beside the film's (none), those a step changes, its constants
     node_fields = ()
     stepped = ()
     constants = ()
-
-    @property
-    def variant(self) -> tuple:
-        """What the compiled kernels depend on."""
-        return ("threshold",)
-
-    def constant_values(self, params) -> dict:
-        return {}
 
     def node_update(self, real, implicit: bool):
         return node_update(real, implicit)
 
     def lane_update(self, real, lanes: int, implicit: bool):
         return lane_update(real, lanes, implicit)
-
-    def record(self) -> dict:
-        return {"adhesion": "threshold"}
 
 
 #: the threshold law (it has no constants: one value serves every simulation)
