@@ -72,8 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
                           help="also run the scene's --quick with each film, under each LAW (threshold, cohesive; "
                                "default both), and print what it grew beside plate theory's verdict")
     material.add_argument("--shear-ratio", type=float, default=None,
-                          help="--run: the cohesive law's shear strength over its peak force (default 1; a soft "
-                               "substrate needs less, the refusal says how much)")
+                          help="--run: the cohesive law's shear strength over its peak force (default 1; it sets "
+                               "the interface's tangential stiffness, k_n ratio^2 Gamma_I / Gamma_II)")
     material.add_argument("--size", type=int, default=None, help="--run: nodes per side (default the scene's --quick)")
     material.add_argument("--tau", type=float, default=None,
                           help="--run: end time (default the scene's --quick, scaled to the film)")

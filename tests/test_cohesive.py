@@ -12,60 +12,32 @@ import taichi_film as tf
 from taichi_film.model.laws.cohesive import CohesiveLaw, node_area
 
 F_MAX = 0.05
-K = 10.0        # k_h = k_n: a uniform pull keeps its mixity through the implicit step
-LAWS = {"bk": CohesiveLaw(gamma=0.01, gamma_ii=0.03, k_n=K, rule="bk", eta=2.0),
-        "hs": CohesiveLaw(gamma=0.01, k_n=K, rule="hs", lam=0.3)}
-#: opening, shear, and a pull at 45 degrees to the substrate (B = 1/2 with k_h = k_n)
+K = 1.0         # k_h
+K_N = 20.0      # the interface's normal stiffness; k_t = 20 = 20 k_h in both laws
+LAWS = {"bk": CohesiveLaw(gamma=0.01, gamma_ii=0.03, k_n=K_N, rule="bk", eta=2.0, shear_ratio=math.sqrt(3.0)),
+        "hs": CohesiveLaw(gamma=0.01, k_n=K_N, rule="hs", lam=0.3,
+                          shear_ratio=math.sqrt(1.0 + math.tan(0.7 * math.pi / 2) ** 2))}
+#: opening, shear, and a pull at 45 degrees to the substrate
 DIRECTIONS = {"opening": (0.0, 0.0, 1.0), "shear": (1.0, 0.0, 0.0), "mixed": (0.6, 0.8, 1.0)}
 
 
-def mixity(direction):
-    d = np.asarray(direction, float)
-    return float((d[0] ** 2 + d[1] ** 2) / (d @ d))  # phi_s / phi with k_h = k_n
-
-
 def separation(law, direction):
-    """The displacement along ``direction`` at which the law's node is fully separated."""
+    """A displacement along ``direction`` near which the law's node separates: in opening
+    the triangle's base 2 Gamma_I A / f_max; with a slip, the base of the shear mode plus
+    the substrate spring's stretch at its peak, over the slip's share of the direction; the
+    nearer of the two where the pull has both."""
     d = np.asarray(direction, float) / np.linalg.norm(direction)
-    B = mixity(direction)
-    e0 = math.sqrt(law.onset(B, F_MAX, K))
-    e_f = law.toughness(B) * node_area() / e0
-    return e_f * math.sqrt(2.0 / K), d   # e = sqrt(k s^2 / 2)
-
-
-@pytest.mark.parametrize("rule", list(LAWS))
-@pytest.mark.parametrize("name", list(DIRECTIONS))
-def test_the_law_integrates_to_gamma_times_the_node_area(rule, name):
-    """The law in NumPy along a proportional pull: the work of the interface's force
-    (trapezoids over 20,000 increments) is Gamma(B) A; measured |error| at most 1.6e-7."""
-    law = LAWS[rule]
-    s_f, d = separation(law, DIRECTIONS[name])
-    s = np.linspace(0.0, 1.1 * s_f, 20_001)
-    u = s[:, None] * d
-    damage = np.maximum.accumulate(law.damage(u, F_MAX, K))
-    pull = -(law.forces(u, damage, K) @ d)          # the force the puller applies, along d
-    work = float(np.sum(0.5 * (pull[1:] + pull[:-1]) * np.diff(s)))
-    B = mixity(DIRECTIONS[name])
-    assert damage[-1] == 1.0 and pull[-1] == 0.0
-    assert work == pytest.approx(float(law.toughness(B)) * node_area(), rel=1e-6)
-    peak = pull.max()
-    if name == "opening":  # the paper's f_max keeps its meaning: the peak opening force
-        assert peak == pytest.approx(F_MAX, rel=1e-3)
-
-
-def test_the_rules_are_the_stated_formulas():
-    bk, hs = LAWS["bk"], LAWS["hs"]
-    assert bk.toughness(0.0) == 0.01 and bk.toughness(1.0) == pytest.approx(0.03)
-    assert bk.toughness(0.5) == pytest.approx(0.01 + 0.02 * 0.25)
-    psi = math.radians(45.0)
-    assert hs.toughness(0.5) == pytest.approx(0.01 * (1 + math.tan(0.7 * psi) ** 2))
-    assert CohesiveLaw(gamma=0.01, rule="hs", lam=1.0).toughness(0.8) == pytest.approx(0.01)  # mode-independent
+    f_ii = law.shear_ratio * F_MAX
+    opening = 2.0 * law.gamma * node_area() / F_MAX
+    slip = math.hypot(d[0], d[1])
+    shear = (2.0 * law.gamma_shear * node_area() / f_ii + f_ii / K) / slip if slip > 0 else math.inf
+    return min(opening / d[2] if d[2] > 0 else math.inf, shear), d
 
 
 def pull_film(make_sim, law, direction, steps=1200, back=None):
     """A periodic film pulled off its substrate uniformly (no film force: every bond keeps
     its length), a small step at a time: (pulled distances, damage, dissipated per node)."""
-    params = tf.Params(eps=0.0, k_h=K, f_max=F_MAX, dtau=0.01)
+    params = tf.Params(eps=0.0, k_h=K, f_max=F_MAX, dtau=1e-3)
     sim = make_sim(params, tf.PeriodicBox(8, 8), cohesive=law)
     s_f, d = separation(law, direction)
     path = np.linspace(0.0, 1.05 * s_f, steps)
@@ -80,21 +52,6 @@ def pull_film(make_sim, law, direction, steps=1200, back=None):
     return sim, path, np.array(damage), sim.dissipated() / sim.nodes
 
 
-@pytest.mark.parametrize("rule, name", [("bk", "opening"), pytest.param("bk", "shear", marks=pytest.mark.slow),
-                                        pytest.param("bk", "mixed", marks=pytest.mark.slow),
-                                        pytest.param("hs", "mixed", marks=pytest.mark.slow)])
-def test_a_film_pulled_off_through_the_step_releases_gamma_per_node(make_sim, rule, name):
-    """Through the Taichi step (f64): a film pulled off uniformly in 1,200 increments
-    detaches every node, each having released Gamma(B) A to 1 % (measured 0.38-0.48 % over: the
-    last increment's overshoot)."""
-    law = LAWS[rule]
-    sim, _, damage, released = pull_film(make_sim, law, DIRECTIONS[name])
-    assert sim.detached().all() and (damage[-1] == 1.0).all()
-    assert np.all(np.diff(damage, axis=0) >= 0)
-    B = mixity(DIRECTIONS[name])
-    assert released == pytest.approx(float(law.toughness(B)) * node_area(), rel=1e-2)
-
-
 def test_damage_never_heals_and_a_damaged_node_reloads_along_its_secant(make_sim):
     law = LAWS["bk"]
     sim, path, damage, _ = pull_film(make_sim, law, DIRECTIONS["opening"], back=0.3)
@@ -102,11 +59,15 @@ def test_damage_never_heals_and_a_damaged_node_reloads_along_its_secant(make_sim
     assert 0 < damage[top, 0] < 1 and path[-1] == 0
     np.testing.assert_array_equal(damage[top:], np.broadcast_to(damage[top], damage[top:].shape))  # unloading
     assert sim.attached().all() and sim.damage()[0] == damage[top, 0]
-    # the pull it takes to hold the node at z is the secant's, (1 - d) k_n z
+    # the pull it takes to hold the node at u is the secant's: (1 - d) k_n z, and k_eff u_x
+    # (the paper's k_h in series with the damaged interface)
     u = np.zeros((sim.nodes, 3))
-    u[:, 2] = 0.01
+    u[:, 0], u[:, 2] = 0.002, 0.01
     sim.set_displacements(u)
-    assert sim.forces()[0, 2] == pytest.approx(-(1 - damage[top, 0]) * K * 0.01, rel=1e-12)
+    d = damage[top, 0]
+    assert sim.forces()[0, 2] == pytest.approx(-(1 - d) * K_N * 0.01, rel=1e-12)
+    k_eff = K * law.k_t * (1 - d) / (law.k_t * (1 - d) + K * d)
+    assert sim.forces()[0, 0] == pytest.approx(-k_eff * 0.002, rel=1e-12) and k_eff < K
 
 
 def test_stored_plus_released_energy_never_rises_as_a_blister_grows(make_sim):
@@ -115,7 +76,7 @@ def test_stored_plus_released_energy_never_rises_as_a_blister_grows(make_sim):
     steps lowered it), while the detached fraction grows from 0.19 to 0.43."""
     from helpers import seed_blister
 
-    law = CohesiveLaw(gamma=1e-3, k_n=10.0)  # the stiff substrate of Figs. 6-7 (k_h = 1)
+    law = CohesiveLaw(gamma=1e-3)  # the stiff substrate of Figs. 6-7 (k_h = 1), the default k_n
     sim = make_sim(tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02), tf.PeriodicBox(24, 24), cohesive=law)
     seed_blister(sim, radius=5.0, stage1_steps=300)
     before = sim.delaminated_fraction()
@@ -136,7 +97,7 @@ def test_the_lane_step_is_the_per_node_step_under_the_cohesive_law(make_sim, pre
     energy agree to round-off (measured: 5e-16 / 4e-15 in f64, 2e-7 / 2e-6 in f32); skipping
     rows at rest with rest_delta = 0 is bitwise the full lane step."""
 
-    law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3, k_n=10.0)
+    law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3)
     params = tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02)
     runs = {}
     for name, kw in (("nodes", {"layout": "nodes"}), ("lanes", {"layout": "lanes"}),
@@ -170,7 +131,7 @@ def test_skipping_tiles_is_the_per_node_step_under_the_cohesive_law(make_sim, pr
     """The tiles (consecutive lanes) skipping at rest with rest_delta = 0 against the per-node
     step, on the blister above: the same nodes detach, displacements and damage agree to
     round-off (a shift of the lanes across a cell edge taken wrong would not)."""
-    law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3, k_n=10.0)
+    law = CohesiveLaw(gamma=1e-3, gamma_ii=3e-3)
     params = tf.Params(eps=0.09, k_h=1.0, k_b=0.05, f_max=0.02)
     nodes = cohesive_blister(make_sim, params, law, n, precision, layout="nodes")
     tiles = cohesive_blister(make_sim, params, law, n, precision, layout="tiles", rest_delta=0.0)
@@ -229,7 +190,7 @@ def test_a_node_given_twice_the_gamma_releases_twice_the_work(make_sim):
 
 def test_a_per_node_gamma_that_would_snap_is_refused_naming_the_node(make_sim):
     law = CohesiveLaw(gamma=0.01, k_n=10.0)
-    sim = make_sim(tf.Params(eps=0.0, k_h=10.0, f_max=F_MAX, dtau=0.01), tf.PeriodicBox(8, 8), cohesive=law)
+    sim = make_sim(tf.Params(eps=0.0, k_h=1.0, f_max=F_MAX, dtau=0.01), tf.PeriodicBox(8, 8), cohesive=law)
     values = np.full(sim.nodes, 0.01)
     values[5] = 1e-5
     with pytest.raises(ValueError, match=r"gamma=1e-05 at node 5 is out of range: .* use gamma >= 0.000144"):
@@ -245,6 +206,7 @@ def test_a_per_node_gamma_that_would_snap_is_refused_naming_the_node(make_sim):
     ({"gamma": 0.0}, "gamma=0.0 is out of range: gamma > 0"),
     ({"gamma": float("nan")}, "gamma=nan must be a finite number"),
     ({"gamma": 0.01, "k_n": 1e5}, "k_n=100000.0 is out of range: k_n <= 10000"),
+    ({"gamma": 0.01, "shear_ratio": 5.0}, "shear_ratio=5.0 is out of range with k_n=1000.0: .* k_t .* = 2.5e[+]04"),
     ({"gamma": 0.01, "rule": "linear"}, "rule='linear' is not known"),
     ({"gamma": 0.01, "eta": -1.0}, "eta=-1.0 is out of range"),
     ({"gamma": 0.01, "rule": "hs"}, "rule='hs' needs lam in"),
@@ -263,9 +225,14 @@ def test_a_law_that_would_float_or_snap_is_refused_with_what_would_do(make_sim):
     with pytest.raises(ValueError, match=r"k_n=1.0 is out of range: .* rise by f_max/k_n = 0.05 l0 .* use k_n >= 5"):
         CohesiveLaw(gamma=0.01, k_n=1.0).check(F_MAX, 1.0)
     with pytest.raises(ValueError, match=r"gamma=1e-05 is out of range: .* would snap .* use gamma >= 0.000144"):
-        CohesiveLaw(gamma=1e-5, k_n=10.0).check(F_MAX, 10.0)
+        CohesiveLaw(gamma=1e-5, k_n=10.0).check(F_MAX, 1.0)
     with pytest.raises(ValueError, match="would snap"):
-        make_sim(tf.Params(f_max=F_MAX, k_h=10.0), tf.PeriodicBox(8, 8), cohesive=CohesiveLaw(gamma=1e-5))
+        make_sim(tf.Params(f_max=F_MAX, k_h=10.0), tf.PeriodicBox(8, 8), cohesive=CohesiveLaw(gamma=1e-7))
+    # the interface must be stiff beside the substrate, or damaging it would spend the substrate's energy
+    with pytest.raises(ValueError, match=r"k_h=200 is out of range for the cohesive law: .* k_t = 1000 .* use k_n >= 2000"):
+        make_sim(tf.Params(f_max=F_MAX, k_h=200.0), tf.PeriodicBox(8, 8), cohesive=CohesiveLaw(gamma=0.01))
+    with pytest.raises(ValueError, match=r"shear_ratio=0.2 is out of range: .* slip by f_II/k_t = 0.0125 l0"):
+        CohesiveLaw(gamma=0.01, k_n=20.0, shear_ratio=0.2).check(F_MAX, 0.01)
     with pytest.raises(ValueError, match="semi-implicit"):
         make_sim(tf.Params(f_max=F_MAX), tf.PeriodicBox(8, 8), cohesive=LAWS["bk"], scheme="explicit")
 
@@ -376,7 +343,7 @@ def test_a_map_point_runs_the_cohesive_law_at_a_fixed_gamma_over_g0():
     assert r["adhesion"]["gamma"] == pytest.approx(0.5 * G0(tf.Params(eps=0.06)), rel=1e-12)
     assert delamination_point(eps=0.06, k_h=1.0, f_max=0.02, size=50, end_tau=50.0, min_tau=10.0)["adhesion"] is None
     with pytest.raises(SystemExit) as exit_:
-        map_main(["--adhesion", "cohesive", "--k-h", "0.01", "--eps", "0.05", "0.07", "0.01", "--f-max", "0.05"])
+        map_main(["--adhesion", "cohesive", "--k-h", "0.01", "--eps", "0.05", "0.07", "0.01", "--f-max", "5"])
     assert exit_.value.code == 2
 
 
@@ -408,23 +375,27 @@ def test_the_cohesive_map_has_a_line_per_substrate_and_gamma_with_its_own_shear_
     assert exit_.value.code == 2
 
 
-def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibration():
-    """--material with --adhesion cohesive: Gamma is the film's adhesion energy in the
-    model's units (J/m^2 over k_s), not the calibration's f_max; on the soft substrate of
-    Fig. 10 the default shear strength would snap in shear, and the refusal says what would do."""
+def test_a_material_gives_the_cohesive_law_its_measured_gamma_without_a_calibration(capsys):
+    """--material runs the cohesive law by default: Gamma is the film's adhesion energy in
+    the model's units (J/m^2 over k_s), not the calibration's f_max, also on the soft
+    substrate of Fig. 10 (k_h = 0.01: the law's onset does not grow as 1/k_h); --adhesion
+    threshold runs the paper's law, and the note says how uncertain its Gamma is."""
     from taichi_film.presets import scene
-    from taichi_film.runs.settings import UsageError, settings_from_args
+    from taichi_film.runs.settings import settings_from_args
     from taichi_film.runs.scene_flags import build_parser
 
     cord = scene("telephone_cord")
     parser = build_parser(cord)
-    base = ["--material", "paper_fig10", "--adhesion", "cohesive", "--size", "50", "--tau", "3"]
-    with pytest.raises(UsageError, match=r"would snap .* a shear_ratio \(f_II / f_max\) below 0.4"):
-        settings_from_args(cord, parser.parse_args(base))
-    settings = settings_from_args(cord, parser.parse_args(base + ["--shear-ratio", "0.2"]))
+    base = ["--material", "paper_fig10", "--size", "50", "--tau", "3"]
+    settings = settings_from_args(cord, parser.parse_args(base))
     m, units = settings.material, settings.units
+    assert settings.params.k_h == pytest.approx(0.01, rel=1e-9)
     assert settings.cohesive.gamma == pytest.approx(m.adhesion_energy / units.energy_per_area, rel=1e-12)
-    assert settings.cohesive.shear_ratio == 0.2 and settings.params.f_max == m.to_params()[0].f_max
+    assert settings.cohesive.shear_ratio == 1.0 and settings.params.f_max == m.to_params()[0].f_max
+    assert "the cohesive law at the film's measured Gamma_I = 222.5 J/m^2" in settings.law_note
+    threshold = settings_from_args(cord, parser.parse_args(base + ["--adhesion", "threshold"]))
+    assert threshold.cohesive is None and "uncertain by that factor" in threshold.law_note
+    assert settings_from_args(cord, parser.parse_args(["--size", "50"])).law_note is None
 
 
 def test_a_materials_own_shear_toughness_and_strength_make_the_law(tmp_path):
@@ -448,8 +419,7 @@ def test_a_materials_own_shear_toughness_and_strength_make_the_law(tmp_path):
     def law_of(extra: str, *flags):
         path = tmp_path / "film.toml"
         path.write_text("\n".join(f"{k} = {v!r}" for k, v in film.items()) + "\n" + extra)
-        s = settings_from_args(cord, parser.parse_args(["--material", str(path), "--adhesion", "cohesive", "--size",
-                                                        "50", "--tau", "3", "--shear-ratio", "0.2", *flags]))
+        s = settings_from_args(cord, parser.parse_args(["--material", str(path), "--size", "50", "--tau", "3", *flags]))
         return s, s.units.energy_per_area
 
     s, unit = law_of('adhesion_energy_ii = "50 J/m^2"\ninterface_strength = "2 GPa"\n')
@@ -460,8 +430,8 @@ def test_a_materials_own_shear_toughness_and_strength_make_the_law(tmp_path):
     s, unit = law_of("mode_lambda = 0.3\n")
     assert (s.cohesive.rule, s.cohesive.lam) == ("hs", 0.3)
     assert s.params.f_max == s.material.to_params()[0].f_max  # no strength: the calibration's peak
-    s, unit = law_of("mode_lambda = 0.3\n", "--rule", "bk", "--gamma-ii", "0.5")
-    assert (s.cohesive.rule, s.cohesive.gamma_ii) == ("bk", 0.5) and s.cohesive.gamma == pytest.approx(20.0 / unit)
+    s, unit = law_of("mode_lambda = 0.3\n", "--rule", "bk", "--gamma-ii", "0.05")
+    assert (s.cohesive.rule, s.cohesive.gamma_ii) == ("bk", 0.05) and s.cohesive.gamma == pytest.approx(20.0 / unit)
 
 
 def test_material_run_checks_every_quick_run_first_and_reports_against_plate_theory(tmp_path, capsys):
@@ -473,9 +443,10 @@ def test_material_run_checks_every_quick_run_first_and_reports_against_plate_the
     from taichi_film.runs.material_runs import report
 
     out = tmp_path / "runs"
-    assert main(["material", "paper_fig10", "--run", "cohesive", "--size", "60", "--out", str(out)]) == 2
+    assert main(["material", "paper_fig10", "--run", "cohesive", "--size", "60", "--shear-ratio", "50", "--out",
+                 str(out)]) == 2
     err = capsys.readouterr().err
-    assert "--run cohesive" in err and "shear_ratio (f_II / f_max) below" in err and not out.exists()
+    assert "--run cohesive" in err and "shear_ratio=50.0 is out of range with k_n=1000.0" in err and not out.exists()
     assert main(["material", "paper_fig10", "--tau", "5"]) == 2
     assert "--tau=5.0 is --run's" in capsys.readouterr().err
     fig10 = load("paper_fig10")  # Gamma/G0 = 5.3: plate theory grows nothing

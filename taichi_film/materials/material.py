@@ -346,7 +346,8 @@ def describe(material: Material, params: Params | None = None, label: str = "the
              f"eps = {m.mismatch_strain:.4g} (sigma = {m.biaxial_stress / 1e9:.4g} GPa), E_s = {m.substrate_E_s:.3g} Pa/m, "
              f"Gamma = {m.adhesion_energy:.4g} J/m^2",
              f"  plate estimates: {m.plate_summary()}",
-             f"  model: l0 = {u.length * 1e9:.4g} nm, {_model_line(p)}"]
+             f"  model: l0 = {u.length * 1e9:.4g} nm, {_model_line(p)}",
+             "  law: " + law_line(m, u, p)]
     if params is not None and m.lattice_constant is None:
         on = m.on_lattice_of(params)
         try:
@@ -359,6 +360,19 @@ def describe(material: Material, params: Params | None = None, label: str = "the
         parts = [f"{k.replace('cord_', 'cord ')} {v * 1e6:.3g} um" for k, v in m.measured.items() if k != "source"]
         lines.append("  measured: " + ", ".join(parts) + (f" ({m.measured['source']})" if "source" in m.measured else ""))
     return "\n".join(lines)
+
+
+def law_line(m: Material, units, params: Params) -> str:
+    """Which interface law a run of the film runs, and why."""
+    spec = m.cohesive_spec(units)
+    shear = ("" if len(spec) == 1 else f", Gamma_II = {m.adhesion_energy_ii:.4g} J/m^2" if "gamma_ii" in spec else
+             f", Hutchinson-Suo lambda = {m.mode_lambda:g}")
+    peak = m.cohesive_f_max(units)
+    peak = (f"its interface_strength's f_max = {peak:.4g}" if peak is not None else
+            f"the calibrated f_max = {params.f_max:.4g} as its peak opening force")
+    return (f"cohesive (the default: the film has a measured Gamma), Gamma_I = {m.adhesion_energy:.4g} J/m^2 = "
+            f"{spec['gamma']:.4g} k_s{shear}, {peak}; --adhesion threshold runs the paper's law at the calibrated "
+            f"f_max = {params.f_max:.4g}, whose Gamma is uncertain about 2.5x (docs/units.md)")
 
 
 def _model_line(p: Params) -> str:

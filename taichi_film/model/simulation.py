@@ -523,7 +523,7 @@ class Simulation:
         if self.cohesive is not None:  # the intact spring; the step's field holds the secant one
             self._check_snap(self._engine.state.scale.to_numpy().reshape(-1).astype(np.float64), self.f_max(), values)
             self._engine.state.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
-            values = values * (1.0 - self.damage())
+            values = self.cohesive.secant(values, self.damage())
         self._fields.k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
         self._engine.forget_rest()
 

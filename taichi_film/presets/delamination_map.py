@@ -117,7 +117,7 @@ def build_parser(prog: str | None = None):
                              "--f-max is then the law's peak opening force")
     parser.add_argument("--shear-ratio", type=float, nargs="+", default=None, metavar="R",
                         help="--adhesion cohesive: the shear strength over f_max (default 1), one for all k_h or "
-                             "one per --k-h (a soft substrate needs less: the no-snap check says how much)")
+                             "one per --k-h")
     parser.add_argument("--rule", choices=("bk", "hs"), default=None,
                         help="--adhesion cohesive: the mixed-mode rule (default bk, mode-independent)")
     parser.add_argument("--lam", type=float, default=None, help="--adhesion cohesive --rule hs: lambda in (0, 1]")

@@ -71,13 +71,14 @@ def substrate(args, table: dict, params: Params, lattice: tuple, scene_map: dict
 def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, material=None, units=None):
     """The cohesive law of --adhesion cohesive, its flags and the [cohesive] table of
     --params (flags win), checked against the run's f_max and k_h; None for the threshold
-    law (whose flags and table must then be absent).  With --material, Gamma (and Gamma_II
-    or lambda where the film gives them) are the film's, in the model's units (no
-    calibration), unless the flags give them."""
+    law (whose flags and table must then be absent).  A --material runs the cohesive law
+    unless --adhesion threshold is given: Gamma (and Gamma_II or lambda where the film
+    gives them) are the film's, in the model's units (no calibration), unless the flags
+    give them."""
     from ..model.laws.cohesive import CohesiveLaw
 
     given = {k: getattr(args, k) for k in COHESIVE_FLAGS if getattr(args, k) is not None}
-    if material is not None and args.adhesion == "cohesive":  # the film's own law, under the flags
+    if material is not None and args.adhesion != "threshold":  # the film's own law (its default), under the flags
         spec = material.cohesive_spec(units)
         shear = ("gamma_ii", "rule", "lam", "eta")
         if any(k in given for k in shear):  # the flags' shear part wins over the film's
@@ -85,7 +86,7 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
         elif len(spec) > 1:  # the film's shear part replaces a scene's own
             table = {k: v for k, v in table.items() if k not in shear}
         given = {**spec, **given}
-    adhesion = args.adhesion or ("cohesive" if table else "threshold")
+    adhesion = args.adhesion or ("cohesive" if table or material is not None else "threshold")
     if adhesion == "threshold" and "gamma" in substrate_arrays:
         raise UsageError("--map-gamma (a substrate map's Gamma) is the cohesive law's: give --adhesion cohesive")
     if adhesion == "threshold":
@@ -107,7 +108,7 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
     f_max = substrate_arrays.get("f_max")
     k_h = substrate_arrays.get("k_h")
     worst_f = params.f_max if f_max is None else float(np.max(f_max[np.isfinite(f_max)], initial=params.f_max))
-    worst_k = params.k_h if k_h is None else float(np.min(k_h[k_h > 0], initial=params.k_h))
+    worst_k = params.k_h if k_h is None else float(np.max(k_h, initial=params.k_h))
     try:
         law.check(worst_f, worst_k, params.l0)
     except ValueError as exc:
@@ -117,19 +118,18 @@ def _cohesive(args, table: dict, params: Params, substrate_arrays: dict, materia
 
 
 def _check_gamma_map(law, substrate_arrays: dict, params: Params, where: str) -> None:
-    """Each node's Gamma (a map's, or a disorder's) against the onset energy at its f_max and k_h."""
+    """Each node's Gamma (a map's, or a disorder's) against the onset energy at its f_max."""
     gamma = substrate_arrays.get("gamma")
     if gamma is None:
         return
-    f_max, k_h = substrate_arrays.get("f_max"), substrate_arrays.get("k_h")
+    f_max = substrate_arrays.get("f_max")
     f = np.full(gamma.shape, params.f_max) if f_max is None else f_max
-    k = np.full(gamma.shape, params.k_h) if k_h is None else k_h
     live = np.isfinite(f) & (f > 0)
-    need = law.snap_ratio(f[live], k[live], params.l0) * law.gamma / gamma[live]
+    need = law.snap_ratio(f[live], params.l0) * law.gamma / gamma[live]
     if need.size and need.max() >= 1.0:
         worst = int(np.argmax(need))
         raise UsageError(f"{where}: Gamma = {gamma[live][worst]:.4g} on the map would snap at its f_max = "
-                         f"{f[live][worst]:.4g} and k_h = {k[live][worst]:.4g}; the map's Gamma must be >= "
+                         f"{f[live][worst]:.4g}; the map's Gamma must be >= "
                          f"{gamma[live][worst] * need[worst] * 1.0001:.4g} there")
 
 
@@ -290,7 +290,7 @@ def material(args, file_changes: dict, scene: DelaminationScene):
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     peak = material.cohesive_f_max(units)
-    if peak is not None and args.adhesion == "cohesive":  # the law's peak force: the film's strength
+    if peak is not None and args.adhesion != "threshold":  # the cohesive law's peak force: the film's strength
         params = params.replace(f_max=peak)
     return material, params, units
 

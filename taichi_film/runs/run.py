@@ -324,10 +324,12 @@ def _growth(settings: Settings, rows) -> str:
 
 
 def _physical(settings: Settings) -> str:
-    """The detached region's width and, for a single cord, period in micrometres (a run
-    given a material), next to the material's measured ones."""
+    """The law and the detached region's width and, for a single cord, period in
+    micrometres (a run given a material), next to the material's measured ones."""
     if settings.material is None:
         return ""
+    law = ("; threshold law (Gamma uncertain ~2.5x)" if settings.cohesive is None else
+           f"; cohesive law at the measured Gamma_I = {settings.material.adhesion_energy:.4g} J/m^2")
     from ..analysis.metrics import state_metrics
     from .measure import in_micrometres, shape
 
@@ -336,4 +338,4 @@ def _physical(settings: Settings) -> str:
     nx, ny = settings.geometry.nx, settings.geometry.ny
     clusters = state_metrics(settings.end_tau, float("nan"), detached, heights, nx, ny).detached_clusters
     s, c = shape(detached, heights, nx, ny, clusters)
-    return in_micrometres(settings.out, s.mean_width, c)
+    return law + in_micrometres(settings.out, s.mean_width, c)

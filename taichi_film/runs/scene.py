@@ -64,8 +64,9 @@ def run_parsed(scene: DelaminationScene, parser, args, argv) -> Path:
         preflight(settings)
         lock = RunLock(settings.out, "--resume" if args.resume else "--overwrite" if args.overwrite else "this run")
         start = open_folder(settings, record, lock)
-        if settings.material_note:
-            print(settings.material_note, file=sys.stderr)
+        for note in (settings.material_note, settings.law_note):
+            if note:
+                print(note, file=sys.stderr)
     except (UsageError, RuntimeError, ValueError) as exc:
         if lock is not None:
             lock.release()

@@ -100,10 +100,11 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
                         help="how the map is read at each node's anchor (default bilinear)")
     parser.add_argument("--adhesion", choices=("threshold", "cohesive"), default=None,
                         help="how the film holds to the substrate: 'threshold' (the paper's: a node detaches once "
-                             "pulled up harder than f_max; the default) or 'cohesive' (an energy: springs k_h and "
-                             "k_n that soften with damage so that separating a node takes Gamma times its area; "
-                             "f_max is its peak opening force; taichi_film.model.laws.cohesive); also [cohesive] in "
-                             "--params.")
+                             "pulled up harder than f_max; the default without --material) or 'cohesive' (an "
+                             "energy: the paper's k_h in series with a stiff interface that softens with damage, so "
+                             "that separating a node dissipates Gamma times its area on any path; f_max is its peak "
+                             "opening force; taichi_film.model.laws.cohesive; the default with --material); also "
+                             "[cohesive] in --params.")
     parser.add_argument("--gamma", type=float, default=None, metavar="G",
                         help="cohesive: Gamma_I, the work of separation per area in pure opening (units of k_s)")
     parser.add_argument("--gamma-ii", type=float, default=None, metavar="G",
@@ -115,9 +116,10 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
     parser.add_argument("--lam", type=float, default=None,
                         help="cohesive, rule hs: lambda in (0, 1] of Gamma_I [1 + tan^2((1 - lambda) psi)]")
     parser.add_argument("--k-n", type=float, default=None, metavar="K",
-                        help="cohesive: the normal spring (default 10 k_s; at least 100 f_max / l0)")
+                        help="cohesive: the interface's normal penalty stiffness (default 1000 k_s; at least 100 "
+                             "f_max / l0; its tangential one is k_n shear_ratio^2 Gamma_I / Gamma_II, at least 10 k_h)")
     parser.add_argument("--shear-ratio", type=float, default=None, metavar="R",
-                        help="cohesive: the shear strength over f_max (default 1)")
+                        help="cohesive: the interface's shear strength over f_max (default 1)")
     parser.add_argument("--vtk", action="store_true",
                         help="also write each frame as vtk/frame_NNNNN.vtu (the film's triangles in 3D with height, "
                              "attached, k_h, f_max, node energy) and vtk/run.pvd (tau as time) for ParaView, and "

@@ -126,6 +126,23 @@ class Settings:
                 f"plate estimates: {m.plate_summary()}")
 
     @property
+    def law_note(self) -> str | None:
+        """Which interface law a run given a film runs, and why (None without --material):
+        the cohesive law at the film's measured Gamma_I, or the threshold with how uncertain
+        the Gamma it stands for is."""
+        if self.material is None:
+            return None
+        m = self.material
+        if self.cohesive is not None:
+            return (f"adhesion: the cohesive law at the film's measured Gamma_I = {m.adhesion_energy:.4g} J/m^2 "
+                    f"({self.cohesive.gamma:.4g} in units of k_s), peak opening force f_max = {self.params.f_max:.4g} "
+                    "(--adhesion threshold: the paper's law)")
+        return (f"adhesion: the paper's threshold at f_max = {self.params.f_max:.4g}, calibrated from Gamma = "
+                f"{m.adhesion_energy:.4g} J/m^2; that mapping varies about 2.5x with the blister's shape "
+                "(docs/units.md), so the Gamma this run stands for is uncertain by that factor (leave out "
+                "--adhesion threshold to run the cohesive law at the measured Gamma)")
+
+    @property
     def title(self) -> str:
         grey = "" if self.substrate is None else f"; grey: {Path(self.substrate.file).name}"
         if self.material is not None:

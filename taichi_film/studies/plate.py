@@ -50,9 +50,10 @@ __all__ = ["table", "extrapolated", "figure_data", "lattice_tunnel_release", "tu
 EPS, K_B, K_H = 0.02, 0.05, 4.0
 #: the cohesive law's peak opening force: its process zone spans a few nodes (measured)
 F_MAX_COHESIVE = 3e-3
-#: its shear strength over f_max: high, so that the attached film does not slide (the rigid
-#: substrate of the closed forms); at 1 the sides' slip zone spread over 22 rows (measured)
-SHEAR_RATIO = 5.0
+#: its shear strength over f_max. The closed forms' rigid substrate is the substrate spring
+#: k_h = 4 (L2 = l0/2) behind an interface of k_t = k_n = 1000: the attached film slides by
+#: the paper's k_h alone until its interface softens
+SHEAR_RATIO = 1.0
 #: clamped rows on each side of the tunnel's channel (the bending stencil reaches two)
 CLAMP_ROWS = 3
 AREA = math.sqrt(3.0) / 2.0

@@ -1,49 +1,63 @@
 r"""A cohesive interface: adhesion as an energy, beside the paper's force threshold.
 
-Under the paper's rule an attached node is pinned at z = 0 until the film pulls it up
-harder than f_max; the energy it takes to detach it depends on the shape of the front.
-Under this law an attached node is held by springs that soften with a damage variable
-``d`` in [0, 1] that only grows, and the work to take a node from intact to detached is
-Gamma times its area A = sqrt(3)/2 l0^2, exactly, for every proportional path.
+Under the paper's rule an attached node is pinned at z = 0 and held in plane by k_h until
+the film pulls it up harder than f_max. Under this law an attached node is held by two
+things in series. The first is the substrate's in-plane spring, the paper's k_h, which
+is elastic and never damaged. The second is a thin interface: stiff penalty springs
+k_t (tangential) and k_n (normal, opening only, above the hard wall z >= 0). The
+interface softens with a damage d in [0, 1] that only grows. A node that comes off has
+dissipated Gamma(psi) A, with A = sqrt(3)/2 l0^2 its area, whatever path took it there.
 
-The law, per attached node, with its displacement from the anchor (u_x, u_y, z):
+Per attached node, with u = (u_x, u_y, z) its displacement from the anchor:
 
-* springs: k_h in plane (the paper's), k_n normal to the substrate (opening only: the hard
-  wall z >= 0 stays below); the undamaged energy is
-  ``phi = phi_s + phi_n = k_h |u_xy|^2 / 2 + k_n z^2 / 2``, the stored energy
-  ``(1 - d) phi``, the forces ``-(1 - d) (k_h u_xy, k_n z)``.
-* mode mixity: the shear share of the energy, ``B = phi_s / phi`` (0: pure opening,
-  1: pure shear). With k_h = k_n it is ``sin^2 psi`` of the traction phase angle
-  ``tan psi = T_s / T_n``, and this module uses ``psi_B = asin(sqrt(B))`` as that angle.
-* onset (the quadratic traction criterion): damage starts where
-  ``(T_n / f_max)^2 + (T_s / f_II)^2 = 1`` with ``T_n = k_n z``, ``T_s = k_h |u_xy|``;
-  in energies, ``phi_0(B) = 1 / ((1 - B) / phi_0I + B / phi_0II)`` with
-  ``phi_0I = f_max^2 / (2 k_n)``, ``phi_0II = f_II^2 / (2 k_h)``, ``f_II = shear_ratio f_max``.
-  So in pure opening the node holds exactly the paper's f_max before it softens.
-* toughness Gamma(B), one of two stated rules:
-  ``"bk"`` (Benzeggagh-Kenane): ``Gamma_I + (Gamma_II - Gamma_I) B^eta``;
-  ``"hs"`` (Hutchinson-Suo): ``Gamma_I [1 + tan^2((1 - lambda) psi_B)]``, lambda in (0, 1].
-* the bilinear (triangular) law in e = sqrt(phi): with ``e0 = sqrt(phi_0)`` and
-  ``e_f = Gamma(B) A / e0``, ``d = e_f (e - e0) / (e (e_f - e0))`` between them (0 below,
-  1 beyond). The generalised traction ``2 (1 - d) e`` then rises linearly to e0 and falls
-  linearly to zero at e_f, and the work along any proportional path is
-  ``integral 2 (1 - d) e de = e0 e_f = Gamma(B) A``: the law's definition.
-  ``d`` keeps its largest value (``max`` with the last step's): it never heals, and a node
-  unloads and reloads along the secant ``(1 - d) k``.
-* dissipation: at fixed displacement a damage increment dd releases ``phi dd``; summed
-  over a node's history it is what the interface took (``Simulation.dissipated``), so that
-  elastic + cohesive stored energy + dissipated work never rises in an overdamped run.
+* **Springs.** The substrate spring k_sub = k_h k_t / (k_t - k_h) sits behind the
+  interface's (1 - d) k_t. k_sub is chosen so that the intact series is the paper's k_h
+  exactly: an attached film feels the paper's substrate until its interface softens. The
+  node feels the secant k_eff = k_h k_t w / (k_t w + k_h d) in plane (w = 1 - d) and
+  w k_n z+ normal to the substrate. The interface's own separations are
+  delta_t = k_h |u_xy| / (k_t w + k_h d) (the interface point between the springs is
+  massless: its force balance) and delta_n = z+. Its tractions are T_t = w k_t delta_t =
+  k_eff |u_xy| and T_n = w k_n z+. The stored energy is k_eff |u_xy|^2 / 2 + w k_n z+^2 / 2.
+  The energy that drives the damage is the interface's undamaged energy,
+  phi = k_t delta_t^2 / 2 + k_n delta_n^2 / 2. This is the release per unit d at fixed u:
+  the substrate spring's energy is not interface work.
+* **Mixity.** psi is the traction phase angle, tan psi = T_t / T_n: the angle that
+  Hutchinson and Suo's rule means. B = sin^2 psi is Benzeggagh and Kenane's shear share. It
+  is the energy share G_II / G of a crack tip, and the interface's energy share when
+  k_t = k_n.
+* **Toughness Gamma(psi)**, one of two stated rules. ``"bk"`` (Benzeggagh-Kenane):
+  Gamma_I + (Gamma_II - Gamma_I) B^eta. ``"hs"`` (Hutchinson-Suo):
+  Gamma_I [1 + tan^2((1 - lambda) psi)], lambda in (0, 1].
+* **The damage surface** (work-consistent: Turon et al., Compos. Struct. 92, 1857, 2010, in
+  the damage-mechanics form). Damage grows while phi >= Y_c(d, psi) = Gamma(psi) A y(d), with
+  y(d) = r / (1 - d (1 - r))^2. On a path of fixed psi this is the bilinear (triangular)
+  law. The traction rises linearly to its strength and falls linearly to zero at the
+  final separation, and the work along it is Gamma(psi) A. The ratio of onset to fracture
+  energy, r = f_max^2 / (2 k_n Gamma_I A), is the same in every mode, which is Turon's
+  consistency condition. The strengths follow from it: f_max in pure opening (the paper's
+  number keeps its meaning as the peak force), and f_II = shear_ratio f_max in pure shear.
+  That takes k_t = k_n shear_ratio^2 Gamma_I / Gamma_II, derived, not free.
+* **Dissipation.** Along the surface the energy released per dd is phi = Y_c(d, psi). A
+  damage increment from d to d' is booked as Gamma(psi) A times the integral of y from d
+  to d'. Summed over any history that ends at d = 1, this is between min Gamma(psi) A and
+  max Gamma(psi) A over the mixities the node went through. With a mode-independent Gamma
+  it is exactly Gamma A, on every path: slip then open, open then slip, unload and reload.
+  The path-dependence of a damage driven by an equivalent separation (PHYSICS.md Sec. 10:
+  up to 1.84 Gamma A for "slip, then open") has no place to enter. A step that jumps past
+  the surface (a finite step, or psi changing at fixed d) releases more than it books. The
+  difference is lost like the viscous loss, so elastic + stored + booked never rises in an
+  overdamped run. ``d`` keeps its largest value: it never heals, and a node unloads and
+  reloads along its secant.
 
-Why bilinear: its intact stiffness is the attachment itself (k_h as in the paper), its
-strength is f_max (the paper's number keeps its meaning as the peak force), and its area is
-set independently by Gamma, so the process zone (where d is between 0 and 1) can be made
-several nodes long by the choice of f_max for a given Gamma (PHYSICS.md Sec. 9: otherwise a
-cohesive law on a lattice acts as a threshold again). Why these checks on k_n: an attached
-node rises by f_max / k_n before it softens, so k_n >= 100 f_max / l0 keeps that rise under
-0.01 l0 (the film does not visibly float); the secant spring is treated implicitly in the
-step (as k_h is), so no k_n is unstable, and k_n at most 1e4 k_s keeps the f32 update's
-1 + h k_n within its digits. Gamma A must exceed the onset energy phi_0 at every mixity,
-or the law would snap (e_f < e0): that is refused, saying the smallest Gamma that does.
+**Checks.** The law refuses constants that would make it something else. k_n >= 100 f_max /
+l0 and k_t >= 100 f_II / l0: an attached node rises or slips by at most 0.01 l0 before it
+softens. k_t >= 10 k_h: the interface holds at most a tenth of the attached film's in-plane
+energy, so that damaging it cannot spend the substrate's. Both stiffnesses are at most 1e4
+k_s, to keep the f32 update's 1 + h k within its digits. r < 1 (Gamma_I A above the
+opening onset energy f_max^2 / (2 k_n)), or the law would snap. Only r enters the no-snap
+condition, in every mode, so a soft substrate (small k_h) takes any Gamma. The secant
+springs are taken implicitly in the step (as k_h is in the paper's), so no stiffness is
+unstable.
 """
 
 import functools
@@ -56,25 +70,29 @@ from ..backend import ti
 from ..lanes.algebra import HUGE, lane_algebra
 from ..lattice import ATTACHED, CLAMPED, DETACHED
 
-__all__ = ["CohesiveLaw", "RULES", "node_area", "MIN_KN_PER_F_MAX", "MAX_KN", "NODE_FIELDS"]
+__all__ = ["CohesiveLaw", "RULES", "node_area", "MIN_KN_PER_F_MAX", "MAX_KN", "MIN_KT_PER_K_H", "NODE_FIELDS"]
 
-#: the rules for Gamma(B) (module docstring)
+#: the rules for Gamma(psi) (module docstring)
 RULES = ("bk", "hs")
-#: k_n >= this x f_max / l0: an attached node rises by at most 0.01 l0 before it softens
+#: k_n >= this x f_max / l0 (and k_t >= this x f_II / l0): an attached node rises (slips) by
+#: at most 0.01 l0 before it softens
 MIN_KN_PER_F_MAX = 100.0
-#: k_n <= this x k_s (as k_h: runs.checks.MAX_K_H)
+#: k_n, k_t <= this x k_s (as k_h: runs.checks.MAX_K_H)
 MAX_KN = 1e4
-#: the law's per-node fields: damage d, the intact k_h, the energy released, and the node's
-#: Gamma over the law's (a substrate map's per-node toughness, 1 elsewhere)
+#: k_t >= this x k_h: the interface holds at most a tenth of the attached film's in-plane energy
+MIN_KT_PER_K_H = 10.0
+#: the law's per-node fields: damage d, the paper's k_h (the intact series of substrate and
+#: interface), the energy dissipated, and the node's Gamma over the law's (a substrate map's
+#: per-node toughness, 1 elsewhere)
 NODE_FIELDS = ("damage", "k_h0", "dissipated", "scale")
 #: the indices of NODE_FIELDS that a step changes (damage, dissipated)
 STEPPED = (0, 2)
 #: the law's constants as its kernels read them, by name (0-D fields of its state, written
-#: once: CohesiveLaw.constant_values): k_n, Gamma_I, Gamma_II, eta, lambda, the node's area A
-#: and (f_max / f_II)^2.  Loaded from memory where the update uses them, as every step
-#: before: as kernel arguments LLVM's reassociation regrouped the products they enter (an
-#: ulp in the damage at some nodes of some runs)
-CONSTANTS = ("k_n", "gamma_i", "gamma_ii", "eta", "lam", "area", "inv_shear2")
+#: once: CohesiveLaw.constant_values): k_n, k_t, Gamma_I, Gamma_II, eta, lambda, the node's
+#: area A, 1 / (2 k_n Gamma_I) (the onset energy is f_max^2 Gamma(psi) times it) and the
+#: least Gamma over the mixities.  Loaded from memory where the update uses them: as kernel
+#: arguments LLVM's reassociation regrouped the products they enter (an ulp in the damage)
+CONSTANTS = ("k_n", "k_t", "gamma_i", "gamma_ii", "eta", "lam", "area", "onset", "gamma_min")
 
 
 def node_area(l0: float = 1.0) -> float:
@@ -97,14 +115,15 @@ class CohesiveLaw:
     """The cohesive interface's constants, in the paper's units (k_s, l0 = 1 by default).
 
     ``gamma`` is Gamma_I, the work per area to separate the interface in pure opening
-    (units of k_s: energy per l0^2); ``gamma_ii`` Gamma_II in pure shear (default
-    ``gamma``: mode-independent); ``rule`` "bk" with exponent ``eta`` or "hs" with
-    ``lam`` (which then sets Gamma_II; ``gamma_ii`` must be left out); ``k_n`` the
-    normal spring; ``shear_ratio`` the shear strength f_II over f_max.
+    (units of k_s: energy per l0^2). ``gamma_ii`` is Gamma_II in pure shear (default
+    ``gamma``: mode-independent). ``rule`` is "bk" with exponent ``eta``, or "hs" with
+    ``lam`` (which then sets Gamma_II; leave ``gamma_ii`` out). ``k_n`` is the interface's
+    normal penalty stiffness. ``shear_ratio`` is the shear strength f_II over f_max; the
+    tangential stiffness ``k_t`` follows from it (module docstring).
     """
 
     gamma: float
-    k_n: float = 10.0
+    k_n: float = 1000.0
     gamma_ii: float | None = None
     rule: str = "bk"
     eta: float = 2.0
@@ -113,7 +132,7 @@ class CohesiveLaw:
 
     def __post_init__(self):
         _number("gamma", self.gamma, 0.0, what=" (Gamma_I, the work of separation per area, units of k_s)")
-        _number("k_n", self.k_n, 0.0, MAX_KN, what=" (the normal spring, units of k_s)")
+        _number("k_n", self.k_n, 0.0, MAX_KN, what=" (the interface's normal stiffness, units of k_s)")
         _number("shear_ratio", self.shear_ratio, 0.0, 100.0, what=" (f_II / f_max)")
         if self.rule not in RULES:
             raise ValueError(f"rule={self.rule!r} is not known: 'bk' (Benzeggagh-Kenane, with eta) or 'hs' "
@@ -134,6 +153,10 @@ class CohesiveLaw:
             if self.lam is None:
                 raise ValueError("rule='hs' needs lam in (0, 1]: Gamma(psi) = Gamma_I [1 + tan^2((1 - lam) psi)]")
             _number("lam", self.lam, 0.0, 1.0, what=" (lam = 1: mode-independent; lam -> 0: no shear separation)")
+        if self.k_t > MAX_KN:
+            raise ValueError(f"shear_ratio={self.shear_ratio!r} is out of range with k_n={self.k_n!r}: the "
+                             f"interface's tangential stiffness k_t = k_n shear_ratio^2 Gamma_I / Gamma_II = "
+                             f"{self.k_t:.4g} would exceed {MAX_KN:g}; use a smaller k_n or shear_ratio")
 
     # --------------------------------------------------------------- the law
     @property
@@ -141,8 +164,14 @@ class CohesiveLaw:
         """Gamma_II: the toughness in pure shear (B = 1)."""
         return float(self.toughness(1.0))
 
+    @property
+    def k_t(self) -> float:
+        """The interface's tangential stiffness, k_n shear_ratio^2 Gamma_I / Gamma_II: the
+        one with which the shear strength is shear_ratio f_max (Turon's consistency)."""
+        return self.k_n * self.shear_ratio ** 2 * self.gamma / self.gamma_shear
+
     def toughness(self, B):
-        """Gamma(B) per area: BK or HS (module docstring); B the shear share of the energy."""
+        """Gamma(B) per area, B = sin^2 psi: BK or HS (module docstring)."""
         B = np.clip(np.asarray(B, dtype=float), 0.0, 1.0)
         if self.rule == "bk":
             g2 = self.gamma if self.gamma_ii is None else self.gamma_ii
@@ -150,88 +179,122 @@ class CohesiveLaw:
         psi = np.arcsin(np.sqrt(B))
         return self.gamma * (1.0 + np.tan((1.0 - self.lam) * psi) ** 2)
 
-    def onset(self, B, f_max: float, k_h: float):
-        """phi_0(B): the undamaged energy at which damage starts (quadratic traction criterion)."""
-        B = np.clip(np.asarray(B, dtype=float), 0.0, 1.0)
-        phi_1 = f_max ** 2 / (2.0 * self.k_n)
-        phi_2 = (self.shear_ratio * f_max) ** 2 / (2.0 * k_h) if k_h > 0 else math.inf
-        return 1.0 / ((1.0 - B) / phi_1 + B / phi_2)
+    def onset(self, B, f_max):
+        """The interface's energy phi at which damage starts at mixity B: r Gamma(B) A, i.e.
+        f_max^2 Gamma(B) / (2 k_n Gamma_I) (f_max^2 / (2 k_n) in opening, f_II^2 / (2 k_t) in shear)."""
+        return np.asarray(f_max, dtype=float) ** 2 * self.toughness(B) / (2.0 * self.k_n * self.gamma)
 
-    def damage(self, u, f_max: float, k_h: float, l0: float = 1.0):
-        """d of the law at displacement(s) ``u`` (..., 3) from a node's anchor, from intact
-        (the history's max is the caller's: ``max(d_old, damage(u))``)."""
-        u = np.asarray(u, dtype=float)
-        phi_s = 0.5 * k_h * (u[..., 0] ** 2 + u[..., 1] ** 2)
-        phi_n = 0.5 * self.k_n * np.maximum(u[..., 2], 0.0) ** 2
-        phi = phi_s + phi_n
+    def secant(self, k_h, d):
+        """The in-plane stiffness a node feels, substrate and interface in series:
+        k_h k_t w / (k_t w + k_h d), w = 1 - d (k_h intact, 0 at d = 1)."""
+        k_h, d = np.asarray(k_h, dtype=float), np.asarray(d, dtype=float)
+        w = 1.0 - d
+        den = self.k_t * w + k_h * d
         with np.errstate(invalid="ignore", divide="ignore"):
-            B = np.where(phi > 0, phi_s / phi, 0.0)
-            e, e0 = np.sqrt(phi), np.sqrt(self.onset(B, f_max, k_h))
-            ef = self.toughness(B) * node_area(l0) / e0
-            d = np.where(e > e0, ef * (e - e0) / (e * (ef - e0)), 0.0)
-        return np.clip(d, 0.0, 1.0)
+            return np.where(den > 0, k_h * self.k_t * w / np.where(den > 0, den, 1.0), 0.0)
 
-    def stored(self, u, d, k_h: float):
-        """(1 - d) phi: the energy the damaged interface stores at ``u``."""
-        u = np.asarray(u, dtype=float)
-        return (1.0 - np.asarray(d)) * 0.5 * (k_h * (u[..., 0] ** 2 + u[..., 1] ** 2)
-                                              + self.k_n * np.maximum(u[..., 2], 0.0) ** 2)
+    def interface(self, u, d, k_h):
+        """(phi, B): the interface's undamaged energy and mixity sin^2 psi at displacement(s)
+        ``u`` (..., 3) from the anchor, damage ``d`` and the paper's ``k_h``."""
+        u, d = np.asarray(u, dtype=float), np.asarray(d, dtype=float)
+        w = 1.0 - d
+        den = self.k_t * w + np.asarray(k_h, dtype=float) * d
+        with np.errstate(invalid="ignore", divide="ignore"):
+            a = np.where(den > 0, k_h / np.where(den > 0, den, 1.0), 0.0)   # delta_t / |u_xy|
+            s2 = u[..., 0] ** 2 + u[..., 1] ** 2
+            z = np.maximum(u[..., 2], 0.0)
+            phi = 0.5 * (self.k_t * a * a * s2 + self.k_n * z * z)
+            t2, n2 = (self.k_t * a) ** 2 * s2, (self.k_n * z) ** 2
+            B = np.where(t2 + n2 > 0, t2 / np.where(t2 + n2 > 0, t2 + n2, 1.0), 0.0)
+        return phi, B
 
-    def forces(self, u, d, k_h: float):
-        """-(1 - d) (k_h u_x, k_h u_y, k_n z+): the interface's force on a node at ``u``."""
+    def advance(self, u, d, k_h, f_max, scale=1.0, l0: float = 1.0):
+        """One history step of the damage: (d', booked) at displacement(s) ``u`` from damage
+        ``d``: d' = max(d, the surface's d at u) and the energy booked as dissipated,
+        Gamma(psi) A scale times the integral of y from d to d' (module docstring).  The
+        NumPy twin of the step's update, for path integrations."""
+        d = np.asarray(d, dtype=float)
+        phi, B = self.interface(u, d, k_h)
+        f_max = np.asarray(f_max, dtype=float)
+        y0 = self.onset(B, f_max)                                       # r Gamma(B) A scale
+        r = f_max ** 2 / (2.0 * self.k_n * self.gamma * node_area(l0) * np.asarray(scale, dtype=float))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            root = np.minimum(np.sqrt(np.where(y0 > 0, phi / y0, 0.0)), 1.0 / r)   # 1 / (1 - d' (1 - r))
+            target = np.where(root * r >= 1.0, 1.0, (1.0 - 1.0 / np.maximum(root, 1.0)) / (1.0 - r))
+            grows = target > d
+            booked = np.where(grows, y0 / (1.0 - r) * (root - 1.0 / (1.0 - d * (1.0 - r))), 0.0)
+        return np.where(grows, np.minimum(target, 1.0), d), booked
+
+    def stored(self, u, d, k_h):
+        """The energy substrate and damaged interface store at ``u``:
+        k_eff |u_xy|^2 / 2 + (1 - d) k_n z+^2 / 2."""
         u = np.asarray(u, dtype=float)
-        w = (1.0 - np.asarray(d))[..., None]
-        return -w * np.stack([k_h * u[..., 0], k_h * u[..., 1], self.k_n * np.maximum(u[..., 2], 0.0)], axis=-1)
+        z = np.maximum(u[..., 2], 0.0)
+        return 0.5 * (self.secant(k_h, d) * (u[..., 0] ** 2 + u[..., 1] ** 2)
+                      + (1.0 - np.asarray(d)) * self.k_n * z * z)
+
+    def forces(self, u, d, k_h):
+        """-(k_eff u_x, k_eff u_y, (1 - d) k_n z+): the force of substrate and interface on a node at ``u``."""
+        u = np.asarray(u, dtype=float)
+        k = self.secant(k_h, d)
+        return -np.stack([k * u[..., 0], k * u[..., 1], (1.0 - np.asarray(d)) * self.k_n * np.maximum(u[..., 2], 0.0)],
+                         axis=-1)
 
     # --------------------------------------------------------------- checks
-    def snap_ratio(self, f_max, k_h, l0: float = 1.0) -> np.ndarray:
-        """max over the mixity B of phi_0(B) / (Gamma(B) A) per node, for arrays of f_max and
-        k_h: the law snaps (e_f < e0) where this is 1 or more (in chunks: nodes x 201 B)."""
-        f_max, k_h = np.broadcast_arrays(np.asarray(f_max, dtype=float), np.asarray(k_h, dtype=float))
-        B = np.linspace(0.0, 1.0, 201)
-        tough = self.toughness(B) * node_area(l0)
-        out = np.empty(f_max.shape)
-        flat_f, flat_k, flat_o = f_max.reshape(-1), k_h.reshape(-1), out.reshape(-1)
-        for a in range(0, flat_f.size, 20_000):
-            f, k = flat_f[a:a + 20_000, None], flat_k[a:a + 20_000, None]
-            with np.errstate(divide="ignore"):
-                inv = (1.0 - B) * 2.0 * self.k_n / f ** 2 + np.where(k > 0, B * 2.0 * k / (self.shear_ratio * f) ** 2,
-                                                                      0.0)
-                flat_o[a:a + 20_000] = np.max(1.0 / (inv * tough), axis=1)
-        return out
+    def snap_ratio(self, f_max, l0: float = 1.0) -> np.ndarray:
+        """r = f_max^2 / (2 k_n Gamma_I A) per node: the onset energy over the fracture energy,
+        the same in every mode; the law snaps where it is 1 or more."""
+        return np.asarray(f_max, dtype=float) ** 2 / (2.0 * self.k_n * self.gamma * node_area(l0))
 
     def check(self, f_max: float, k_h: float, l0: float = 1.0) -> None:
-        """Refuse constants that would not make the law of the module docstring: a k_n that
-        lets the attached film float, or a Gamma below the onset energy at some mixity."""
+        """Refuse constants that would not make the law of the module docstring: a k_n or
+        k_t that lets the attached film float or slip, a k_t that holds more than a tenth of
+        the in-plane energy at the largest ``k_h``, or a Gamma below the onset energy."""
         if not (isinstance(f_max, (int, float)) and math.isfinite(f_max) and f_max > 0):
             raise ValueError(f"the cohesive law needs a finite f_max > 0 (its peak opening force), not {f_max!r}")
         if self.k_n < MIN_KN_PER_F_MAX * f_max / l0:
             raise ValueError(f"k_n={self.k_n!r} is out of range: an attached node would rise by f_max/k_n = "
                              f"{f_max / self.k_n:.3g} l0 before it softens; use k_n >= "
                              f"{MIN_KN_PER_F_MAX * f_max / l0:.4g} ({MIN_KN_PER_F_MAX:g} f_max / l0: 0.01 l0)")
-        B = np.linspace(0.0, 1.0, 201)
-        need = self.onset(B, f_max, k_h) / (self.toughness(B) * node_area(l0))
-        worst = int(np.argmax(need))
-        if need[worst] >= 1.0:
-            least = self.gamma * need[worst] * 1.0001
-            other = self._shear_ratio_that_holds(f_max, k_h, l0) if B[worst] > 0.5 else "a stiffer k_n"
-            raise ValueError(f"gamma={self.gamma!r} is out of range: at mixity B = {B[worst]:.2f} the law would snap "
-                             f"(Gamma A below the energy at onset, f^2/(2 k) of a node); use gamma >= "
-                             f"{least:.4g}, {other}, or a smaller f_max")
+        f_ii = self.shear_ratio * f_max
+        if self.k_t < MIN_KN_PER_F_MAX * f_ii / l0:
+            raise ValueError(f"shear_ratio={self.shear_ratio!r} is out of range: the interface's k_t = "
+                             f"{self.k_t:.4g} would let an attached node slip by f_II/k_t = {f_ii / self.k_t:.3g} l0 "
+                             f"before it softens; raise k_n (k_t = k_n shear_ratio^2 Gamma_I / Gamma_II)")
+        self._check_k_h(k_h)
+        r = float(self.snap_ratio(f_max, l0))
+        if r >= 1.0:
+            raise ValueError(f"gamma={self.gamma!r} is out of range: the law would snap (Gamma A below the onset "
+                             f"energy f_max^2/(2 k_n) of a node); use gamma >= {self.gamma * r * 1.0001:.4g}, a "
+                             f"stiffer k_n (>= {self.k_n * r * 1.0001:.4g}), or a smaller f_max")
+
+    def _check_k_h(self, k_h) -> None:
+        k_h = float(np.max(k_h, initial=0.0))
+        if k_h * MIN_KT_PER_K_H > self.k_t:
+            raise ValueError(f"k_h={k_h:.4g} is out of range for the cohesive law: its interface's k_t = "
+                             f"{self.k_t:.4g} must be >= {MIN_KT_PER_K_H:g} k_h, so that it holds at most a tenth "
+                             f"of the attached film's in-plane energy; use k_n >= "
+                             f"{self.k_n * MIN_KT_PER_K_H * k_h / self.k_t * 1.0001:.4g} "
+                             "(k_t = k_n shear_ratio^2 Gamma_I / Gamma_II)")
 
     def check_nodes(self, scale, f_max, k_h, attached, l0: float = 1.0) -> None:
         """Refuse per-node toughness (``scale``: each node's Gamma over the law's), f_max and
-        k_h with which an ``attached`` node's law would snap, naming the node and the least
-        Gamma that holds there."""
-        live = attached & np.isfinite(f_max) & (f_max > 0)
+        k_h with which an ``attached`` node's law would snap or spend the substrate's energy,
+        naming the node and the least Gamma that holds there."""
+        self._check_k_h(np.where(attached, k_h, 0.0))
+        live = attached & np.isfinite(f_max)
         if not live.any():
             return
-        need = self.snap_ratio(f_max[live], k_h[live], l0) / scale[live]
+        if (f_max[live] <= 0).any():
+            node = int(np.flatnonzero(live & (f_max <= 0))[0])
+            raise ValueError(f"f_max={f_max[node]!r} at node {node} is out of range for the cohesive law: its peak "
+                             "opening force must be > 0 on an attached node")
+        need = self.snap_ratio(f_max[live], l0) / scale[live]
         worst = int(np.argmax(need))
         if need[worst] >= 1.0:
             node = int(np.flatnonzero(live)[worst])
             raise ValueError(f"gamma={self.gamma * scale[node]:.4g} at node {node} is out of range: with "
-                             f"its f_max = {f_max[node]:.4g} and k_h = {k_h[node]:.4g} the law would snap; use gamma "
+                             f"its f_max = {f_max[node]:.4g} the law would snap; use gamma "
                              f">= {self.gamma * scale[node] * need[worst] * 1.0001:.4g} there, or a smaller "
                              "f_max")
 
@@ -242,24 +305,9 @@ class CohesiveLaw:
         w = np.where(attached, 1.0 - d, 0.0)
         return -w * self.k_n * z, 0.5 * w * self.k_n * z * z
 
-    def _shear_ratio_that_holds(self, f_max, k_h, l0) -> str:
-        """The advice of a law that snaps in shear: the largest shear_ratio that would not
-        (bisected; the onset energy grows as its square)."""
-        from dataclasses import replace
-
-        B = np.linspace(0.0, 1.0, 201)
-        tough = self.toughness(B) * node_area(l0)
-        holds = lambda ratio: np.max(replace(self, shear_ratio=ratio).onset(B, f_max, k_h) / tough) < 1.0  # noqa: E731
-        lo, hi = 0.0, self.shear_ratio
-        if not holds(hi * 1e-6):
-            return "a smaller shear_ratio (f_II / f_max)"
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if holds(mid) else (lo, mid)
-        return f"a shear_ratio (f_II / f_max) below {lo:.3g}"
-
     def record(self) -> dict:
-        return {"adhesion": "cohesive", **asdict(self), "gamma_shear": self.gamma_shear}
+        return {"adhesion": "cohesive", "law": "work-consistent", **asdict(self), "gamma_shear": self.gamma_shear,
+                "k_t": self.k_t}
 
     # --------------------------------------------------------------- the kernels' side
     node_fields = NODE_FIELDS
@@ -276,9 +324,10 @@ class CohesiveLaw:
     def constant_values(self, params) -> dict:
         """The values of CONSTANTS for a simulation of ``params`` (written into the law's fields
         once: the kernels read them from there, by name)."""
-        return {"k_n": self.k_n, "gamma_i": self.gamma, "gamma_ii": self.gamma if self.gamma_ii is None else self.gamma_ii,
+        return {"k_n": self.k_n, "k_t": self.k_t, "gamma_i": self.gamma, "gamma_ii": self.gamma_shear,
                 "eta": self.eta, "lam": 0.0 if self.lam is None else self.lam,
-                "area": params.l0 ** 2 * math.sqrt(3.0) / 2.0, "inv_shear2": 1.0 / self.shear_ratio ** 2}
+                "area": params.l0 ** 2 * math.sqrt(3.0) / 2.0, "onset": 1.0 / (2.0 * self.k_n * self.gamma),
+                "gamma_min": min(self.gamma, self.gamma_shear)}
 
     def node_update(self, real, implicit: bool):
         _implicit_only(implicit)
@@ -296,8 +345,8 @@ def _implicit_only(implicit: bool) -> None:
 
 @ti.func
 def toughness(B, c: ti.template(), rule: ti.template()):
-    """Gamma(B) for a mixity B (a number, or a vector of lanes): BK (rule 0), Hutchinson-Suo
-    (rule 1), BK with eta = 2 (rule 2); ``c`` the law's constants (0-D fields by name)."""
+    """Gamma(B) for a mixity B = sin^2 psi (a number, or a vector of lanes): BK (rule 0),
+    Hutchinson-Suo (rule 1), BK with eta = 2 (rule 2); ``c`` the law's constants (0-D fields by name)."""
     g = B * 0
     if ti.static(rule == 0):
         g = c.gamma_i[None] + (c.gamma_ii[None] - c.gamma_i[None]) * ti.pow(B, c.eta[None])
@@ -311,43 +360,65 @@ def toughness(B, c: ti.template(), rule: ti.template()):
 
 
 @functools.cache
+def surface(real, rule: int):
+    """``grow(c, phi, t2, n2, fm2, scale, d) -> (d', booked)``: the damage surface, element by
+    element (a node, or a vector of lanes).  From the interface's energy ``phi``, its
+    undamaged tractions squared ``t2`` (tangential) and ``n2`` (normal), f_max^2 ``fm2``,
+    the node's toughness ``scale`` and damage ``d``: d' is the larger of d and the
+    surface's d at phi (1 from the final separation on), booked the energy dissipated from d
+    to d', Gamma(psi) A scale times the integral of y (module docstring)."""
+    tiny = 1e-30
+
+    @ti.func
+    def grow(c: ti.template(), phi, t2, n2, fm2, scale, d):
+        one, zero = ti.cast(1, real), ti.cast(0, real)
+        B = t2 / ti.max(t2 + n2, tiny)                                  # sin^2 psi
+        y0 = fm2 * toughness(B, c, rule) * c.onset[None]                # r Gamma(psi) A scale
+        r = fm2 * c.onset[None] / (c.area[None] * scale)                # f_max^2 / (2 k_n Gamma_I A scale)
+        root = ti.min(ti.sqrt(phi / ti.max(y0, tiny)), one / r)         # 1 / (1 - d' (1 - r))
+        target = ti.select(root * r >= one, one, (one - one / ti.max(root, one)) / (one - r))
+        up = target > d
+        booked = ti.select(up, y0 / (one - r) * (root - one / (one - d * (one - r))), zero)
+        return ti.select(up, ti.min(target, one), d), booked
+
+    return grow
+
+
+@functools.cache
 def node_update(real, rule: int):
     """``attached(film, state, j, i, f, h) -> free`` (always 0: the node moves under the
-    law): an attached node moves with its secant springs (1 - d) k_h, (1 - d) k_n taken
-    implicitly, above the wall; then its damage follows the bilinear law from the new
-    state, never decreasing, and the energy it releases (phi dd) is added to
-    ``dissipated``; at d = 1 it detaches (counted atomically).  ``film.k_h`` holds the
-    secant spring (1 - d) k_h0, so that the film kernels' forces and energies see it;
-    ``state`` holds NODE_FIELDS and the law's ``constants``."""
+    law): an attached node moves with its secant springs (k_eff in plane, (1 - d) k_n
+    normal) taken implicitly, above the wall; then its damage follows the surface from the
+    new state, never decreasing, and the energy booked is added to ``dissipated``; at d = 1
+    it detaches (counted atomically).  ``film.k_h`` holds the secant k_eff, so that the film
+    kernels' forces and energies see it; ``state`` holds NODE_FIELDS and the law's ``constants``."""
+    grow = surface(real, rule)
 
     @ti.func
     def attached(film: ti.template(), state: ti.template(), j, i, f, h):
         un = film.u[j, i]
-        one = ti.cast(1, real)
-        zero = ti.cast(0, real)
-        half = ti.cast(0.5, real)
+        one, zero, half = ti.cast(1, real), ti.cast(0, real), ti.cast(0.5, real)
         d = state.damage[j, i]
-        kh, kn = state.k_h0[j, i], state.constants.k_n[None]
+        kh, kn, kt = state.k_h0[j, i], state.constants.k_n[None], state.constants.k_t[None]
         w = one - d
-        un.x = (un.x + h * f.x) / (one + h * w * kh)
-        un.y = (un.y + h * f.y) / (one + h * w * kh)
+        inv = one / (kt * w + kh * d)                 # > 0: an attached node has d < 1
+        keff = kh * kt * w * inv
+        un.x = (un.x + h * f.x) / (one + h * keff)
+        un.y = (un.y + h * f.y) / (one + h * keff)
         un.z = ti.max((un.z + h * f.z) / (one + h * w * kn), zero)
-        s2 = un.x * un.x + un.y * un.y
-        phi_s = half * kh * s2
-        phi = phi_s + half * kn * un.z * un.z
-        # the quadratic traction criterion, q = (T_n / f_max)^2 + (T_s / f_II)^2 = phi / phi_0:
-        # past the onset where q > 1 (no square root or B needed to know)
-        fm = film.f_max[j, i]
-        q = (kn * kn * un.z * un.z + kh * kh * s2 * state.constants.inv_shear2[None]) / (fm * fm)
-        if q > one:
-            B = phi_s / phi
-            e = ti.sqrt(phi)
-            e0 = ti.sqrt(phi / q)
-            ef = state.scale[j, i] * toughness(B, state.constants, rule) * state.constants.area[None] / e0
-            dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
+        a = kh * inv                                  # the interface's slip over |u_xy|
+        t2 = kt * kt * a * a * (un.x * un.x + un.y * un.y)
+        n2 = kn * kn * un.z * un.z
+        phi = half * (t2 / kt + n2 / kn)
+        fm2 = film.f_max[j, i] * film.f_max[j, i]
+        # past the least onset over the mixities (f_max^2 Gamma_min / (2 k_n Gamma_I))?
+        if phi > fm2 * state.constants.gamma_min[None] * state.constants.onset[None]:
+            dn, booked = grow(state.constants, phi, t2, n2, fm2, state.scale[j, i], d)
             if dn > d:
-                state.dissipated[j, i] += phi * (dn - d)
+                state.dissipated[j, i] += booked
                 d = dn
+                w = one - d
+                keff = kh * kt * w / (kt * w + kh * d)
         if d >= one:
             film.status[j, i] = ti.cast(DETACHED, ti.i8)
             film.k_h[j, i] = zero
@@ -355,7 +426,7 @@ def node_update(real, rule: int):
             ti.atomic_add(film.detached[None], 1)
         else:
             state.damage[j, i] = d
-            film.k_h[j, i] = (one - d) * kh
+            film.k_h[j, i] = keff
         film.u[j, i] = un
         return 0
 
@@ -367,54 +438,55 @@ def lane_update(real, lanes: int, rule: int):
     """``update(lane, film, state, j, b, f, h, track) -> change``: :func:`node_update`
     lane by lane, in its order of operations (the secant springs implicitly, then the damage
     from the new state, never decreasing; detached at d = 1), clamped and detached lanes
-    included; ``state`` the lanes of NODE_FIELDS and the law's ``constants``.  Returns the largest change of a
-    displacement component per lane (HUGE where a node detached), zeros without ``track``."""
+    included; ``state`` the lanes of NODE_FIELDS and the law's ``constants``.  Returns the
+    largest change of a displacement component per lane (HUGE where a node detached), zeros
+    without ``track``."""
     A = lane_algebra(real, lanes)
     L, vl, ml, comp = A.L, A.vl, A.ml, A.comp
+    grow = surface(real, rule)
 
     @ti.func
     def update(lane: ti.template(), film: ti.template(), state: ti.template(), j, b, f, h, track: ti.template()):
         s = lane.status[j, b]
         uc = lane.u[j, b]
-        zero, one, half, two = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real), ti.cast(2, real)
+        zero, one, half = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real)
         attached = s == ATTACHED
         clamped = s == CLAMPED
         d = state.damage[j, b]
         kh = state.k_h0[j, b]
-        kn = state.constants.k_n[None]
+        kn, kt = state.constants.k_n[None], state.constants.k_t[None]
         w = one - d
+        inv = one / ti.max(kt * w + kh * d, 1e-30)    # detached lanes: d = 1, k_h = 0
+        keff = kh * kt * w * inv
         x, y, z = comp(uc, 0), comp(uc, 1), comp(uc, 2)
         fx, fy, fz = comp(f, 0), comp(f, 1), comp(f, 2)
-        xn = ti.select(clamped, x, ti.select(attached, (x + h * fx) / (one + h * w * kh), x + h * fx))
-        yn = ti.select(clamped, y, ti.select(attached, (y + h * fy) / (one + h * w * kh), y + h * fy))
+        xn = ti.select(clamped, x, ti.select(attached, (x + h * fx) / (one + h * keff), x + h * fx))
+        yn = ti.select(clamped, y, ti.select(attached, (y + h * fy) / (one + h * keff), y + h * fy))
         zn = ti.select(clamped, z, ti.select(attached, ti.max((z + h * fz) / (one + h * w * kn), zero),
                                              ti.max(z + h * fz, zero)))
-        s2 = xn * xn + yn * yn
-        phi_s = half * kh * s2
-        phi = phi_s + half * kn * zn * zn
-        # the quadratic traction criterion q = phi / phi_0 (node_update): a cell none of whose
-        # lanes is past its onset changes no damage, and skips the rest
+        a = kh * inv
+        t2 = kt * kt * a * a * (xn * xn + yn * yn)
+        n2 = kn * kn * zn * zn
+        phi = half * (t2 / kt + n2 / kn)
         fm = lane.f_max[j, b]
-        q = (kn * kn * zn * zn + kh * kh * s2 * state.constants.inv_shear2[None]) / (fm * fm)
-        grows = attached & (q > one)
+        fm2 = fm * fm
+        # past the least onset (node_update): a cell none of whose lanes is past it changes
+        # no damage, and skips the rest
+        past = attached & (phi > fm2 * state.constants.gamma_min[None] * state.constants.onset[None])
         gone = clamped & attached  # no lane: only a lane whose damage grows to 1 below is gone
-        if ti.select(grows, 1, 0).sum() > 0:
-            phi_l = ti.select(grows, phi, one)
-            q_l = ti.select(grows, q, two)
-            B = phi_s / phi_l
-            e = ti.sqrt(phi_l)
-            e0 = ti.sqrt(phi_l / q_l)
-            ef = state.scale[j, b] * toughness(B, state.constants, rule) * state.constants.area[None] / e0
-            dn = ti.min(ef * (e - e0) / (e * (ef - e0)), one)
-            up = grows & (dn > d)
-            state.dissipated[j, b] += ti.select(up, phi * (dn - d), zero)
+        if ti.select(past, 1, 0).sum() > 0:
+            dn, booked = grow(state.constants, phi, t2, n2, fm2, state.scale[j, b], d)
+            up = past & (dn > d)
+            state.dissipated[j, b] += ti.select(up, booked, zero)
             d = ti.select(up, dn, d)
             gone = attached & (d >= one)
             newly = ti.select(gone, 1, 0).sum()
             if newly > 0:
                 lane.status[j, b] = ti.select(gone, DETACHED, s)
                 ti.atomic_add(film.detached[None], newly)
-            lane.k_h[j, b] = ti.select(gone, zero, ti.select(attached, (one - d) * kh, lane.k_h[j, b]))
+            w = one - d
+            keff = kh * kt * w / ti.max(kt * w + kh * d, 1e-30)
+            lane.k_h[j, b] = ti.select(gone, zero, ti.select(attached, keff, lane.k_h[j, b]))
             state.damage[j, b] = ti.select(gone, one, d)
         un = ml(0)
         for l in ti.static(range(L)):
