@@ -312,10 +312,11 @@ def side_point(law: str, value: float, tau: float, rows0: int = 14, ny: int = 72
 #: the tunnel's widths (rows) and run lengths: tau grows as the width squared
 TUNNEL_ROWS = (14, 17, 20, 24)
 TUNNEL_TAU14 = 40_000.0
-#: Gamma / G0 of the cohesive sides, f_max of the threshold sides
-SIDE_GAMMAS = (0.3, 0.5, 0.7, 0.9)
+#: Gamma / G0 of the cohesive sides (below G0: they never stop; in (1, 4/3): they arrest at the
+#: closed form's width), f_max of the threshold sides; the sides near their arrest creep (speed ~ G - Gamma)
+SIDE_GAMMAS = (0.5, 0.9, 1.1, 1.2, 1.3)
 SIDE_F_MAX = (0.007, 0.006, 0.005, 0.004)
-SIDE_TAU = 60_000.0
+SIDE_TAU = 120_000.0
 
 
 def point(experiment: str, law: str, rows: int = 0, value: float = 0.0, quick: bool = False) -> dict:

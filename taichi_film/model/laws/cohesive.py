@@ -367,11 +367,9 @@ def surface(real, rule: int):
     the node's toughness ``scale`` and damage ``d``: d' is the larger of d and the
     surface's d at phi (1 from the final separation on), booked the energy dissipated from d
     to d', Gamma(psi) A scale times the integral of y (module docstring)."""
-    tiny = 1e-30
-
     @ti.func
     def grow(c: ti.template(), phi, t2, n2, fm2, scale, d):
-        one, zero = ti.cast(1, real), ti.cast(0, real)
+        one, zero, tiny = ti.cast(1, real), ti.cast(0, real), ti.cast(1e-30, real)
         B = t2 / ti.max(t2 + n2, tiny)                                  # sin^2 psi
         y0 = fm2 * toughness(B, c, rule) * c.onset[None]                # r Gamma(psi) A scale
         r = fm2 * c.onset[None] / (c.area[None] * scale)                # f_max^2 / (2 k_n Gamma_I A scale)
@@ -449,14 +447,14 @@ def lane_update(real, lanes: int, rule: int):
     def update(lane: ti.template(), film: ti.template(), state: ti.template(), j, b, f, h, track: ti.template()):
         s = lane.status[j, b]
         uc = lane.u[j, b]
-        zero, one, half = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real)
+        zero, one, half, tiny = ti.cast(0, real), ti.cast(1, real), ti.cast(0.5, real), ti.cast(1e-30, real)
         attached = s == ATTACHED
         clamped = s == CLAMPED
         d = state.damage[j, b]
         kh = state.k_h0[j, b]
         kn, kt = state.constants.k_n[None], state.constants.k_t[None]
         w = one - d
-        inv = one / ti.max(kt * w + kh * d, 1e-30)    # detached lanes: d = 1, k_h = 0
+        inv = one / ti.max(kt * w + kh * d, tiny)    # detached lanes: d = 1, k_h = 0
         keff = kh * kt * w * inv
         x, y, z = comp(uc, 0), comp(uc, 1), comp(uc, 2)
         fx, fy, fz = comp(f, 0), comp(f, 1), comp(f, 2)
@@ -485,7 +483,7 @@ def lane_update(real, lanes: int, rule: int):
                 lane.status[j, b] = ti.select(gone, DETACHED, s)
                 ti.atomic_add(film.detached[None], newly)
             w = one - d
-            keff = kh * kt * w / ti.max(kt * w + kh * d, 1e-30)
+            keff = kh * kt * w / ti.max(kt * w + kh * d, tiny)
             lane.k_h[j, b] = ti.select(gone, zero, ti.select(attached, keff, lane.k_h[j, b]))
             state.damage[j, b] = ti.select(gone, one, d)
         un = ml(0)
