@@ -77,13 +77,16 @@ def plate_figure(data: dict, path) -> None:
         ax.plot(x, lattice, "s", mfc="none", color="k", ms=6)
     for x, gamma in data["threshold"]:
         ax.plot(x, gamma, "^", color="C3", ms=6)
-    for x, gamma in data["sides"]:
-        ax.plot(x, gamma, "D", color="C2", ms=5)
+    for x, gamma, edge in data["sides"]:
+        ax.plot(x, gamma, "D", color="C2", ms=5, mfc="none" if edge else "C2")
     ax.plot([], [], "s", mfc="none", color="k", label="lattice $G_{ss}$ (relaxed energies)")
     ax.plot([], [], "o", color="C0", label=r"cohesive: front stops at $\Gamma_c$ (speed $\to$ 0; bar: bracket)")
     ax.plot([], [], "^", color="C3", label="threshold: the $\\Gamma$ its $f_c$ stands for (sides' C)")
     ax.plot([], [], "D", color="C2", label=r"cohesive sides: $\Gamma$ at the width they stopped")
-    ax.set_xlabel(r"$\sigma/\sigma_c = \varepsilon/\varepsilon_c$ of the blister")
+    ax.plot([], [], "D", color="C2", mfc="none", label="cohesive sides: ran to the box's edge (width at the end)")
+    ax.set_xscale("log")
+    ax.set_xlim(1.0, r[-1])
+    ax.set_xlabel(r"$\sigma/\sigma_c = \varepsilon/\varepsilon_c$ of the blister (log)")
     ax.set_ylabel(r"$\Gamma / G_0$")
     ax.set_ylim(0, 4.5)
     ax.set_title("Straight blisters on a stiff substrate: both adhesion laws against plate theory", fontsize=9)
