@@ -405,9 +405,10 @@ def node_update(real, rule: int):
         un.y = (un.y + h * f.y) / (one + h * keff)
         un.z = ti.max((un.z + h * f.z) / (one + h * w * kn), zero)
         a = kh * inv                                  # the interface's slip over |u_xy|
-        t2 = kt * kt * a * a * (un.x * un.x + un.y * un.y)
-        n2 = kn * kn * un.z * un.z
-        phi = half * (t2 / kt + n2 / kn)
+        phi_t = kt * a * a * (un.x * un.x + un.y * un.y)  # 2 x its tangential energy, k_t delta_t^2
+        phi_n = kn * un.z * un.z
+        t2, n2 = kt * phi_t, kn * phi_n                # the undamaged tractions, squared
+        phi = half * (phi_t + phi_n)
         fm2 = film.f_max[j, i] * film.f_max[j, i]
         # past the least onset over the mixities (f_max^2 Gamma_min / (2 k_n Gamma_I))?
         if phi > fm2 * state.constants.gamma_min[None] * state.constants.onset[None]:
@@ -463,9 +464,10 @@ def lane_update(real, lanes: int, rule: int):
         zn = ti.select(clamped, z, ti.select(attached, ti.max((z + h * fz) / (one + h * w * kn), zero),
                                              ti.max(z + h * fz, zero)))
         a = kh * inv
-        t2 = kt * kt * a * a * (xn * xn + yn * yn)
-        n2 = kn * kn * zn * zn
-        phi = half * (t2 / kt + n2 / kn)
+        phi_t = kt * a * a * (xn * xn + yn * yn)
+        phi_n = kn * zn * zn
+        t2, n2 = kt * phi_t, kn * phi_n
+        phi = half * (phi_t + phi_n)
         fm = lane.f_max[j, b]
         fm2 = fm * fm
         # past the least onset (node_update): a cell none of whose lanes is past it changes
