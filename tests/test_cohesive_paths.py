@@ -217,3 +217,34 @@ def test_the_step_books_what_the_law_books_on_every_path(make_sim, layout, name,
         else:
             assert law.gamma * A * (1 - tol) <= step <= law.gamma_shear * A * (1 + tol), label
         assert rise <= {"f64": 1e-12, "f32": 1e-6}[precision], label
+
+
+# ------------------------------------------------------------------ the ledger in every scene
+DELAMINATION_SCENES = ("brain_like", "halted_blister", "polygonal", "branching", "telephone_cord", "guided_cords",
+                       "cohesive_cord", "deposition", "random_defects")
+
+
+@pytest.mark.parametrize("name", DELAMINATION_SCENES)
+def test_the_energy_ledger_never_rises_on_every_scenes_film(make_sim, name):
+    """Each delamination scene's film (its eps, k_h, k_b, k_nu; f_max as the peak force, at
+    most 0.02 so that the seed's edge softens within the run) on 32 x 32 with a buckled
+    seed, under the cohesive law at 0.6 G0 (mode-independent; the scene's own law where it
+    has one): elastic + stored + dissipated never rises in any of 300 steps (1e-12 of the
+    total, f64), while the interface dissipates."""
+    from helpers import seed_blister
+
+    from taichi_film.model.plate import G0
+    from taichi_film.presets import scene
+
+    s = scene(name)
+    params = s.params.replace(eps=s.params.eps if s.params.eps > 0 else 0.05, f_max=min(s.params.f_max, 0.02))
+    spec = dict(s.cohesive) if s.cohesive else {"gamma": 0.6 * G0(params)}
+    sim = make_sim(params, tf.PeriodicBox(32, 32), precision="f64", cohesive=CohesiveLaw(**spec))
+    seed_blister(sim, radius=6.0, stage1_steps=1000)
+    total = [sim.energy() + sim.dissipated()]
+    for _ in range(300):
+        sim.step(1)
+        total.append(sim.energy() + sim.dissipated())
+    total = np.array(total)
+    assert sim.dissipated() > 0, "the case must damage the interface"
+    assert np.diff(total).max() <= 1e-12 * np.abs(total).max(), np.diff(total).max() / np.abs(total).max()
