@@ -236,8 +236,9 @@ class Simulation:
         return self._engine.state.damage.to_numpy().reshape(-1).astype(np.float64)
 
     def dissipated(self) -> float:
-        """The energy the cohesive interface has released since the start (phi dd summed over
-        every node's history, float64, fixed order); 0 under the threshold law."""
+        """The energy the cohesive interface has dissipated since the start (the damage
+        surface's work booked over every node's history, Gamma A for each node a
+        mode-independent law separated; float64, fixed order); 0 under the threshold law."""
         self._alive()
         if self.cohesive is None:
             return 0.0
