@@ -83,7 +83,7 @@ def plate_figure(data: dict, path) -> None:
     ax.plot([], [], "o", color="C0", label=r"cohesive: front stops at $\Gamma_c$ (speed $\to$ 0; bar: bracket)")
     ax.plot([], [], "^", color="C3", label="threshold: the $\\Gamma$ its $f_c$ stands for (sides' C)")
     ax.plot([], [], "D", color="C2", label=r"cohesive sides: $\Gamma$ at the width they stopped")
-    ax.plot([], [], "D", color="C2", mfc="none", label="cohesive sides: ran to the box's edge (width at the end)")
+    ax.plot([], [], "D", color="C2", mfc="none", label="cohesive sides: still growing, or at the box's edge (width at the end)")
     ax.set_xscale("log")
     ax.set_xlim(1.0, r[-1])
     ax.set_xlabel(r"$\sigma/\sigma_c = \varepsilon/\varepsilon_c$ of the blister (log)")
@@ -91,7 +91,7 @@ def plate_figure(data: dict, path) -> None:
     ax.set_ylim(0, 4.5)
     ax.set_title("Straight blisters on a stiff substrate: both adhesion laws against plate theory", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=6.5, loc="upper left")
+    ax.legend(fontsize=6.5, loc="upper right")
     fig.tight_layout()
     fig.savefig(path)
 

@@ -415,15 +415,15 @@ def figure_data(results: dict) -> dict:
     sides end at sigma / sigma_c of 100 and more), and per experiment (sigma / sigma_c, ...):
     the cohesive tunnel's bracket, its speed -> 0 and the lattice's G_ss; the Gamma each
     threshold f_c stands for; the cohesive sides' Gamma where they stopped, and whether
-    they ran to the box's edge instead."""
+    they were still growing in the last quarter of the run or ran to the box's edge instead."""
     tunnel = [v for v in results.values() if v["experiment"] == "tunnel"]
     threshold = []
     for t in (v for v in tunnel if v["law"] == "threshold"):
         f_c = extrapolated(t["runs"])
         f_c = f_c if math.isfinite(f_c) else 0.5 * (t["lo"] + t["hi"])
         threshold.append((1 / t["x"], t["side_gamma"] * (f_c / t["side_pull"]) ** 2))
-    sides = [(1 / s_["x_final"], s_["value"], bool(s_.get("reached_edge"))) for s_ in results.values()
-             if s_["experiment"] == "side" and s_["law"] == "cohesive"]
+    sides = [(1 / s_["x_final"], s_["value"], bool(s_.get("reached_edge")) or s_["last_change"] > 0.75 * s_["tau"])
+             for s_ in results.values() if s_["experiment"] == "side" and s_["law"] == "cohesive"]
     widest = max([8.0] + [x for x, *_ in sides] + [1 / v["x"] for v in tunnel])
     r = np.geomspace(1.0, 1.2 * widest, 400)
     return {"ratios": r, "tunnel": [tunnel_release(1 / v) for v in r], "side": [side_release(1 / v) for v in r],
