@@ -311,7 +311,7 @@ def test_a_substrate_map_gives_each_node_its_gamma(tmp_path, monkeypatch):
 
 def test_the_cohesive_cord_scene_carries_its_law_and_the_flags_change_it():
     """cohesive_cord runs the cohesive law by default (Hutchinson-Suo, lambda = 0.1, Gamma_I =
-    0.6 G0 at its eps); a flag changes one constant and keeps the others; --adhesion threshold
+    0.8 G0 at its eps); a flag changes one constant and keeps the others; --adhesion threshold
     runs the paper's law on the same film."""
     from taichi_film.presets import scene
     from taichi_film.runs.settings import settings_from_args
@@ -322,7 +322,7 @@ def test_the_cohesive_cord_scene_carries_its_law_and_the_flags_change_it():
     parse = lambda *flags: settings_from_args(cord, build_parser(cord).parse_args(["--size", "50", *flags]))  # noqa
     law = parse().cohesive
     assert (law.rule, law.lam, law.shear_ratio) == ("hs", 0.1, 5.0)
-    assert law.gamma / G0(cord.params) == pytest.approx(0.6, abs=0.01)
+    assert law.gamma / G0(cord.params) == pytest.approx(0.8, abs=0.01)
     changed = parse("--lam", "0.3").cohesive
     assert changed.lam == 0.3 and changed.gamma == law.gamma
     bk = parse("--rule", "bk", "--gamma-ii", "0.01").cohesive  # another rule: the scene's lam goes

@@ -105,7 +105,7 @@ COHESIVE_CORD = DelaminationScene(
     size=200,
     quick_size=120,
     quick_tau=20000.0,
-    cohesive={"gamma": 0.00174, "rule": "hs", "lam": 0.1, "shear_ratio": 5.0},
+    cohesive={"gamma": 0.00231, "rule": "hs", "lam": 0.1, "shear_ratio": 5.0},  # 0.8 G0 (docs/cohesive.md)
 )
 
 #: Beyond the paper: a film whose strain builds up as it is deposited (or cooled) on a
