@@ -12,8 +12,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from test_cohesive_paths import A, ANGLES, LAWS, drive, fixed_angle, paths, stack  # noqa: E402
 
@@ -44,7 +42,7 @@ def main() -> None:
             tag = "" if ok else " (not separated)"
             cells.append(f"{w:.4f}{tag} | {b:.4f}" + ("" if e is None else f" (Gamma(psi)/Gamma_I = {e:.4f})"))
         print(f"| {label} | " + " | ".join(cells) + " |")
-    print(f"\nGamma_II / Gamma_I: " + ", ".join(f"{n} {LAWS[n].gamma_shear / LAWS[n].gamma:.3f}" for n in names))
+    print("\nGamma_II / Gamma_I: " + ", ".join(f"{n} {LAWS[n].gamma_shear / LAWS[n].gamma:.3f}" for n in names))
 
 
 if __name__ == "__main__":
