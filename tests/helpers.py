@@ -86,3 +86,18 @@ def delamination_params(**changes):
     base = dict(eps=0.09, k_h=0.01, k_b=0.05, f_max=0.03)
     base.update(changes)
     return tf.Params(**base)
+
+
+def dying_point(value: int, marker_dir: str, deaths: int) -> dict:
+    """A sweep task that SIGKILLs its own worker process the first ``deaths`` times it runs
+    (what the out-of-memory killer does), counting its attempts in ``marker_dir``."""
+    import os
+    import signal
+    from pathlib import Path
+
+    folder = Path(marker_dir)
+    attempt = len(list(folder.glob(f"{value}-*"))) + 1
+    (folder / f"{value}-{attempt}").touch()
+    if attempt <= deaths:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"value": value, "attempt": attempt}

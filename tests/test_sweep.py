@@ -42,3 +42,30 @@ def test_a_failing_point_is_reported_and_the_others_finish(tmp_path):
     assert len(failed) == 1 and "nu=5.0 is out of range" in failed[0].read_text()
     assert len(load_results(tmp_path)) == 2
     assert json.loads(next((tmp_path / "points").glob("*.json")).read_text())["pattern"]
+
+
+@pytest.mark.slow
+def test_a_killed_worker_costs_only_its_own_point(tmp_path):
+    """Workers SIGKILLed mid-point (the out-of-memory killer's way) on a 2-worker local
+    sweep: a point whose worker died once runs again on a fresh worker and finishes; one
+    whose worker always dies is reported in failed/ (KilledWorker) after at most
+    1 + retries attempts; every other point finishes, each run once; a rerun runs only the
+    failed point again.  (Dask charges a death to the points its worker held; with one
+    point a worker that is the point it ran, but a death has been seen charged to a point
+    just assigned, so the always-dying point's attempts are bounded, not exact.)"""
+    markers = tmp_path / "attempts"
+    markers.mkdir()
+    deaths = {0: 0, 1: 1, 2: 99, 3: 0, 4: 0}
+    points = [dict(value=v, marker_dir=str(markers), deaths=d) for v, d in deaths.items()]
+    out = tmp_path / "sweep"
+    results = run_sweep("helpers:dying_point", points, out, workers=2, progress=False, retries=4)
+    attempts = {v: len(list(markers.glob(f"{v}-*"))) for v in deaths}
+    assert sorted(r["value"] for r in results.values()) == [0, 1, 3, 4]
+    assert {v: attempts[v] for v in (0, 1, 3, 4)} == {0: 1, 1: 2, 3: 1, 4: 1}
+    assert 1 <= attempts[2] <= 5
+    failed = list((out / "failed").glob("*.txt"))
+    assert len(failed) == 1 and "value=2" in failed[0].name and "KilledWorker" in failed[0].read_text()
+    again = run_sweep("helpers:dying_point", points, out, workers=2, progress=False, retries=0)
+    assert again == results
+    after = {v: len(list(markers.glob(f"{v}-*"))) for v in deaths}
+    assert {v: after[v] for v in (0, 1, 3, 4)} == {0: 1, 1: 2, 3: 1, 4: 1} and after[2] == attempts[2] + 1

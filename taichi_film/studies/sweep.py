@@ -11,24 +11,33 @@ reported in ``out/failed/<key>.txt`` and does not stop the others.  A task may r
 NumPy arrays under the key ``"_arrays"`` (a dict of name -> array): they are written
 to ``out/arrays/<key>.npz`` (:func:`load_arrays`), not into the JSON.
 
-The local pool uses the *spawn* start method: with fork, workers hang when the
-parent has initialised Taichi.  Every worker initialises Taichi once (``init``
-keyword arguments, one thread per worker by default).  Dask is an optional extra
-(``pip install -e .[distributed]``).
+The local pool is a Dask ``LocalCluster`` of single-threaded worker processes (spawned:
+with fork, workers hang when the parent has initialised Taichi), each under a nanny. A
+worker that dies (any signal, an out-of-memory kill, a segfault in a kernel) costs only
+its own point: the nanny starts a fresh worker and the point runs again, up to
+``retries`` more times, after which it is reported in ``out/failed/<key>.txt``
+(``KilledWorker``: the attempts) while every other point goes on. A
+``ProcessPoolExecutor`` would instead break on the first death and fail every pending
+point (measured: a 2-worker map, one worker SIGKILLed, lost all its points), and it cannot
+say which point killed its worker. Every worker initialises Taichi once (``init`` keyword
+arguments, one thread per worker by default).
 """
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
-import multiprocessing
+import logging
 import os
 import re
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["run_sweep", "point_key", "load_results", "load_arrays", "write_rows"]
+__all__ = ["run_sweep", "point_key", "load_results", "load_arrays", "write_rows", "RETRIES"]
+
+#: how many more times a point runs after the worker running it died (a fresh worker each time)
+RETRIES = 2
 
 
 def point_key(point: dict) -> str:
@@ -45,12 +54,29 @@ def _resolve(task: str):
     return getattr(importlib.import_module(module), name)
 
 
-def run_point(task: str, point: dict, init: dict) -> dict:
-    """Run one point in a worker (initialising Taichi there once)."""
+def run_point(task: str, point: dict, init: dict, out: str | None = None, key: str | None = None) -> dict:
+    """Run one point in a worker (initialising Taichi there once).  With ``out`` and
+    ``key`` the worker writes the point's result (and arrays) itself, and a point already
+    written is read back, not run: a result lost with a worker that died after finishing it
+    (Dask then recomputes it) costs a file read, not a run."""
+    path = None if out is None else Path(out) / "points" / f"{key}.json"
+    if path is not None and path.exists():
+        return json.loads(path.read_text())
     from ..model import backend
 
     backend.init(**init)
-    return _resolve(task)(**point)
+    result = _resolve(task)(**point)
+    if path is not None:
+        _store(Path(out), key, result)
+    return result
+
+
+def _store(out: Path, key: str, result) -> None:
+    """Write a point's result: its arrays (``"_arrays"``, taken out of it) and its JSON."""
+    arrays = result.pop("_arrays", None) if isinstance(result, dict) else None
+    if arrays:
+        _write_arrays(out / "arrays" / f"{key}.npz", arrays)
+    _write(out / "points" / f"{key}.json", json.dumps(result, indent=1, default=float))
 
 
 def _write(path: Path, text: str) -> None:
@@ -103,14 +129,36 @@ def load_results(out: Path) -> dict[str, dict]:
     return {p.stem: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))} if folder.exists() else {}
 
 
+@contextlib.contextmanager
+def _local_client(workers: int | None, points: int, retries: int):
+    """A Dask client on a LocalCluster of single-threaded workers under nannies (module
+    docstring): at most ``workers`` (default: the available cores) and no more than ``points``."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    from ..model.backend import available_cores
+
+    n = min(workers or available_cores(), points)
+    # a worker holds only the point it runs (saturation 1), so that a death is charged to that
+    # point; no memory limit of Dask's own (a point's memory is the model's, checked before a run)
+    with dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "distributed.worker.multiprocessing-method": "spawn"}), \
+            LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                         memory_limit=0, silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
+        yield client
+
+
 def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None = None,
               scheduler: str | None = None, init: dict | None = None, progress: bool = True,
-              key_of=None) -> dict[str, dict]:
+              key_of=None, retries: int = RETRIES) -> dict[str, dict]:
     """Run ``task`` at every point not yet finished in ``out``; return all results by key.
 
     ``workers``: local processes (default: the available cores); ``scheduler``: the
     address of a Dask scheduler, which replaces the local pool.  ``key_of``: the key of a
     point (default :func:`point_key`), for points whose items are not all plain values.
+    ``retries``: how many more times a point whose worker died runs, on a fresh worker
+    (the local pool's; a scheduler's own setting holds there).
     """
     from tqdm import tqdm
 
@@ -133,29 +181,28 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
             _write(out / "failed" / f"{key}.txt", text)
             bar.write(f"point {key} failed: {type(exc).__name__}: {exc}")
         else:
-            arrays = result.pop("_arrays", None) if isinstance(result, dict) else None
-            if arrays:
-                _write_arrays(out / "arrays" / f"{key}.npz", arrays)
-            _write(out / "points" / f"{key}.json", json.dumps(result, indent=1, default=float))
+            if not (out / "points" / f"{key}.json").exists():  # a worker on another file system
+                _store(out, key, result)
             (out / "failed" / f"{key}.txt").unlink(missing_ok=True)
             done[key] = result
         bar.update()
 
+    def on(client, local: bool) -> None:
+        from distributed import as_completed as dask_completed
+
+        where = str(out.resolve()) if local else None  # a remote worker's disk is not ours
+        futures = {client.submit(run_point, task, p, init, where, key, pure=False, key=f"{key}-{os.getpid()}"): key
+                   for key, p in todo}
+        for future in dask_completed(futures):
+            finished(futures[future], future)
+
     if todo and scheduler:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client
 
         with Client(scheduler) as client:
-            futures = {client.submit(run_point, task, p, init, pure=False, key=f"{key}-{os.getpid()}"): key
-                       for key, p in todo}
-            for future in dask_completed(futures):
-                finished(futures[future], future)
+            on(client, local=False)
     elif todo:
-        from ..model.backend import available_cores
-
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers or available_cores(), mp_context=context) as pool:
-            futures = {pool.submit(run_point, task, p, init): key for key, p in todo}
-            for future in as_completed(futures):
-                finished(futures[future], future)
+        with _local_client(workers, len(todo), retries) as client:
+            on(client, local=True)
     bar.close()
     return {k: done[k] for k in keys if k in done}
