@@ -49,7 +49,10 @@ class FiguresFailed(OSError):
 
 class StopOnSignals:
     """``with StopOnSignals() as stop``: SIGINT and SIGTERM only set ``stop.signum``;
-    the run looks at it between batches of steps.  The old handlers come back on exit."""
+    the run looks at it between batches of steps.  The old handlers come back on exit.
+    Off the main thread (a run that is a sweep's point, in a Dask worker's thread) it
+    installs nothing: Python takes signals on the main thread only, and the sweep's parent
+    stops its workers."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -57,7 +60,10 @@ class StopOnSignals:
         self.signum, self._previous = None, {}
 
     def __enter__(self):
-        self._previous = {s: signal.signal(s, self._record) for s in self.SIGNALS}
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {s: signal.signal(s, self._record) for s in self.SIGNALS}
         return self
 
     def _record(self, signum, frame):
