@@ -181,7 +181,7 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
             _write(out / "failed" / f"{key}.txt", text)
             bar.write(f"point {key} failed: {type(exc).__name__}: {exc}")
         else:
-            if not (out / "points" / f"{key}.json").exists():  # a worker on another file system
+            if not (out / "points" / f"{key}.json").exists():  # a scheduler's worker: it did not write it
                 _store(out, key, result)
             (out / "failed" / f"{key}.txt").unlink(missing_ok=True)
             done[key] = result

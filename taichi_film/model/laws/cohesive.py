@@ -359,6 +359,18 @@ def toughness(B, c: ti.template(), rule: ti.template()):
     return g
 
 
+@ti.func
+def interface_energy(half, kh, kt, kn, inv, x, y, z):
+    """(phi, T_t^2, T_n^2) undamaged, element by element (a node, or a vector of lanes): the
+    interface's energy and tractions at displacement (x, y, z), with ``inv`` = 1 / (k_t w +
+    k_h d) (its slip is k_h |u_xy| inv: the series' force balance) and ``half`` 1/2 in the
+    step's float type."""
+    a = kh * inv                                      # the interface's slip over |u_xy|
+    phi_t = kt * a * a * (x * x + y * y)              # 2 x its tangential energy, k_t delta_t^2
+    phi_n = kn * z * z
+    return half * (phi_t + phi_n), kt * phi_t, kn * phi_n
+
+
 @functools.cache
 def surface(real, rule: int):
     """``grow(c, phi, t2, n2, fm2, scale, d) -> (d', booked)``: the damage surface, element by
@@ -404,11 +416,7 @@ def node_update(real, rule: int):
         un.x = (un.x + h * f.x) / (one + h * keff)
         un.y = (un.y + h * f.y) / (one + h * keff)
         un.z = ti.max((un.z + h * f.z) / (one + h * w * kn), zero)
-        a = kh * inv                                  # the interface's slip over |u_xy|
-        phi_t = kt * a * a * (un.x * un.x + un.y * un.y)  # 2 x its tangential energy, k_t delta_t^2
-        phi_n = kn * un.z * un.z
-        t2, n2 = kt * phi_t, kn * phi_n                # the undamaged tractions, squared
-        phi = half * (phi_t + phi_n)
+        phi, t2, n2 = interface_energy(half, kh, kt, kn, inv, un.x, un.y, un.z)
         fm2 = film.f_max[j, i] * film.f_max[j, i]
         # past the least onset over the mixities (f_max^2 Gamma_min / (2 k_n Gamma_I))?
         if phi > fm2 * state.constants.gamma_min[None] * state.constants.onset[None]:
@@ -463,11 +471,7 @@ def lane_update(real, lanes: int, rule: int):
         yn = ti.select(clamped, y, ti.select(attached, (y + h * fy) / (one + h * keff), y + h * fy))
         zn = ti.select(clamped, z, ti.select(attached, ti.max((z + h * fz) / (one + h * w * kn), zero),
                                              ti.max(z + h * fz, zero)))
-        a = kh * inv
-        phi_t = kt * a * a * (xn * xn + yn * yn)
-        phi_n = kn * zn * zn
-        t2, n2 = kt * phi_t, kn * phi_n
-        phi = half * (phi_t + phi_n)
+        phi, t2, n2 = interface_energy(half, kh, kt, kn, inv, xn, yn, zn)
         fm = lane.f_max[j, b]
         fm2 = fm * fm
         # past the least onset (node_update): a cell none of whose lanes is past it changes
