@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import os
 
-__all__ = ["available_memory", "fits", "check_fits", "SIMULATION_BYTES_PER_NODE", "LAW_BYTES_PER_FIELD"]
+__all__ = ["available_memory", "fits", "check_fits", "point_bytes", "pool_size", "SIMULATION_BYTES_PER_NODE",
+           "LAW_BYTES_PER_FIELD", "POINT_BYTES_PER_NODE", "POINT_BASE_BYTES"]
 
 #: a Simulation's fields and the copies its methods make, per node
 SIMULATION_BYTES_PER_NODE = {"f32": 320, "f64": 480}
@@ -20,6 +21,11 @@ SIMULATION_BYTES_PER_NODE = {"f32": 320, "f64": 480}
 #: damage, intact k_h, released energy and toughness): the field, its lane copy and the
 #: NumPy copies of its accessors (3 reals, rounded up)
 LAW_BYTES_PER_FIELD = {"f32": 16, "f64": 32}
+#: one point of a sweep in its worker process: the simulation, the labelling of its pattern,
+#: Taichi itself (a map's point; a whole scene's, with its frames, is the scene's estimate,
+#: ``runs/settings.py``)
+POINT_BYTES_PER_NODE = 800
+POINT_BASE_BYTES = 250 * 2**20
 
 
 def _cgroup_limit() -> int | None:
@@ -69,3 +75,29 @@ def check_fits(what: str, nodes: int, bytes_per_node: float, base: float = 0.0, 
     if not ok:
         raise ValueError(f"{what} needs about {_gib(need)} of memory ({nodes:,} nodes), and this machine has "
                          f"{_gib(have)} available{'; ' + hint if hint else ''}")
+
+
+def point_bytes(nodes: int, per_node: float = POINT_BYTES_PER_NODE, base: float = POINT_BASE_BYTES) -> int:
+    """The memory of one point of a sweep of ``nodes`` nodes in its worker process."""
+    return int(base + nodes * per_node)
+
+
+def pool_size(workers: int | None, points: int, need: int, what: str = "a point") -> tuple[int, str]:
+    """How many of a sweep's ``points`` run at once, ``need`` bytes each: ``workers`` (None:
+    the available cores), no more than there are points, and no more than fit in the
+    memory available now.  Returns (that number, a line saying why, where it is fewer
+    workers than were asked for; else ""); ValueError if one point alone does not fit."""
+    from .backend import available_cores
+
+    have = available_memory()
+    if need > have:
+        raise ValueError(f"{what} needs about {_gib(need)} of memory, and this machine has {_gib(have)} available: "
+                         "not even one fits")
+    asked = workers or available_cores()
+    fit = max(1, have // max(need, 1))
+    n = max(1, min(asked, points, fit))
+    note = ""
+    if fit < min(asked, points):
+        note = (f"{n} workers, not {asked}: {what} needs about {_gib(need)} of memory and {_gib(have)} "
+                f"are available, so {n} fit at once")
+    return n, note

@@ -59,7 +59,8 @@ def check(args, parser) -> None:
             checks.positive("--ratios", ratio)
             checks.at_most("--ratios", ratio, 1000.0, "eps = ratio x eps1 stays below 1 up to there for 24 rows")
         check_stripe_flags(args)
-        check_workers(args.workers, args.rows * args.length)
+        check_workers(args.workers, args.rows * args.length, f"--rows={args.rows} --length={args.length}",
+                      "give fewer --rows or a shorter --length")
         checks.scheduler("--scheduler", args.scheduler)
         if args.out.exists() and not args.out.is_dir():
             raise checks.UsageError(f"--out={str(args.out)!r} is a file, not a folder")

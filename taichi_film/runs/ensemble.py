@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import checks
-from .settings import UsageError, settings_from_args
+from .settings import UsageError, scene_bytes, settings_from_args
 
 __all__ = ["MEASURES", "seeds_of", "run_ensemble", "member", "measure_member", "summary_rows"]
 
@@ -72,7 +72,8 @@ def _shared(settings) -> dict:
 
 def _check(scene, args, seeds, out: Path, threads) -> dict:
     """Everything checked before a member starts: the flags (as the first member's),
-    --workers and --scheduler, and OUT (not a single run's folder, not another ensemble's)."""
+    --workers and --scheduler, and OUT (not a single run's folder, not another ensemble's).
+    Returns the settings every member shares and the memory of one member."""
     if args.resume:
         raise UsageError("--resume is implied by --seeds: rerun the same command to go on")
     if args.workers is not None:
@@ -84,7 +85,8 @@ def _check(scene, args, seeds, out: Path, threads) -> dict:
             raise UsageError(f"--out={str(out)!r} is out of range: {str(folder)!r} is a file, not a folder")
     if (out / "params.json").exists():
         raise UsageError(f"--out={str(out)!r} holds a single run (params.json): an ensemble needs a folder of its own")
-    shared = _shared(settings_from_args(scene, _member_args(args, seeds[0], out / f"seed_{seeds[0]}", threads)))
+    settings = settings_from_args(scene, _member_args(args, seeds[0], out / f"seed_{seeds[0]}", threads))
+    shared = _shared(settings)
     known = out / "ensemble.json"
     if known.exists() and not args.overwrite:
         before = json.loads(known.read_text()).get("shared", {})
@@ -92,7 +94,7 @@ def _check(scene, args, seeds, out: Path, threads) -> dict:
         if differ:
             raise UsageError(f"--out={str(out)!r} holds an ensemble of other settings (they differ in "
                              f"{', '.join(differ)}): give another --out, or --overwrite to replace its runs")
-    return shared
+    return shared, scene_bytes(settings.geometry.nx, settings.precision)
 
 
 def run_ensemble(scene, parser, args, argv, run_one) -> Path:
@@ -105,7 +107,7 @@ def run_ensemble(scene, parser, args, argv, run_one) -> Path:
         seeds = seeds_of(args.seeds)
         workers = args.workers or min(len(seeds), checks.max_threads())
         threads = args.threads or max(1, checks.max_threads() // workers)
-        shared = _check(scene, args, seeds, out, threads)
+        shared, memory = _check(scene, args, seeds, out, threads)
     except (UsageError, ValueError) as exc:
         parser.exit(2, f"{parser.prog}: error: {exc}\n")
     out.mkdir(parents=True, exist_ok=True)
@@ -123,7 +125,7 @@ def run_ensemble(scene, parser, args, argv, run_one) -> Path:
     results = run_sweep("taichi_film.runs.ensemble:member", points, out / "ensemble", workers=workers,
                         scheduler=args.scheduler, init={"arch": args.arch, "precision": args.precision,
                                                         "threads": threads},
-                        progress=not args.no_progress, key_of=lambda p: f"seed={p['seed']}")
+                        progress=not args.no_progress, key_of=lambda p: f"seed={p['seed']}", memory=memory)
     rows = sorted(results.values(), key=lambda r: r["random_seed"])
     if rows:
         write_summary(out, rows, f"{scene.figure} ({scene.name}), {len(rows)} of {len(seeds)} seeds")

@@ -208,6 +208,11 @@ def _check_seed(seed, lattice: tuple, size: int) -> None:
         raise UsageError(f"the seed covers the whole {size} x {size} lattice {where}: make it smaller")
 
 
+def scene_bytes(size: int, precision: str) -> int:
+    """The memory of one delamination scene of ``size`` x ``size`` nodes (its process's peak)."""
+    return int(SCENE_BASE_BYTES + size * size * SCENE_BYTES_PER_NODE[precision])
+
+
 def _check_memory(size: int, precision: str) -> None:
     from ..model.resources import available_memory, check_fits
 

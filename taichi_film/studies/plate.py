@@ -430,3 +430,8 @@ def figure_data(results: dict) -> dict:
             "cohesive": [(1 / c["x"], c["lo"], c["hi"], extrapolated(c["runs"]), c["lattice_tunnel"])
                          for c in tunnel if c["law"] == "cohesive"],
             "threshold": threshold, "sides": sides}
+
+
+#: a point's node count at most, from its arguments (the sweep sizes its pool by it:
+#: run_sweep's memory): the side runs' 128 rows of 6 widths, the tunnels' fewer rows
+point.nodes = lambda rows, **_: 128 * 6 * max(1, round(max(rows, 14) * AREA))

@@ -46,31 +46,24 @@ def statement_holds(name: str, result: dict, settled: float = 0.02) -> bool:
     return result["morphology"] == wanted
 
 
-#: one point of the map in its worker process: the simulation, the labelling, Taichi itself
-POINT_BYTES_PER_NODE = 800
-POINT_BASE_BYTES = 250 * 2**20
-
-
 def check_sweep(size: int, workers: int | None) -> None:
     """The flags every sweep of points shares: ``size`` (even, >= 50 for the 24 l0 seed),
-    ``workers`` (None: all cores) and whether that many points of that size fit in this
-    machine's memory at once; ValueError naming the flag otherwise."""
+    ``workers`` (None: all cores) and whether one point of that size fits in this
+    machine's memory (the sweep runs as many at once as fit: :func:`run_sweep`'s ``memory``);
+    ValueError naming the flag otherwise."""
     if size < 50 or size % 2:
         raise ValueError(f"--size={size} is out of range: an even number >= 50 (the seed is 24 l0 long)")
     check_workers(workers, size * size, f"--size={size}")
 
 
-def check_workers(workers: int | None, nodes: int, what: str = "a point") -> None:
-    """``workers`` (None: all cores) is a positive integer and that many points of ``nodes``
-    nodes fit in this machine's memory at once; ValueError naming --workers otherwise."""
-    from ..model.backend import available_cores
-    from ..model.resources import check_fits
+def check_workers(workers: int | None, nodes: int, what: str = "a point", hint: str = "give a smaller --size") -> None:
+    """``workers`` (None: all cores) is a positive integer and one point of ``nodes`` nodes
+    fits in this machine's memory alone; ValueError naming --workers or ``what`` otherwise."""
+    from ..model.resources import check_fits, point_bytes
 
     if workers is not None and workers < 1:
         raise ValueError(f"--workers={workers} is out of range: a positive integer")
-    workers = workers or available_cores()
-    check_fits(f"{what} with --workers={workers}", workers * nodes, POINT_BYTES_PER_NODE,
-               workers * POINT_BASE_BYTES, hint="use fewer --workers or a smaller --size")
+    check_fits(f"{what}: one point", nodes, point_bytes(nodes) / nodes, hint=f"not even one fits: {hint}")
 
 
 def end_tau_for(k_h: float) -> float:
@@ -444,3 +437,7 @@ def window_of(rows, cases, cs, centre: float = math.sqrt(3.0)):
     while j < len(cs) - 1 and cs[j + 1] in good:
         j += 1
     return cs[i], cs[j]
+
+
+#: a point's node count, from its arguments (the sweep sizes its pool by it: run_sweep's memory)
+delamination_point.nodes = lambda size, **_: size * size

@@ -99,3 +99,7 @@ def scale_point(eps: float, k_h: float, f_max: float, k_b: float = 0.05, size: i
     r.update(k_b=k_b, seed_scale=seed_scale, L1=L1(eps, k_b, f_max), L2=L2(k_h), stripe_width=s.mean_width,
              skeleton=s.length, cell_count=cells.count, cell_size=cells.cell_size)
     return r
+
+
+#: a point's node count, from its arguments (the sweep sizes its pool by it: run_sweep's memory)
+scale_point.nodes = lambda size, **_: size * size

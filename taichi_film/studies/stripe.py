@@ -254,3 +254,8 @@ def classify_point(nu: float, ratio: float, eps1: float, rows: int = 24, length:
     return {"nu": nu, "ratio": ratio, "eps": params.eps, "pattern": pattern, **asdict(measures),
             "iterations": steps, "max_force": fmax, "seconds": time.perf_counter() - start,
             **({"_arrays": {"heights": band.astype(np.float32)}} if keep_heights else {})}
+
+
+#: a point's node count, from its arguments (the sweep sizes its pool by it: run_sweep's memory):
+#: the stripe and its clamped rows, ``rows + 4`` rows (``Stripe``'s default box)
+classify_point.nodes = lambda rows, length, **_: (rows + 5) * length

@@ -21,6 +21,11 @@ its own point: the nanny starts a fresh worker and the point runs again, up to
 point (measured: a 2-worker map, one worker SIGKILLed, lost all its points), and it cannot
 say which point killed its worker. Every worker initialises Taichi once (``init`` keyword
 arguments, one thread per worker by default).
+
+The pool runs no more points at once than fit in the memory available when the sweep
+starts: each point's estimate is its task's ``nodes`` (a function of the task's arguments,
+as ``delamination_point.nodes``) through :func:`taichi_film.model.resources.point_bytes`,
+or ``memory``; a point that would not fit alone is refused before any worker starts.
 """
 from __future__ import annotations
 
@@ -130,15 +135,12 @@ def load_results(out: Path) -> dict[str, dict]:
 
 
 @contextlib.contextmanager
-def _local_client(workers: int | None, points: int, retries: int):
-    """A Dask client on a LocalCluster of single-threaded workers under nannies (module
-    docstring): at most ``workers`` (default: the available cores) and no more than ``points``."""
+def _local_client(n: int, retries: int):
+    """A Dask client on a LocalCluster of ``n`` single-threaded workers under nannies (module
+    docstring)."""
     import dask
     from distributed import Client, LocalCluster
 
-    from ..model.backend import available_cores
-
-    n = min(workers or available_cores(), points)
     # a worker holds only the point it runs (saturation 1), so that a death is charged to that
     # point; no memory limit of Dask's own (a point's memory is the model's, checked before a run)
     with dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
@@ -149,16 +151,53 @@ def _local_client(workers: int | None, points: int, retries: int):
         yield client
 
 
+def _pool(task: str, workers: int | None, todo: list, memory) -> tuple[int, str]:
+    """The local pool's size for the points ``todo`` ((key, point) pairs) and the line that
+    says why it is smaller than ``workers`` (:func:`taichi_film.model.resources.pool_size`)."""
+    from ..model.backend import available_cores
+    from ..model.resources import pool_size
+
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers={workers} is out of range: a positive integer")
+    needs = [n for n in (_need(task, p, memory) for _, p in todo) if n is not None]
+    if not needs:
+        return min(workers or available_cores(), len(todo)), ""
+    return pool_size(workers, len(todo), max(needs), "a point of this sweep")
+
+
+def _need(task: str, point: dict, memory) -> int | None:
+    """The bytes ``point`` needs in its worker: ``memory`` (a number or a function of the
+    point), else from the task's ``nodes`` attribute (a function of the task's arguments,
+    defaults included, giving the point's node count: ``point_bytes`` of it), else None."""
+    import inspect
+
+    from ..model.resources import point_bytes
+
+    if memory is not None:
+        return int(memory(point) if callable(memory) else memory)
+    function = _resolve(task)
+    nodes = getattr(function, "nodes", None)
+    if nodes is None:
+        return None
+    bound = inspect.signature(function).bind(**point)
+    bound.apply_defaults()
+    return point_bytes(nodes(**bound.arguments))
+
+
 def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None = None,
               scheduler: str | None = None, init: dict | None = None, progress: bool = True,
-              key_of=None, retries: int = RETRIES) -> dict[str, dict]:
+              key_of=None, retries: int = RETRIES, memory=None) -> dict[str, dict]:
     """Run ``task`` at every point not yet finished in ``out``; return all results by key.
 
     ``workers``: local processes (default: the available cores); ``scheduler``: the
     address of a Dask scheduler, which replaces the local pool.  ``key_of``: the key of a
     point (default :func:`point_key`), for points whose items are not all plain values.
     ``retries``: how many more times a point whose worker died runs, on a fresh worker
-    (the local pool's; a scheduler's own setting holds there).
+    (the local pool's; a scheduler's own setting holds there).  ``memory``: the bytes one
+    point needs in its worker (a number, or a function of the point; default: from the
+    task's ``nodes`` attribute, :func:`_need`): the local pool then runs no more
+    points at once than fit in the memory available, says so where that is fewer than
+    ``workers``, and refuses (ValueError) before any worker starts if one alone does not fit.
     """
     from tqdm import tqdm
 
@@ -171,7 +210,10 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
         raise ValueError("the sweep has repeated points")
     done = load_results(out)
     todo = [(k, p) for k, p in zip(keys, points) if k not in done]
+    pool, note = _pool(task, workers, todo, memory) if todo and not scheduler else (0, "")
     bar = tqdm(total=len(points), initial=len(points) - len(todo), unit="point", disable=not progress)
+    if note:
+        bar.write(note)
 
     def finished(key, future):
         try:
@@ -202,7 +244,7 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
         with Client(scheduler) as client:
             on(client, local=False)
     elif todo:
-        with _local_client(workers, len(todo), retries) as client:
+        with _local_client(pool, retries) as client:
             on(client, local=True)
     bar.close()
     return {k: done[k] for k in keys if k in done}
