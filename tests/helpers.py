@@ -88,11 +88,15 @@ def delamination_params(**changes):
     return tf.Params(**base)
 
 
-def dying_point(value: int, marker_dir: str, deaths: int) -> dict:
-    """A sweep task that SIGKILLs its own worker process the first ``deaths`` times it runs
-    (what the out-of-memory killer does), counting its attempts in ``marker_dir``."""
+def dying_point(value: int, marker_dir: str, deaths: int = 0, fault: str = "", seconds: float = 0.0) -> dict:
+    """A sweep task that counts its attempts in ``marker_dir`` and then: SIGKILLs its own
+    worker process the first ``deaths`` times it runs (what the out-of-memory killer does);
+    with ``fault="raise"`` raises ValueError; with ``fault="hang"`` never returns (a point
+    stuck past any timeout); else sleeps ``seconds``, marks itself done and returns its value
+    and square."""
     import os
     import signal
+    import time
     from pathlib import Path
 
     folder = Path(marker_dir)
@@ -100,4 +104,10 @@ def dying_point(value: int, marker_dir: str, deaths: int) -> dict:
     (folder / f"{value}-{attempt}").touch()
     if attempt <= deaths:
         os.kill(os.getpid(), signal.SIGKILL)
-    return {"value": value, "attempt": attempt}
+    if fault == "raise":
+        raise ValueError(f"value={value} is out of range: the point's own error")
+    while fault == "hang":
+        time.sleep(0.05)
+    time.sleep(seconds)
+    (folder / f"done-{value}-{attempt}").touch()
+    return {"value": value, "square": value * value}

@@ -60,7 +60,7 @@ def test_a_sweep_runs_as_many_points_at_once_as_fit(monkeypatch):
     assert resources.pool_size(8, 1, need) == (1, "") and resources.pool_size(2, 10, need) == (2, "")
     with pytest.raises(ValueError, match="a point needs about .* not even one fits"):
         resources.pool_size(1, 1, 3 * need)
-    regimes.check_sweep(200, 64)  # 64 points of 200^2 do not fit at once, one does
+    regimes.check_sweep(200, 8)  # 8 points of 200^2 do not fit at once, one does
     with pytest.raises(ValueError, match="--size=1200: one point needs about 1.3 GiB"):
         regimes.check_sweep(1200, 1)
     task = "taichi_film.studies.regimes:delamination_point"

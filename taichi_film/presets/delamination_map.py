@@ -180,7 +180,7 @@ def check(args, parser):
         if args.end_tau is not None:
             checks.steps_of("--end-tau", args.end_tau, 0.3)
         checks.at_most("--thumbnail-step", args.thumbnail_step, 1.0, "eps < 1")
-        checks.scheduler("--scheduler", args.scheduler)
+        checks.sweep(args)
         check_sweep(args.size, args.workers)
         for text in args.sensitivity or []:
             e, k = parse_point(text, parser)
@@ -280,7 +280,7 @@ def run_sensitivity(args, parser):
                      for label, p in sensitivity_variants(e, k, args.size, args.f_max)]
     results = run_sweep("taichi_film.studies.regimes:delamination_point", [p for _, p in labelled], args.out / "sweep",
                         workers=args.workers, scheduler=args.scheduler, init={"precision": "f32", "threads": 1},
-                        progress=not args.no_progress)
+                        progress=not args.no_progress, timeout=args.point_timeout)
     rows = []
     for label, p in labelled:
         r = results.get(point_key(p))
@@ -339,7 +339,7 @@ def map_results(args, points) -> dict:
     else:
         results = run_sweep("taichi_film.studies.regimes:delamination_point", points, args.out / "sweep",
                             workers=args.workers, scheduler=args.scheduler, init={"precision": "f32", "threads": 1},
-                            progress=not args.no_progress)
+                            progress=not args.no_progress, timeout=args.point_timeout)
     return {key: reclassify(r, arrays["attached"]) if (arrays := load_arrays(args.out / "sweep", key)) else r
             for key, r in results.items()}
 

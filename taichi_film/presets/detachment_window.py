@@ -92,7 +92,7 @@ def check(args, parser) -> tuple[list, list]:
             s = SEC3_STATEMENTS[name]
             checks.k_h(f"--k-h-factor={args.k_h_factor!r}: k_h", s.k_h * args.k_h_factor)
             checks.steps_of(f"--tau-factor={args.tau_factor!r}: end tau", s.end_tau * args.tau_factor, 0.3)
-        checks.scheduler("--scheduler", args.scheduler)
+        checks.sweep(args)
         check_sweep(args.size, args.workers)
         if args.seeds is not None:
             from taichi_film.runs.ensemble import seeds_of
@@ -203,7 +203,7 @@ def main(argv=None, prog: str | None = None):
     else:
         done = run_sweep("taichi_film.studies.regimes:delamination_point", [p for _, _, p in labelled], sweep,
                          workers=args.workers, scheduler=args.scheduler, init={"precision": "f32", "threads": 1},
-                         progress=not args.no_progress)
+                         progress=not args.no_progress, timeout=args.point_timeout)
     rows = window_rows(args, labelled, done)
     if not rows:
         parser.exit(1, f"{parser.prog}: no point has finished in {sweep}\n")

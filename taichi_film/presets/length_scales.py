@@ -81,7 +81,7 @@ def check(args, parser) -> None:
                 raise checks.UsageError(f"--size={args.size!r} is out of range: at least 50 (the seed is 24 x 8)")
         if args.end_tau is not None:
             checks.steps_of("--end-tau", args.end_tau, 0.3)
-        checks.scheduler("--scheduler", args.scheduler)
+        checks.sweep(args)
         check_sweep(args.size or 200, args.workers)
     except ValueError as exc:
         fail(str(exc))
@@ -210,7 +210,7 @@ def main(argv=None, prog: str | None = None):
     else:
         done = run_sweep("taichi_film.studies.scales:scale_point", todo, args.out / "sweep", workers=args.workers,
                          scheduler=args.scheduler, init={"precision": "f32", "threads": 1},
-                         progress=not args.no_progress)
+                         progress=not args.no_progress, timeout=args.point_timeout)
     rows = [{k: v for k, v in done[point_key(p)].items() if not isinstance(v, (list, dict))}
             for p in todo if point_key(p) in done]
     if not rows:

@@ -61,7 +61,7 @@ def check(args, parser) -> None:
         check_stripe_flags(args)
         check_workers(args.workers, args.rows * args.length, f"--rows={args.rows} --length={args.length}",
                       "give fewer --rows or a shorter --length")
-        checks.scheduler("--scheduler", args.scheduler)
+        checks.sweep(args)
         if args.out.exists() and not args.out.is_dir():
             raise checks.UsageError(f"--out={str(args.out)!r} is a file, not a folder")
         if any(p.exists() and not p.is_dir() for p in args.out.parents):
@@ -85,7 +85,7 @@ def main(argv=None, prog: str | None = None):
               for nu in args.nu for r in args.ratios]
     start = time.perf_counter()
     results = run_sweep("taichi_film.studies.stripe:classify_point", points, args.out, workers=args.workers,
-                        scheduler=args.scheduler)
+                        scheduler=args.scheduler, timeout=args.point_timeout)
     rows = list(results.values())
     if not rows:
         sys.exit("no point finished")

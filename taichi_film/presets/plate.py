@@ -32,10 +32,16 @@ def main(argv=None, prog: str | None = None) -> Path:
 
     parser = build_parser(prog)
     args = parser.parse_args(argv)
+    from taichi_film.runs import checks
+
     if args.workers < 1:
         parser.error(f"--workers={args.workers} is out of range: a positive integer")
+    try:
+        checks.sweep(args)
+    except checks.UsageError as exc:
+        parser.error(str(exc))
     results = run_sweep("taichi_film.studies.plate:point", points(args.quick), args.out / "sweep",
-                        workers=args.workers, scheduler=args.scheduler)
+                        workers=args.workers, scheduler=args.scheduler, timeout=args.point_timeout)
     rows = [{k: v for k, v in r.items() if k != "runs"} for r in results.values()]
     keys = sorted({k for r in rows for k in r})
     with open(args.out / "plate.csv", "w", newline="") as f:

@@ -94,7 +94,7 @@ def check(args, parser) -> None:
             fail(f"--only={i!r} is out of range: one of {', '.join(known)}"
                  + (" (sec3.L1 and sec3.L2 are in the full report only)" if i.startswith("sec3.L") else ""))
     try:
-        checks.scheduler("--scheduler", args.scheduler)
+        checks.sweep(args)
         check_sweep(120 if args.quick else 300, args.workers)
     except ValueError as exc:
         fail(str(exc))
@@ -360,7 +360,7 @@ def run_points(args, labelled) -> tuple[dict, dict]:
         start = time.perf_counter()
         done = run_sweep(task, [p for _, p in mine], sweep, workers=args.workers, scheduler=args.scheduler,
                          init={"precision": "f64" if task == STRIPE_TASK else "f32", "threads": 1},
-                         progress=not args.no_progress)
+                         progress=not args.no_progress, timeout=args.point_timeout)
         wall = time.perf_counter() - start
         for label, p in mine:
             key = point_key(p)

@@ -11,7 +11,7 @@ import math
 import os
 import re
 
-__all__ = ["UsageError", "MAX_STEPS", "MAX_FPS", "MAX_K_H", "max_threads", "positive", "at_most", "steps_of",
+__all__ = ["UsageError", "sweep", "MAX_STEPS", "MAX_FPS", "MAX_K_H", "max_threads", "positive", "at_most", "steps_of",
            "threads", "scheduler", "seed", "k_h"]
 
 
@@ -84,6 +84,15 @@ def k_h(flag: str, value: float, k_s: float = 1.0) -> float:
 
 
 _ADDRESS = re.compile(r"^([a-z][a-z0-9+.-]*://)?[A-Za-z0-9_.-]+(:\d{1,5})?$|^[a-z]+://\[[0-9a-fA-F:]+\](:\d{1,5})?$")
+
+
+def sweep(args) -> None:
+    """The flags of flags.add_sweep but --workers (whose default differs): --scheduler and
+    --point-timeout (a positive finite number of seconds, or not given)."""
+    scheduler("--scheduler", args.scheduler)
+    if args.point_timeout is not None:
+        positive("--point-timeout", args.point_timeout)
+        at_most("--point-timeout", args.point_timeout, 1e6, "11.6 days; for no limit leave it out")
 
 
 def scheduler(flag: str, value: str | None) -> str | None:

@@ -79,7 +79,7 @@ def _check(scene, args, seeds, out: Path, threads) -> dict:
     if args.workers is not None:
         checks.positive("--workers", args.workers)
         checks.at_most("--workers", args.workers, 4 * checks.max_threads(), "processes beyond the cores only wait")
-    checks.scheduler("--scheduler", args.scheduler)
+    checks.sweep(args)
     for folder in (out, *out.parents):
         if folder.exists() and not folder.is_dir():
             raise UsageError(f"--out={str(out)!r} is out of range: {str(folder)!r} is a file, not a folder")
@@ -125,7 +125,8 @@ def run_ensemble(scene, parser, args, argv, run_one) -> Path:
     results = run_sweep("taichi_film.runs.ensemble:member", points, out / "ensemble", workers=workers,
                         scheduler=args.scheduler, init={"arch": args.arch, "precision": args.precision,
                                                         "threads": threads},
-                        progress=not args.no_progress, key_of=lambda p: f"seed={p['seed']}", memory=memory)
+                        progress=not args.no_progress, key_of=lambda p: f"seed={p['seed']}", memory=memory,
+                        timeout=args.point_timeout)
     rows = sorted(results.values(), key=lambda r: r["random_seed"])
     if rows:
         write_summary(out, rows, f"{scene.figure} ({scene.name}), {len(rows)} of {len(seeds)} seeds")

@@ -29,11 +29,14 @@ def add_progress(parser) -> None:
 
 def add_sweep(parser, workers: str = "local processes (default: all cores)", scheduler: str = SCHEDULER_HELP,
               group: argparse._ArgumentGroup | None = None, default_workers: int | None = None) -> None:
-    """--workers and --scheduler: where a sweep's points (or an ensemble's runs) go; ``workers``
-    and ``scheduler`` their help."""
+    """--workers and --scheduler: where a sweep's points (or an ensemble's runs) go, ``workers``
+    and ``scheduler`` their help; --point-timeout: how long one may run (checks.sweep)."""
     target = group or parser
     target.add_argument("--workers", type=int, default=default_workers, help=workers)
     target.add_argument("--scheduler", default=None, help=scheduler)
+    target.add_argument("--point-timeout", type=float, default=None, metavar="SECONDS",
+                        help="stop a point that runs longer than this (its worker is restarted) and report it in "
+                             "failed/, not retried (default: no limit)")
 
 
 def add_backend(parser, precision: str = "f32", arch: bool = True) -> None:

@@ -47,8 +47,10 @@ def main(scene: DelaminationScene, argv=None, prog: str | None = None) -> Path:
         from .ensemble import run_ensemble
 
         return run_ensemble(scene, parser, args, argv, run_parsed)
-    if args.workers is not None or args.scheduler is not None:
-        flag, value = ("--workers", args.workers) if args.workers is not None else ("--scheduler", args.scheduler)
+    given = [(f, v) for f, v in (("--workers", args.workers), ("--scheduler", args.scheduler),
+                                  ("--point-timeout", args.point_timeout)) if v is not None]
+    if given:
+        flag, value = given[0]
         parser.exit(2, f"{parser.prog}: error: {flag}={value!r} is --seeds': give --seeds with it\n")
     return run_parsed(scene, parser, args, argv)
 

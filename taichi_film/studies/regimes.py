@@ -61,8 +61,12 @@ def check_workers(workers: int | None, nodes: int, what: str = "a point", hint: 
     fits in this machine's memory alone; ValueError naming --workers or ``what`` otherwise."""
     from ..model.resources import check_fits, point_bytes
 
-    if workers is not None and workers < 1:
-        raise ValueError(f"--workers={workers} is out of range: a positive integer")
+    import os
+
+    most = 4 * (os.cpu_count() or 1)
+    if workers is not None and not 1 <= workers <= most:
+        raise ValueError(f"--workers={workers} is out of range: a positive integer, at most {most} "
+                         "(processes beyond the cores only wait)")
     check_fits(f"{what}: one point", nodes, point_bytes(nodes) / nodes, hint=f"not even one fits: {hint}")
 
 

@@ -35,6 +35,8 @@ import json
 import logging
 import os
 import re
+import sys
+import time
 import traceback
 from pathlib import Path
 from typing import Iterable
@@ -67,6 +69,11 @@ def run_point(task: str, point: dict, init: dict, out: str | None = None, key: s
     path = None if out is None else Path(out) / "points" / f"{key}.json"
     if path is not None and path.exists():
         return json.loads(path.read_text())
+    if out is not None:  # who ran it: a death is told by its pid (_death_line)
+        attempts = Path(out) / "attempts" / f"{key}.txt"
+        attempts.parent.mkdir(parents=True, exist_ok=True)
+        with open(attempts, "a") as f:
+            f.write(f"{os.getpid()}\n")
     from ..model import backend
 
     backend.init(**init)
@@ -134,10 +141,66 @@ def load_results(out: Path) -> dict[str, dict]:
     return {p.stem: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))} if folder.exists() else {}
 
 
+class _Deaths(logging.Handler):
+    """What the nannies of a local pool (in this process) say of their workers' deaths, by
+    pid: "was killed by signal 9", "exited with status 1"."""
+
+    LINE = re.compile(r"Worker process (\d+) (.*)")
+
+    def __init__(self):
+        super().__init__(logging.INFO)
+        self.by_pid: dict[int, str] = {}
+
+    def emit(self, record) -> None:
+        found = self.LINE.match(record.getMessage())
+        if found:
+            self.by_pid[int(found.group(1))] = found.group(2)
+
+
+def _death_line(out: Path, key: str, deaths: _Deaths | None) -> str:
+    """The attempts of a point whose workers died, each with its worker's pid and death."""
+    import signal
+
+    path = out / "attempts" / f"{key}.txt"
+    pids = [int(p) for p in path.read_text().split()] if path.exists() else []
+    if not pids:
+        return "its attempts are not known here (a scheduler's workers)"
+
+    def told(pid):
+        said = (deaths.by_pid.get(pid) if deaths else None) or "no word from its nanny"
+        number = re.search(r"signal (\d+)", said)
+        if number:
+            with contextlib.suppress(ValueError):
+                said += f" ({signal.Signals(int(number.group(1))).name})"
+        return f"pid {pid} {said}"
+
+    return f"{len(pids)} attempts: " + "; ".join(told(p) for p in pids)
+
+
+def _ignore_interrupts_plugin():
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreInterrupts(WorkerPlugin):
+        """Ctrl-C in a terminal reaches every process of the command: the local pool's
+        workers leave it to this one (which closes the pool and says what finished), rather
+        than each dying with a traceback.  Set in every worker, restarted ones too."""
+
+        name = "taichi-film-ignore-sigint"
+
+        def setup(self, worker):
+            import signal
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreInterrupts()
+
+
 @contextlib.contextmanager
 def _local_client(n: int, retries: int):
     """A Dask client on a LocalCluster of ``n`` single-threaded workers under nannies (module
-    docstring)."""
+    docstring), and what the nannies said of their workers' deaths (:class:`_Deaths`)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -148,7 +211,18 @@ def _local_client(n: int, retries: int):
                           "distributed.worker.multiprocessing-method": "spawn"}), \
             LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                          memory_limit=0, silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
-        yield client
+        client.register_plugin(_ignore_interrupts_plugin())
+        nanny = logging.getLogger("distributed.nanny")
+        level, propagate, deaths = nanny.level, nanny.propagate, _Deaths()
+        nanny.setLevel(logging.INFO)
+        nanny.propagate = False
+        nanny.addHandler(deaths)
+        try:
+            yield client, deaths
+        finally:
+            nanny.removeHandler(deaths)
+            nanny.setLevel(level)
+            nanny.propagate = propagate
 
 
 def _pool(task: str, workers: int | None, todo: list, memory) -> tuple[int, str]:
@@ -186,7 +260,7 @@ def _need(task: str, point: dict, memory) -> int | None:
 
 def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None = None,
               scheduler: str | None = None, init: dict | None = None, progress: bool = True,
-              key_of=None, retries: int = RETRIES, memory=None) -> dict[str, dict]:
+              key_of=None, retries: int = RETRIES, memory=None, timeout: float | None = None) -> dict[str, dict]:
     """Run ``task`` at every point not yet finished in ``out``; return all results by key.
 
     ``workers``: local processes (default: the available cores); ``scheduler``: the
@@ -198,10 +272,18 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
     task's ``nodes`` attribute, :func:`_need`): the local pool then runs no more
     points at once than fit in the memory available, says so where that is fewer than
     ``workers``, and refuses (ValueError) before any worker starts if one alone does not fit.
+    ``timeout``: the seconds a point may run; one that runs longer is stopped (its worker
+    restarted) and reported in ``out/failed/`` (PointTimeout), not retried.
+
+    A line at the end says how many points finished and which failed, why (to stderr; with
+    ``progress`` or a failure).  Interrupted (SIGINT, Ctrl-C), the pool is closed and a line
+    says how many points are finished, which a rerun skips: SystemExit(130).
     """
     from tqdm import tqdm
 
     _resolve(task)  # fail early on a bad task name
+    if timeout is not None and not (isinstance(timeout, (int, float)) and 0 < timeout < float("inf")):
+        raise ValueError(f"timeout={timeout!r} is out of range: a positive number of seconds")
     out = Path(out)
     init = {"arch": "cpu", "precision": "f64", "threads": 1, **(init or {})}
     points = list(points)
@@ -215,36 +297,121 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
     if note:
         bar.write(note)
 
-    def finished(key, future):
+    sweep = _Sweep(task, init, out, done, bar, timeout)
+    try:
+        if todo and scheduler:
+            from distributed import Client
+
+            with Client(scheduler) as client:
+                sweep.run(client, todo, local=False)
+        elif todo:
+            with _local_client(pool, retries) as (client, sweep.deaths):
+                sweep.run(client, todo, local=True)
+    except KeyboardInterrupt:
+        bar.close()
+        have = sum((out / "points" / f"{k}.json").exists() for k in keys)  # the pool is closed: all it wrote
+        print(f"interrupted: {have} of {len(keys)} points are finished in {out / 'points'}; run the same command "
+              f"again to run the other {len(keys) - have}", file=sys.stderr)
+        raise SystemExit(130) from None
+    bar.close()
+    if progress or sweep.failed:
+        print(sweep.summary(keys, todo), file=sys.stderr)
+    return {k: done[k] for k in keys if k in done}
+
+
+class _Sweep:
+    """The pending points of one :func:`run_sweep` on a Dask client: their futures as they
+    finish (written, or reported in ``failed/``), the timeout's watch, the summary."""
+
+    def __init__(self, task: str, init: dict, out: Path, done: dict, bar, timeout: float | None):
+        self.task, self.init, self.out, self.done, self.bar, self.timeout = task, init, out, done, bar, timeout
+        self.failed: dict[str, str] = {}     # key -> why
+        self.overdue: dict[str, float] = {}  # key -> how long it had run when the timeout stopped it
+        self.deaths: _Deaths | None = None   # the local pool's nannies' word on their workers
+
+    def run(self, client, todo: list, local: bool) -> None:
+        from distributed import as_completed
+
+        where = str(self.out.resolve()) if local else None  # a remote worker's disk is not ours
+        futures = {client.submit(run_point, self.task, p, self.init, where, key, pure=False,
+                                 key=f"{key}-{os.getpid()}"): key for key, p in todo}
+        by_task = {f.key: f for f in futures}
+        running: dict[tuple, float] = {}  # (task, worker) -> when it was first seen running
+        queue = as_completed(futures)
+        while not queue.is_empty():
+            for future in queue.next_batch(block=False):
+                self.finished(futures.pop(future), future)
+                by_task.pop(future.key, None)
+                # forgotten by the cluster: a result kept on a worker that is then lost
+                # (killed, or restarted after a timeout) would be computed again
+                future.release()
+            if self.timeout is not None:
+                _stop_overdue(client, by_task, futures, running, self.timeout, self.overdue)
+            time.sleep(0.2)
+
+    def finished(self, key: str, future) -> None:
+        reason = self._outcome(key, future)
+        if reason is None:
+            (self.out / "failed" / f"{key}.txt").unlink(missing_ok=True)
+            (self.out / "attempts" / f"{key}.txt").unlink(missing_ok=True)
+        else:
+            self.failed[key] = reason
+            self.bar.write(f"point {key} failed: {reason}")
+        self.bar.update()
+
+    def _outcome(self, key: str, future) -> str | None:
+        """Store a finished point's result (None), or report why it failed (the reason)."""
+        path = self.out / "points" / f"{key}.json"
+        if key in self.overdue:
+            if path.exists():  # it finished as it was stopped
+                self.done[key] = json.loads(path.read_text())
+                return None
+            reason = (f"PointTimeout: it ran past point_timeout={self.timeout:g} s ({self.overdue[key]:.0f} s); "
+                      "its worker was restarted")
+            _write(self.out / "failed" / f"{key}.txt", reason + "\n")
+            return reason
         try:
             result = future.result()
         except Exception as exc:  # a failed point is reported, the others go on
+            reason = f"{type(exc).__name__}: {exc}"
             text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
-            _write(out / "failed" / f"{key}.txt", text)
-            bar.write(f"point {key} failed: {type(exc).__name__}: {exc}")
-        else:
-            if not (out / "points" / f"{key}.json").exists():  # a scheduler's worker: it did not write it
-                _store(out, key, result)
-            (out / "failed" / f"{key}.txt").unlink(missing_ok=True)
-            done[key] = result
-        bar.update()
+            if type(exc).__name__ == "KilledWorker":
+                reason = f"KilledWorker: {_death_line(self.out, key, self.deaths)}"
+                text += reason + "\n"
+            _write(self.out / "failed" / f"{key}.txt", text)
+            return reason
+        if not path.exists():  # a scheduler's worker: it did not write it
+            _store(self.out, key, result)
+        self.done[key] = result
+        return None
 
-    def on(client, local: bool) -> None:
-        from distributed import as_completed as dask_completed
+    def summary(self, keys: list, todo: list) -> str:
+        """How many points finished (now, before), and each that failed with why."""
+        line = (f"{sum(k in self.done for k in keys)} of {len(keys)} points finished "
+                f"({sum(k in self.done for k, _ in todo)} run now, {len(keys) - len(todo)} found finished in "
+                f"{self.out / 'points'})")
+        if self.failed:
+            line += (f"; {len(self.failed)} failed, each in {self.out / 'failed'}/: "
+                     + "; ".join(f"{k}: {r}" for k, r in self.failed.items()))
+        return line
 
-        where = str(out.resolve()) if local else None  # a remote worker's disk is not ours
-        futures = {client.submit(run_point, task, p, init, where, key, pure=False, key=f"{key}-{os.getpid()}"): key
-                   for key, p in todo}
-        for future in dask_completed(futures):
-            finished(futures[future], future)
 
-    if todo and scheduler:
-        from distributed import Client
-
-        with Client(scheduler) as client:
-            on(client, local=False)
-    elif todo:
-        with _local_client(pool, retries) as client:
-            on(client, local=True)
-    bar.close()
-    return {k: done[k] for k in keys if k in done}
+def _stop_overdue(client, by_task: dict, futures: dict, running: dict, timeout: float, overdue: dict) -> None:
+    """Cancel the points that have run past ``timeout`` seconds and restart their workers
+    (the nanny kills the process: a point stuck in a kernel stops too).  A point's time
+    counts from when this first saw it running (every 0.2 s): the scheduler runs one point
+    per worker at a time, so a point it says is processing is running."""
+    now = time.monotonic()
+    seen = set()
+    for worker, tasks in client.processing().items():
+        for task in tasks:
+            seen.add((task, worker))
+            start = running.setdefault((task, worker), now)
+            future = by_task.get(task)
+            if future is None or now - start <= timeout or futures[future] in overdue:
+                continue
+            overdue[futures[future]] = now - start
+            future.cancel()
+            client.restart_workers([worker], raise_for_error=False)
+    for gone in set(running) - seen:
+        del running[gone]
