@@ -171,7 +171,8 @@ def test_killed_raising_and_hanging_points_cost_only_themselves(tmp_path, capsys
     failed = {p.stem: p.read_text() for p in (out / "failed").glob("*.txt")}
     assert sorted(failed) == ["value=2", "value=3"]
     assert "ValueError: value=2 is out of range" in failed["value=2"] and "Traceback" in failed["value=2"]
-    assert failed["value=3"].startswith(f"PointTimeout: it ran past point_timeout={POINT_TIMEOUT:g} s")
+    assert failed["value=3"].startswith(f"PointTimeout: it ran past the point timeout (--point-timeout) of "
+                                        f"{POINT_TIMEOUT:g} s")
     err = capsys.readouterr().err
     assert "4 of 6 points finished (4 run now, 0 found finished" in err
     assert "2 failed" in err and "value=2: ValueError" in err and "value=3: PointTimeout" in err
@@ -248,3 +249,25 @@ def test_an_interrupted_sweep_says_what_finished_and_a_rerun_runs_only_the_rest(
     for key in finished:  # not run again
         v = int(key.split("=")[1])
         assert runs_of(markers, v) == before[v], (key, before[v])
+
+
+def test_a_command_whose_points_failed_exits_1_and_says_how_many(tmp_path, capsys):
+    """What the sweep commands end with: exit 1 and one line while any of their points'
+    reports is in failed/ (it is removed when the point finishes), nothing otherwise;
+    reports of points that are not the command's do not count."""
+    import argparse
+
+    from taichi_film.runs.flags import exit_if_points_failed
+    from taichi_film.studies.sweep import failures
+
+    parser = argparse.ArgumentParser(prog="sweep")
+    (tmp_path / "failed").mkdir()
+    (tmp_path / "failed" / "a=1.txt").write_text("Traceback ...\nValueError: a=1 is out of range\n")
+    (tmp_path / "failed" / "other.txt").write_text("KilledWorker: 3 attempts\n")
+    assert failures(tmp_path, ["a=1", "a=2"]) == {"a=1": "ValueError: a=1 is out of range"}
+    exit_if_points_failed(parser, tmp_path, ["a=2", "a=3"])  # none of these failed: no exit
+    with pytest.raises(SystemExit) as exit_:
+        exit_if_points_failed(parser, tmp_path, ["a=1", "a=2", "a=3"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 1 and err.startswith("sweep: 1 of 3 points failed (each one's report is in")
+    assert len(err.strip().splitlines()) == 1

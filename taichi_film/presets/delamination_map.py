@@ -293,6 +293,7 @@ def run_sensitivity(args, parser):
         print(f"eps={r['eps']:g} k_h={r['k_h']:g} {r['variant']:>18}: {r['morphology']:<18} "
               f"fraction {r['fraction']:.3f}, islands {r['attached_islands']}, junctions {r['junctions']}, "
               f"tips {r['tips']}")
+    flags.exit_if_points_failed(parser, args.out / "sweep", [point_key(p) for _, p in labelled])
     return rows
 
 
@@ -414,4 +415,8 @@ def main(argv=None, prog: str | None = None):
     seconds = sum(r["seconds"] for r in rows)
     print(f"{len(rows)} of {len(points)} points ({seconds:.0f} s of worker time, {time.perf_counter() - start:.0f} s "
           f"here); wrote {args.out}/", file=sys.stderr)
+    if not args.plot_only:
+        from taichi_film.studies.sweep import point_key
+
+        flags.exit_if_points_failed(parser, args.out / "sweep", [point_key(p) for p in points])
     return args.out

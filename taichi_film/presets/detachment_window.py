@@ -231,4 +231,8 @@ def main(argv=None, prog: str | None = None):
                                                         "none"))
     print(f"{len(rows)} of {len(labelled)} points ({sum(r['seconds'] for r in rows):.0f} s of worker time, "
           f"{time.perf_counter() - start:.0f} s here); wrote {args.out}/", file=sys.stderr)
+    if not args.plot_only:
+        from taichi_film.studies.sweep import point_key
+
+        flags.exit_if_points_failed(parser, sweep, [point_key(p) for _, _, p in labelled])
     return rows

@@ -226,4 +226,6 @@ def main(argv=None, prog: str | None = None):
               f"paper {f['paper']:g}), n = {f['n']}")
     print(f"{len(rows)} of {len(todo)} points ({sum(r['seconds'] for r in rows):.0f} s of worker time, "
           f"{time.perf_counter() - start:.0f} s here); wrote {args.out}/", file=sys.stderr)
+    if not args.plot_only:
+        flags.exit_if_points_failed(parser, args.out / "sweep", [point_key(p) for p in todo])
     return args.out

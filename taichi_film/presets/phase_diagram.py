@@ -95,4 +95,7 @@ def main(argv=None, prog: str | None = None):
         writer.writerows(sorted(rows, key=lambda r: (r["nu"], r["ratio"])))
     plot(rows, args.out / "phase_diagram.png", eps1)
     print(f"{len(rows)} of {len(points)} points in {time.perf_counter() - start:.0f} s; wrote {args.out}/")
+    from taichi_film.studies.sweep import point_key
+
+    flags.exit_if_points_failed(parser, args.out, [point_key(p) for p in points])
 

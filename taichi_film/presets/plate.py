@@ -53,6 +53,9 @@ def main(argv=None, prog: str | None = None) -> Path:
     plate_figure(figure_data(results), args.out / "plate.png")
     print(text)
     print(f"wrote {args.out / 'plate.csv'}, {args.out / 'plate.md'} and {args.out / 'plate.png'}", file=sys.stderr)
+    from taichi_film.studies.sweep import point_key
+
+    flags.exit_if_points_failed(parser, args.out / "sweep", [point_key(p) for p in points(args.quick)])
     return args.out
 
 

@@ -448,11 +448,19 @@ def main(argv=None, prog: str | None = None):
     start = time.perf_counter()
     backend.init(precision="f64", threads=1)
     threshold = thresholds()  # the stripe's ratios refer to the lattice's eps1 of 24 rows
-    results, walls = run_points(args, points(args.quick, threshold[(24, 0.05)], args.only))
+    labelled = points(args.quick, threshold[(24, 0.05)], args.only)
+    results, walls = run_points(args, labelled)
     out = args.out / "only" / re.sub(r"[^A-Za-z0-9.]+", "_", "+".join(args.only)) if args.only else args.out
     out.mkdir(parents=True, exist_ok=True)
     rows, figures = report(args, results, threshold, out)
     page = write_report(out, rows, record(args, results, walls, start), figures)
     shown(page, len(rows), out / "report.png")
     print(summary(rows) + f"; wrote {page}", file=sys.stderr)
-    return 1 if any(r["holds"] is False for r in rows) else 0
+    from taichi_film.studies.sweep import failures, point_key
+
+    failed = sum(len(failures(args.out / "sweep" / task.split(":")[1], [point_key(p) for _, t, p in labelled if t == task]))
+                 for task in {t for _, t, _ in labelled})
+    if failed:
+        print(f"{failed} of {len(labelled)} points failed (their reports are in {args.out / 'sweep'}/*/failed/); "
+              "rerun the same command to run them again", file=sys.stderr)
+    return 1 if failed or any(r["holds"] is False for r in rows) else 0

@@ -6,7 +6,8 @@ from pathlib import Path
 
 from .checkpoints import out_folder
 
-__all__ = ["add_out", "add_quick", "add_progress", "add_sweep", "add_backend", "add_folder", "SCHEDULER_HELP"]
+__all__ = ["add_out", "add_quick", "add_progress", "add_sweep", "exit_if_points_failed", "add_backend", "add_folder",
+           "SCHEDULER_HELP"]
 
 #: what --scheduler takes
 SCHEDULER_HELP = "Dask scheduler address, e.g. tcp://host:8786"
@@ -37,6 +38,19 @@ def add_sweep(parser, workers: str = "local processes (default: all cores)", sch
     target.add_argument("--point-timeout", type=float, default=None, metavar="SECONDS",
                         help="stop a point that runs longer than this (its worker is restarted) and report it in "
                              "failed/, not retried (default: no limit)")
+
+
+def exit_if_points_failed(parser, out: Path, keys) -> None:
+    """Exit 1 with one line if any of the sweep's points (``keys``) in ``out`` failed: what
+    finished is written by then, and a rerun runs the failed points again."""
+    from ..studies.sweep import failures
+
+    keys = list(keys)
+    failed = failures(out, keys)
+    if failed:
+        parser.exit(1, f"{parser.prog}: {len(failed)} of {len(keys)} points failed (each one's report is in "
+                       f"{Path(out) / 'failed'}/); the others are written; rerun the same command to run the "
+                       "failed ones again\n")
 
 
 def add_backend(parser, precision: str = "f32", arch: bool = True) -> None:

@@ -41,7 +41,7 @@ import traceback
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["run_sweep", "point_key", "load_results", "load_arrays", "write_rows", "RETRIES"]
+__all__ = ["run_sweep", "point_key", "load_results", "load_arrays", "failures", "write_rows", "RETRIES"]
 
 #: how many more times a point runs after the worker running it died (a fresh worker each time)
 RETRIES = 2
@@ -152,29 +152,26 @@ class _Deaths(logging.Handler):
         self.by_pid: dict[int, str] = {}
 
     def emit(self, record) -> None:
+        import signal
+
         found = self.LINE.match(record.getMessage())
         if found:
-            self.by_pid[int(found.group(1))] = found.group(2)
+            said = found.group(2)
+            number = re.search(r"signal (\d+)", said)
+            if number:
+                with contextlib.suppress(ValueError):
+                    said += f" ({signal.Signals(int(number.group(1))).name})"
+            self.by_pid[int(found.group(1))] = said
 
 
 def _death_line(out: Path, key: str, deaths: _Deaths | None) -> str:
     """The attempts of a point whose workers died, each with its worker's pid and death."""
-    import signal
-
     path = out / "attempts" / f"{key}.txt"
     pids = [int(p) for p in path.read_text().split()] if path.exists() else []
     if not pids:
         return "its attempts are not known here (a scheduler's workers)"
-
-    def told(pid):
-        said = (deaths.by_pid.get(pid) if deaths else None) or "no word from its nanny"
-        number = re.search(r"signal (\d+)", said)
-        if number:
-            with contextlib.suppress(ValueError):
-                said += f" ({signal.Signals(int(number.group(1))).name})"
-        return f"pid {pid} {said}"
-
-    return f"{len(pids)} attempts: " + "; ".join(told(p) for p in pids)
+    told = {} if deaths is None else deaths.by_pid
+    return f"{len(pids)} attempts: " + "; ".join(f"pid {p} {told.get(p, 'no word from its nanny')}" for p in pids)
 
 
 def _ignore_interrupts_plugin():
@@ -195,6 +192,19 @@ def _ignore_interrupts_plugin():
                 signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     return IgnoreInterrupts()
+
+
+def failures(out: Path, keys: Iterable[str]) -> dict[str, str]:
+    """The points among ``keys`` that failed in their last run in ``out`` (``failed/``: a
+    point's report is removed when it finishes), each with the last line of its report."""
+    folder = Path(out) / "failed"
+    found = {}
+    for key in keys:
+        path = folder / f"{key}.txt"
+        if path.exists():
+            lines = path.read_text().strip().splitlines()
+            found[key] = lines[-1] if lines else ""
+    return found
 
 
 @contextlib.contextmanager
@@ -314,7 +324,7 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
               f"again to run the other {len(keys) - have}", file=sys.stderr)
         raise SystemExit(130) from None
     bar.close()
-    if progress or sweep.failed:
+    if progress or sweep.failed or (sweep.deaths and sweep.deaths.by_pid):
         print(sweep.summary(keys, todo), file=sys.stderr)
     return {k: done[k] for k in keys if k in done}
 
@@ -366,8 +376,8 @@ class _Sweep:
             if path.exists():  # it finished as it was stopped
                 self.done[key] = json.loads(path.read_text())
                 return None
-            reason = (f"PointTimeout: it ran past point_timeout={self.timeout:g} s ({self.overdue[key]:.0f} s); "
-                      "its worker was restarted")
+            reason = (f"PointTimeout: it ran past the point timeout (--point-timeout) of {self.timeout:g} s, "
+                      f"for {self.overdue[key]:.0f} s; its worker was restarted")
             _write(self.out / "failed" / f"{key}.txt", reason + "\n")
             return reason
         try:
@@ -393,6 +403,10 @@ class _Sweep:
         if self.failed:
             line += (f"; {len(self.failed)} failed, each in {self.out / 'failed'}/: "
                      + "; ".join(f"{k}: {r}" for k, r in self.failed.items()))
+        died = self.deaths.by_pid if self.deaths else {}
+        if died:
+            line += (f"; workers lost and replaced by fresh ones: {len(died)} ("
+                     + ", ".join(f"pid {p} {w}" for p, w in died.items()) + ")")
         return line
 
 
