@@ -175,7 +175,7 @@ def test_killed_raising_and_hanging_points_cost_only_themselves(tmp_path, capsys
                                         f"{POINT_TIMEOUT:g} s")
     err = capsys.readouterr().err
     assert "4 of 6 points finished (4 run now, 0 found finished" in err
-    assert "2 failed" in err and "value=2: ValueError" in err and "value=3: PointTimeout" in err
+    assert "2 failed (each one's report is in" in err and "ValueError: value=2" in err and "PointTimeout: value=3" in err
     again = run_sweep(FAULTS, fault_points(markers), out, progress=True, key_of=by_value, **where)
     assert again == clean_table
     after = {v: runs_of(markers, v) for v in range(6)}
@@ -195,7 +195,7 @@ def test_a_point_whose_worker_always_dies_names_its_attempts_and_signals(tmp_pat
     assert list(results) == ["value=1"]
     text = (out / "failed" / "value=0.txt").read_text()
     assert "KilledWorker: 2 attempts: pid " in text and text.count("was killed by signal 9 (SIGKILL)") == 2, text
-    assert "value=0: KilledWorker: 2 attempts" in capsys.readouterr().err
+    assert "1 failed (each one's report is in" in (err := capsys.readouterr().err) and "KilledWorker: value=0" in err
 
 
 INTERRUPTED = """

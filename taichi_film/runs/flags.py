@@ -36,7 +36,7 @@ def add_sweep(parser, workers: str = "local processes (default: all cores)", sch
     target.add_argument("--workers", type=int, default=default_workers, help=workers)
     target.add_argument("--scheduler", default=None, help=scheduler)
     target.add_argument("--point-timeout", type=float, default=None, metavar="SECONDS",
-                        help="stop a point that runs longer than this (its worker is restarted) and report it in "
+                        help="stop a point that runs longer than this (its worker is killed and replaced) and report it in "
                              "failed/, not retried (default: no limit)")
 
 

@@ -283,7 +283,7 @@ def run_sweep(task: str, points: Iterable[dict], out: Path, workers: int | None 
     points at once than fit in the memory available, says so where that is fewer than
     ``workers``, and refuses (ValueError) before any worker starts if one alone does not fit.
     ``timeout``: the seconds a point may run; one that runs longer is stopped (its worker
-    restarted) and reported in ``out/failed/`` (PointTimeout), not retried.
+    killed and replaced) and reported in ``out/failed/`` (PointTimeout), not retried.
 
     A line at the end says how many points finished and which failed, why (to stderr; with
     ``progress`` or a failure).  Interrupted (SIGINT, Ctrl-C), the pool is closed and a line
@@ -356,7 +356,7 @@ class _Sweep:
                 # (killed, or restarted after a timeout) would be computed again
                 future.release()
             if self.timeout is not None:
-                _stop_overdue(client, by_task, futures, running, self.timeout, self.overdue)
+                _stop_overdue(client, by_task, futures, running, self.timeout, self.overdue, local)
             time.sleep(0.2)
 
     def finished(self, key: str, future) -> None:
@@ -377,7 +377,7 @@ class _Sweep:
                 self.done[key] = json.loads(path.read_text())
                 return None
             reason = (f"PointTimeout: it ran past the point timeout (--point-timeout) of {self.timeout:g} s, "
-                      f"for {self.overdue[key]:.0f} s; its worker was restarted")
+                      f"for {self.overdue[key]:.0f} s; its worker was stopped and replaced")
             _write(self.out / "failed" / f"{key}.txt", reason + "\n")
             return reason
         try:
@@ -401,8 +401,11 @@ class _Sweep:
                 f"({sum(k in self.done for k, _ in todo)} run now, {len(keys) - len(todo)} found finished in "
                 f"{self.out / 'points'})")
         if self.failed:
-            line += (f"; {len(self.failed)} failed, each in {self.out / 'failed'}/: "
-                     + "; ".join(f"{k}: {r}" for k, r in self.failed.items()))
+            kinds: dict[str, list] = {}
+            for key, reason in self.failed.items():
+                kinds.setdefault(reason.split(":")[0], []).append(key)
+            line += (f"; {len(self.failed)} failed (each one's report is in {self.out / 'failed'}/): "
+                     + "; ".join(f"{kind}: {', '.join(ks)}" for kind, ks in kinds.items()))
         died = self.deaths.by_pid if self.deaths else {}
         if died:
             line += (f"; workers lost and replaced by fresh ones: {len(died)} ("
@@ -410,13 +413,17 @@ class _Sweep:
         return line
 
 
-def _stop_overdue(client, by_task: dict, futures: dict, running: dict, timeout: float, overdue: dict) -> None:
-    """Cancel the points that have run past ``timeout`` seconds and restart their workers
-    (the nanny kills the process: a point stuck in a kernel stops too).  A point's time
-    counts from when this first saw it running (every 0.2 s): the scheduler runs one point
-    per worker at a time, so a point it says is processing is running."""
+def _stop_overdue(client, by_task: dict, futures: dict, running: dict, timeout: float, overdue: dict,
+                  local: bool) -> None:
+    """Cancel the points that have run past ``timeout`` seconds and stop their workers, which
+    their nannies replace: a local worker is SIGKILLed (so a point stuck inside a kernel,
+    holding the interpreter, stops too), a scheduler's is restarted through its nanny.  A
+    point's time counts from when this first saw it running (every 0.2 s): the scheduler
+    runs one point per worker at a time, so a point it says is processing is running."""
+    import signal
+
     now = time.monotonic()
-    seen = set()
+    seen, stop = set(), []
     for worker, tasks in client.processing().items():
         for task in tasks:
             seen.add((task, worker))
@@ -426,6 +433,17 @@ def _stop_overdue(client, by_task: dict, futures: dict, running: dict, timeout: 
                 continue
             overdue[futures[future]] = now - start
             future.cancel()
-            client.restart_workers([worker], raise_for_error=False)
+            stop.append(worker)
     for gone in set(running) - seen:
         del running[gone]
+    if stop and local:
+        pids = {w: info.get("pid") for w, info in client.scheduler_info()["workers"].items()}
+        for worker in stop:
+            with contextlib.suppress(OSError, TypeError):
+                os.kill(pids.get(worker), signal.SIGKILL)
+    elif stop:
+        try:
+            client.restart_workers(stop, raise_for_error=False)
+        except Exception as exc:  # a worker gone meanwhile: its point is cancelled all the same
+            print(f"restarting the workers of the points past the timeout: {type(exc).__name__}: {exc}",
+                  file=sys.stderr)
