@@ -38,6 +38,7 @@ import re
 import sys
 import time
 import traceback
+import warnings
 from pathlib import Path
 from typing import Iterable
 
@@ -216,11 +217,15 @@ def _local_client(n: int, retries: int):
 
     # a worker holds only the point it runs (saturation 1), so that a death is charged to that
     # point; no memory limit of Dask's own (a point's memory is the model's, checked before a run)
-    with dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
-                          "distributed.scheduler.worker-saturation": 1.0,
-                          "distributed.worker.multiprocessing-method": "spawn"}), \
-            LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                         memory_limit=0, silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
+    with warnings.catch_warnings(), dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
+                                                     "distributed.scheduler.worker-saturation": 1.0,
+                                                     "distributed.worker.multiprocessing-method": "spawn"}):
+        # the scheduler's HTTP server (health checks; no dashboard here) takes another port
+        # when 8787 is taken, as by a second sweep, and warns: no concern of the user's
+        warnings.filterwarnings("ignore", message="Port 8787 is already in use")
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               memory_limit=0, silence_logs=logging.CRITICAL)
+    with cluster, Client(cluster) as client:
         client.register_plugin(_ignore_interrupts_plugin())
         nanny = logging.getLogger("distributed.nanny")
         level, propagate, deaths = nanny.level, nanny.propagate, _Deaths()
