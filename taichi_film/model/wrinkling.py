@@ -1,0 +1,88 @@
+r"""Wrinkling of the compressed film on a Winkler foundation (a normal spring k_z per node):
+the continuum's closed forms, and the lattice's own linear stability that a compliant
+substrate's step is held to.  Pure functions of numbers: no Taichi.
+
+A height mode ``z = A cos(k . r)`` of the flat film, compressed by the mismatch eps
+(equibiaxial: bonds of length ``L = l0 (1 - eps)``), changes the energy per node, to second
+order in A, by (docs/physics.md derives it)
+
+    e(k) / A^2 = (k_b / L^2) S2 - k_s (l0 - L) / (2 L) S1 + k_z / 4,
+    S1 = sum_j (1 - cos q_j),  S2 = sum_j (1 - cos q_j)^2,  q_j = k . e_j L,
+
+over the three bond directions e_j: bending (eq. 1's opposite pairs, cos + 1 =
+(z+ + z- - 2 z)^2 / (2 L^2) to this order), the compressed bonds lengthened by
+Delta z^2 / (2 L) against their tension, and the foundation's (1/2) k_z z^2.  The Poisson
+term adds nothing at this order (adjacent bonds stay at 60 degrees to first order).  For
+small k L, S1 = (3/4) (k L)^2 and S2 = (9/32) (k L)^4, which is the continuum plate with
+``D = (3 sqrt3 / 4) k_b`` (eq. 2), the membrane force ``N = sqrt3 k_s (l0 - L) / L`` and
+the foundation ``K = k_z / (sqrt3 L^2 / 2)`` per area: it wrinkles at ``N_c = 2 sqrt(K D)``
+with the wavenumber ``(K / D)^(1/4)``, i.e. (L cancels) at
+
+    eps_c = sqrt(2 k_b k_z) / (k_s l0),   lambda = 2 pi L (9 k_b / (8 k_z L^2))^(1/4).
+"""
+import math
+
+import numpy as np
+
+__all__ = ["winkler_modulus", "winkler_strain", "winkler_wavelength", "mode_energy", "lattice_threshold"]
+
+#: the lattice's three bond directions (angles), as in taichi_film.model.lattice
+_ANGLES = np.array([0.0, np.pi / 3, 2 * np.pi / 3])
+
+
+def winkler_modulus(params, k_z: float, eps: float | None = None) -> float:
+    """K = k_z / (sqrt3 L^2 / 2): the foundation's stiffness per area at bonds of length
+    L = l0 (1 - eps) (default: params.eps)."""
+    L = params.l0 * (1.0 - (params.eps if eps is None else eps))
+    return 2.0 * k_z / (math.sqrt(3.0) * L * L)
+
+
+def winkler_strain(params, k_z: float) -> float:
+    """The continuum's wrinkling strain eps_c = sqrt(2 k_b k_z) / (k_s l0) (module docstring)."""
+    return math.sqrt(2.0 * params.k_b * k_z) / (params.k_s * params.l0)
+
+
+def winkler_wavelength(params, k_z: float, eps: float | None = None) -> float:
+    """The continuum's wrinkle wavelength 2 pi (D / K)^(1/4), at eps (default: its eps_c)."""
+    eps = winkler_strain(params, k_z) if eps is None else eps
+    return 2.0 * math.pi * (params.bending_rigidity / winkler_modulus(params, k_z, eps)) ** 0.25
+
+
+def _sums(q: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    c = 1.0 - np.cos(np.multiply.outer(q, np.cos(_ANGLES - angle)))
+    return c.sum(axis=-1), (c * c).sum(axis=-1)
+
+
+def mode_energy(params, k_z: float, k, angle: float = 0.0, eps: float | None = None):
+    """e(k) / A^2 per node (module docstring) of the mode of wavenumber ``k`` (1 / length,
+    an array or a number) along ``angle`` (radians from x), at eps (default params.eps)."""
+    eps = params.eps if eps is None else eps
+    L = params.l0 * (1.0 - eps)
+    s1, s2 = _sums(np.asarray(k, float) * L, angle)
+    return params.k_b / L ** 2 * s2 - params.k_s * (params.l0 - L) / (2.0 * L) * s1 + k_z / 4.0
+
+
+def lattice_threshold(params, k_z: float, angle: float = 0.0, points: int = 4001) -> tuple[float, float]:
+    """(eps_c, wavelength) of the lattice: the least eps at which some mode along ``angle``
+    has e(k) <= 0, and that mode's wavelength 2 pi / k.  With q = k L, e = 0 where
+    1 - L / l0 = a / L + c L (a = 2 k_b S2 / (k_s l0 S1), c = k_z / (2 k_s l0 S1)): the root
+    L near l0 of (c + 1 / l0) L^2 - L + a = 0 (none: that mode never wrinkles).  Minimised
+    over q in (0, pi] on a grid of ``points``, refined twice around its least value."""
+    if not (math.isfinite(k_z) and k_z > 0):
+        raise ValueError(f"k_z={k_z!r} is out of range: a positive finite number")
+    l0 = params.l0
+    lo, hi = 1e-4, math.pi
+    for _ in range(3):
+        q = np.linspace(lo, hi, points)
+        s1, s2 = _sums(q, angle)
+        a = 2.0 * params.k_b * s2 / (params.k_s * l0 * s1)
+        c = k_z / (2.0 * params.k_s * l0 * s1) + 1.0 / l0
+        disc = 1.0 - 4.0 * a * c
+        L = np.where(disc >= 0, (1.0 + np.sqrt(np.abs(disc))) / (2.0 * c), np.nan)
+        eps = np.where(disc >= 0, 1.0 - L / l0, np.inf)
+        best = int(np.argmin(eps))
+        if not math.isfinite(eps[best]):
+            raise ValueError(f"k_z={k_z!r}: no mode along this direction wrinkles at any strain below 1")
+        step = q[1] - q[0]
+        lo, hi = max(q[best] - 2 * step, 1e-6), min(q[best] + 2 * step, math.pi)
+    return float(eps[best]), float(2.0 * math.pi * L[best] / q[best])
