@@ -68,3 +68,28 @@ def test_the_continuum_forms_are_the_plate_on_a_foundation():
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match=f"k_z={bad!r} is out of range"):
             wrinkling.lattice_threshold(params, bad)
+
+
+@pytest.mark.parametrize("ratio", [30, 300, 3000])
+def test_on_a_half_space_the_lattice_wrinkles_where_plate_theory_says(ratio):
+    """E_f'/E_s' from 30 to 3000, the film's E_f and h from eq. 2 (E_f h = sqrt3 k_s (1 - nu),
+    h = 3 sqrt((1 + nu) k_b / k_s)): half_space_strain is Chen and Hutchinson's
+    sigma_c = (E_f'/4)(3 E_s'/E_f')^(2/3) as an equibiaxial strain, sigma_c / (E_f' (1 + nu)),
+    up to the prestress's l0 / L (0.2 % at 3000), and the wavelength is
+    2 pi h (E_f' / (3 E_s'))^(1/3) exactly; the lattice's own threshold (the half-space as the
+    foundation e_s k / 2 of each mode) is within 0.4 % of it and its wavelength within 1.4 %
+    (measured: 0.38, 0.09, 0.02 % and 1.3, 0.3, 0.07 %, the lattice's dispersion)."""
+    params = tf.Params(k_b=0.05, eps=0.05)
+    nu = params.poisson_ratio
+    h = 3 * math.sqrt((1 + nu) * params.k_b / params.k_s)
+    e_f = math.sqrt(3) * params.k_s * (1 - nu) / h / (1 - nu ** 2)  # plane strain, E_f'
+    e_s = e_f / ratio
+    eps_c = wrinkling.half_space_strain(params, e_s)
+    plate = e_f / 4 * (3 * e_s / e_f) ** (2 / 3) / (e_f * (1 + nu))
+    assert eps_c == pytest.approx(plate / (1 + plate), rel=1e-12)
+    assert wrinkling.half_space_wavelength(params, e_s) == pytest.approx(
+        2 * math.pi * h * (e_f / (3 * e_s)) ** (1 / 3), rel=1e-12)
+    eps, lam = wrinkling.lattice_threshold(params, wrinkling.half_space_foundation(e_s))
+    assert eps == pytest.approx(eps_c, rel=4e-3) and eps > eps_c
+    assert lam == pytest.approx(wrinkling.half_space_wavelength(params, e_s), rel=1.4e-2)
+    assert abs(wrinkling.mode_energy(params, wrinkling.half_space_foundation(e_s), 2 * np.pi / lam, 0.0, eps)) < 1e-12

@@ -1,4 +1,5 @@
-r"""Wrinkling of the compressed film on a Winkler foundation (a normal spring k_z per node):
+r"""Wrinkling of the compressed film on a Winkler foundation (a normal spring k_z per node) or
+an elastic half-space (to leading order, a foundation e_s k / 2 per area for each mode k):
 the continuum's closed forms, and the lattice's own linear stability that a compliant
 substrate's step is held to.  Pure functions of numbers: no Taichi.
 
@@ -24,7 +25,8 @@ import math
 
 import numpy as np
 
-__all__ = ["winkler_modulus", "winkler_strain", "winkler_wavelength", "mode_energy", "lattice_threshold"]
+__all__ = ["winkler_modulus", "winkler_strain", "winkler_wavelength", "half_space_strain", "half_space_wavelength",
+           "half_space_foundation", "mode_energy", "lattice_threshold"]
 
 #: the lattice's three bond directions (angles), as in taichi_film.model.lattice
 _ANGLES = np.array([0.0, np.pi / 3, 2 * np.pi / 3])
@@ -48,41 +50,93 @@ def winkler_wavelength(params, k_z: float, eps: float | None = None) -> float:
     return 2.0 * math.pi * (params.bending_rigidity / winkler_modulus(params, k_z, eps)) ** 0.25
 
 
+def half_space_strain(params, e_s: float) -> float:
+    """The eps_c at which the film wrinkles on an elastic half-space of plane-strain modulus
+    ``e_s`` = E_s / (1 - nu_s^2) (units of k_s / l0), to leading order in E_s / E_f with the
+    half-space's normal response p = e_s k w / 2 (no shear at the interface): the membrane
+    force D k^2 + e_s / (2 k) is least at k_c = (e_s / (4 D))^(1/3), N_c = 3 D k_c^2, and the
+    film's prestress sqrt3 k_s eps / (1 - eps) reaches it at eps_c.  (In plate terms
+    sigma_c = (E_f'/4)(3 E_s'/E_f')^(2/3); the mismatch is equibiaxial, so eps_c =
+    sigma_c / (E_f' (1 + nu)), not the uniaxial sigma_c / E_f'.)"""
+    _positive("e_s", e_s)
+    D = params.bending_rigidity
+    n_c = 3.0 * D * (e_s / (4.0 * D)) ** (2.0 / 3.0)
+    x = n_c / (math.sqrt(3.0) * params.k_s)
+    return x / (1.0 + x)
+
+
+def half_space_wavelength(params, e_s: float) -> float:
+    """2 pi / k_c, k_c = (e_s / (4 D))^(1/3) (:func:`half_space_strain`)."""
+    _positive("e_s", e_s)
+    return 2.0 * math.pi * (4.0 * params.bending_rigidity / e_s) ** (1.0 / 3.0)
+
+
+def half_space_foundation(e_s: float):
+    """The half-space as a foundation of each mode: k_z(k, L) = (e_s k / 2) (sqrt3 L^2 / 2) per
+    node, for :func:`mode_energy` and :func:`lattice_threshold`."""
+    _positive("e_s", e_s)
+    return lambda k, L: e_s * k / 2.0 * (math.sqrt(3.0) * L * L / 2.0)
+
+
+def _positive(name: str, value) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name}={value!r} is out of range: a positive finite number")
+
+
+def _foundation(k_z, k, L):
+    """A node's foundation stiffness for the mode k: k_z, or k_z(k, L) if it is a function."""
+    return k_z(k, L) if callable(k_z) else k_z
+
+
 def _sums(q: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
     c = 1.0 - np.cos(np.multiply.outer(q, np.cos(_ANGLES - angle)))
     return c.sum(axis=-1), (c * c).sum(axis=-1)
 
 
-def mode_energy(params, k_z: float, k, angle: float = 0.0, eps: float | None = None):
+def mode_energy(params, k_z, k, angle: float = 0.0, eps: float | None = None):
     """e(k) / A^2 per node (module docstring) of the mode of wavenumber ``k`` (1 / length,
-    an array or a number) along ``angle`` (radians from x), at eps (default params.eps)."""
+    an array or a number) along ``angle`` (radians from x), at eps (default params.eps).
+    ``k_z``: the foundation per node, a number or a function of (k, L)
+    (:func:`half_space_foundation`)."""
     eps = params.eps if eps is None else eps
     L = params.l0 * (1.0 - eps)
-    s1, s2 = _sums(np.asarray(k, float) * L, angle)
-    return params.k_b / L ** 2 * s2 - params.k_s * (params.l0 - L) / (2.0 * L) * s1 + k_z / 4.0
+    k = np.asarray(k, float)
+    s1, s2 = _sums(k * L, angle)
+    return (params.k_b / L ** 2 * s2 - params.k_s * (params.l0 - L) / (2.0 * L) * s1
+            + _foundation(k_z, k, L) / 4.0)
 
 
-def lattice_threshold(params, k_z: float, angle: float = 0.0, points: int = 4001) -> tuple[float, float]:
+def lattice_threshold(params, k_z, angle: float = 0.0, points: int = 4001) -> tuple[float, float]:
     """(eps_c, wavelength) of the lattice: the least eps at which some mode along ``angle``
-    has e(k) <= 0, and that mode's wavelength 2 pi / k.  With q = k L, e = 0 where
-    1 - L / l0 = a / L + c L (a = 2 k_b S2 / (k_s l0 S1), c = k_z / (2 k_s l0 S1)): the root
-    L near l0 of (c + 1 / l0) L^2 - L + a = 0 (none: that mode never wrinkles).  Minimised
-    over q in (0, pi] on a grid of ``points``, refined twice around its least value."""
-    if not (math.isfinite(k_z) and k_z > 0):
-        raise ValueError(f"k_z={k_z!r} is out of range: a positive finite number")
+    has e(k) <= 0, and that mode's wavelength 2 pi / k.  ``k_z``: a number (Winkler) or a
+    function of (k, L) (:func:`half_space_foundation`).  With q = k L, e = 0 where
+    eps = (k_b S2 / L + k_z L / 4) 2 / (k_s l0 S1), L = l0 (1 - eps): for a number, the root
+    L near l0 of (c + 1 / l0) L^2 - L + a = 0 (a = 2 k_b S2 / (k_s l0 S1),
+    c = k_z / (2 k_s l0 S1); none: that mode never wrinkles), else the fixed point from
+    L = l0.  Minimised over q in (0, pi] on a grid of ``points``, refined twice."""
+    if not callable(k_z):
+        _positive("k_z", k_z)
     l0 = params.l0
     lo, hi = 1e-4, math.pi
     for _ in range(3):
         q = np.linspace(lo, hi, points)
         s1, s2 = _sums(q, angle)
-        a = 2.0 * params.k_b * s2 / (params.k_s * l0 * s1)
-        c = k_z / (2.0 * params.k_s * l0 * s1) + 1.0 / l0
-        disc = 1.0 - 4.0 * a * c
-        L = np.where(disc >= 0, (1.0 + np.sqrt(np.abs(disc))) / (2.0 * c), np.nan)
-        eps = np.where(disc >= 0, 1.0 - L / l0, np.inf)
+        if callable(k_z):
+            L = np.full_like(q, l0)
+            for _ in range(100):
+                eps = (params.k_b * s2 / L + _foundation(k_z, q / L, L) * L / 4.0) * 2.0 / (params.k_s * l0 * s1)
+                L = l0 * (1.0 - np.minimum(eps, 0.5))
+            eps = np.where(eps < 0.5, eps, np.inf)
+        else:
+            a = 2.0 * params.k_b * s2 / (params.k_s * l0 * s1)
+            c = k_z / (2.0 * params.k_s * l0 * s1) + 1.0 / l0
+            disc = 1.0 - 4.0 * a * c
+            L = np.where(disc >= 0, (1.0 + np.sqrt(np.abs(disc))) / (2.0 * c), np.nan)
+            eps = np.where(disc >= 0, 1.0 - L / l0, np.inf)
         best = int(np.argmin(eps))
         if not math.isfinite(eps[best]):
-            raise ValueError(f"k_z={k_z!r}: no mode along this direction wrinkles at any strain below 1")
+            raise ValueError(f"k_z={k_z!r}: no mode along this direction wrinkles at any strain below "
+                             f"{0.5 if callable(k_z) else 1}")
         step = q[1] - q[0]
         lo, hi = max(q[best] - 2 * step, 1e-6), min(q[best] + 2 * step, math.pi)
     return float(eps[best]), float(2.0 * math.pi * L[best] / q[best])
