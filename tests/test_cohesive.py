@@ -207,6 +207,8 @@ def test_a_per_node_gamma_that_would_snap_is_refused_naming_the_node(make_sim):
     ({"gamma": float("nan")}, "gamma=nan must be a finite number"),
     ({"gamma": 0.01, "k_n": 1e5}, "k_n=100000.0 is out of range: k_n <= 10000"),
     ({"gamma": 0.01, "shear_ratio": 5.0}, "shear_ratio=5.0 is out of range with k_n=1000.0: .* k_t .* = 2.5e[+]04"),
+    # the bound itself, reached where k_t stays small (a soft k_n, a tough mode II)
+    ({"gamma": 0.01, "gamma_ii": 2.0, "k_n": 100.0, "shear_ratio": 100.5}, "shear_ratio=100.5 is out of range: shear_ratio <= 100"),
     ({"gamma": 0.01, "rule": "linear"}, "rule='linear' is not known"),
     ({"gamma": 0.01, "eta": -1.0}, "eta=-1.0 is out of range"),
     ({"gamma": 0.01, "rule": "hs"}, "rule='hs' needs lam in"),

@@ -137,3 +137,9 @@ def test_fire_minimises_the_constrained_force_and_converges_across_batches(make_
     sim.set_displacements(u, lift_attached=True)
     steps, fmax = sim.relax(ftol=1e-7, check_every=50)
     assert fmax < 1e-7 and steps > 50
+    # at most max_steps, also where it is not a multiple of check_every (a mutation run found
+    # the last batch run whole: 200 iterations for max_steps=150), and at least one
+    sim.set_displacements(u, lift_attached=True)
+    assert sim.relax(ftol=1e-14, max_steps=steps - 7, check_every=50)[0] == steps - 7
+    with pytest.raises(ValueError, match="max_steps=0 is out of range: a positive integer"):
+        sim.relax(max_steps=0)

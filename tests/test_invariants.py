@@ -128,3 +128,21 @@ def test_the_step_moves_a_free_node_down_the_gradient_of_the_energy(make_sim, la
         gradient = (energies[0] - energies[1]) / (2 * delta)
         error = abs(stepped[node, axis] + gradient) / np.abs(stepped).max()
         assert error < tolerance, (node, axis, stepped[node, axis], -gradient)
+
+
+@pytest.mark.parametrize("k_b, k_nu", [(1.0, 0.05), (0.05, 1.0)])
+def test_a_term_is_left_out_of_the_step_only_where_its_constant_is_zero(make_sim, k_b, k_nu):
+    """The step leaves a term out at compile time where its constant is zero: with k_b or
+    k_nu exactly 1 the step's force is still forces() (which test_forces.py holds to the
+    gradient): a mutation run found ``k_b == 0`` taken for ``k_b == 1``, unseen (0.063 l0
+    off after 5 steps).  Measured agreement 1e-14 of the largest force; tolerance 1e-11."""
+    params = tf.Params(k_b=k_b, k_nu=k_nu, k_h=0.05, eps=0.06, dtau=0.002)
+    sim = make_sim(params, tf.PeriodicBox(*SHAPE, attached=False), layout="nodes")
+    rng = np.random.default_rng(8)
+    u = rng.normal(0, 0.05, (sim.nodes, 3))
+    u[:, 2] += params.l0
+    sim.set_displacements(u)
+    force = sim.forces()
+    sim.step(1)
+    stepped = (sim.displacements() - u) / (params.dtau / params.k_s)
+    assert np.abs(stepped - force).max() < 1e-11 * np.abs(force).max()

@@ -79,10 +79,16 @@ def test_auto_takes_tiles_where_the_film_at_rest_is_skipped(make_sim):
 
 
 def test_a_row_is_cut_into_at_most_30_tiles():
+    """Tiles of the fewest cells that keep a row within 30 tiles, for every width (a
+    mutation run found ``-(-w // 30)`` taken for ``~w // 30``, tiles twice as coarse at
+    widths that are multiples of 30, unseen by the widths tested before)."""
     assert lanes.tiling(25, False) == (1, 25)  # strided: a cell spans the row
     assert lanes.tiling(25, True) == (25, 1)
     assert lanes.tiling(256, True) == (29, 9)  # the last tile 4 cells
     assert lanes.tiling(1, True) == (1, 1)
+    for width in range(1, 200):
+        tiles, cells = lanes.tiling(width, True)
+        assert cells == -(-width // 30) and tiles == -(-width // cells) and tiles <= 30, width
 
 
 @pytest.mark.parametrize("layout, message", [("rows", "layout='rows' is not known"),

@@ -109,8 +109,11 @@ def test_checkpoint_round_trip_and_mismatch(make_sim, tmp_path):
     sim.step(10)
     other.step(10)
     np.testing.assert_array_equal(other.displacements(), sim.displacements())
-    with pytest.raises(ValueError, match="does not fit a 8 x 8 lattice"):
-        make_sim(tf.Params(), tf.PeriodicBox(8, 8)).load_state_arrays(arrays)
+    small = make_sim(tf.Params(), tf.PeriodicBox(8, 8))
+    with pytest.raises(ValueError, match=r"state u of shape \(16, 16, 3\) does not fit a 8 x 8 lattice"):
+        small.load_state_arrays(arrays)
+    with pytest.raises(ValueError, match=r"state k_h of shape None does not fit"):  # the message names what came
+        small.load_state_arrays({**small.state_arrays(), "k_h": None})
     with pytest.raises(ValueError, match="this simulation is f32"):
         make_sim(tf.Params(eps=0.07), tf.PeriodicBox(16, 16), precision="f32").load_state_arrays(arrays)
     bad = tmp_path / "checkpoint-0000000001.npz"

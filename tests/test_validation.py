@@ -27,6 +27,14 @@ def test_params_out_of_range(field, value, allowed):
     assert message.startswith(f"{field}={value!r}") and allowed in message
 
 
+def test_the_poisson_bound_scales_with_l0_squared():
+    """k_nu > -2/9 l0^2 k_s (nu < 1): at l0 = 2 the bound is -0.889, not -0.222 (a mutation
+    run found the l0^2 dropped, unseen: every test near the bound had l0 = 1)."""
+    assert tf.Params(l0=2.0, k_nu=-0.5).poisson_ratio < 1
+    with pytest.raises(ValueError, match=r"k_nu=-0.9 is out of range: k_nu > -2/9 l0\^2 k_s = -0.888889"):
+        tf.Params(l0=2.0, k_nu=-0.9)
+
+
 def test_infinite_f_max_is_allowed():
     assert tf.Params(f_max=math.inf).f_max == math.inf
 
@@ -122,6 +130,21 @@ def test_bad_state_arrays(make_sim):
         sim.energy("twist")
     with pytest.raises(ValueError, match="n=-1 is out of range"):
         sim.step(-1)
+
+
+def test_positions_round_trip_across_the_periodic_edge(make_sim):
+    """set_positions(positions()) is the identity, also for nodes displaced across the box's
+    edge (positions() wraps them into the box; set_positions takes each at the image nearest
+    its anchor): a mutation run found the wrap dropped, off by a box length, unseen."""
+    sim = make_sim(tf.Params(), tf.PeriodicBox(8, 8, attached=False))
+    rng = np.random.default_rng(3)
+    u = rng.normal(0, 0.3, (64, 3))
+    u[:, 2] = np.abs(u[:, 2])
+    sim.set_displacements(u)
+    p = sim.positions()
+    assert (p[:, :2] < 0.5).any() and (p[:, :2] > np.array(sim.box) - 0.5).any()  # nodes near both edges
+    sim.set_positions(p)
+    np.testing.assert_allclose(sim.displacements(), u, rtol=0, atol=1e-12)
 
 
 def test_attached_nodes_stay_on_the_substrate_unless_asked(make_sim):
