@@ -227,8 +227,11 @@ def test_an_interrupted_sweep_says_what_finished_and_a_rerun_runs_only_the_rest(
     markers, out = tmp_path / "m", tmp_path / "out"
     markers.mkdir()
     script = INTERRUPTED.format(tests=str(Path(__file__).parent), markers=str(markers), out=str(out), where=where)
+    # SIGINT as a terminal has it: a shell that starts a command in the background (as CI may
+    # start this suite) makes it ignore SIGINT, and its children would inherit that
     process = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+                               start_new_session=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while len(list((out / "points").glob("*.json")) if (out / "points").exists() else []) < 2:
