@@ -200,7 +200,9 @@ def pull_through_the_step(make_sim, law, path, layout, precision):
 @pytest.mark.parametrize("name, precision", [("independent", "f64"), pytest.param("hs", "f64", marks=pytest.mark.slow),
                                              pytest.param("independent", "f32", marks=pytest.mark.slow),
                                              pytest.param("hs", "f32", marks=pytest.mark.slow)])
-@pytest.mark.parametrize("layout", ["nodes", "lanes"])
+# the lane step's ledger runs in the slow tier (9 s of compiling on a cold cache): the fast
+# tier holds the cohesive lane step to the per-node one (test_cohesive.py, f64-24)
+@pytest.mark.parametrize("layout", ["nodes", pytest.param("lanes", marks=pytest.mark.slow)])
 def test_the_step_books_what_the_law_books_on_every_path(make_sim, layout, name, precision):
     """Slip then open, open then slip, a cycle, through the step: every node separates,
     having booked Gamma A (mode-independent; 1e-9 in f64, 1e-4 in f32), or a value inside
