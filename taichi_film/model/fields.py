@@ -38,6 +38,7 @@ class FieldSet:
     velocity (ny, nx) vec3   FIRE's velocities
     fire (4,)                FIRE's time step, mixing, steps with P > 0, largest force
     detached ()  i32         nodes detached since the counter was reset
+    k_z      ()              the substrate's normal spring (taichi_film.model.substrate; 0: rigid)
     An interface law's state is a tree of its own, made on first use (:meth:`law_fields`),
     so that a threshold run carries none of it.  The step kernels take the whole set
     (``ti.template()``) and read its fields by name.
@@ -59,13 +60,14 @@ class FieldSet:
         self.velocity = ti.Vector.field(3, real)
         self.fire = ti.field(real)
         self.detached = ti.field(ti.i32)
+        self.k_z = ti.field(real)
         for field in (self.u, self.status, self.k_h, self.f_max, self.anchor, self.scratch,
                       self.vec_scratch, self.velocity):
             fb.dense(ti.ij, (ny, nx)).place(field)
         fb.dense(ti.i, 4).place(self.fire)
         fb.dense(ti.ijk, (ny, nx, 6)).place(self.grad)
         fb.dense(ti.i, 6).place(self.ref)
-        fb.place(self.detached)
+        fb.place(self.detached, self.k_z)
         self._tree = fb.finalize()
         self._real = real
         self._lanes = {}

@@ -50,14 +50,16 @@ SCHEMES = ("semi-implicit", "explicit")
 
 
 @functools.cache
-def node_step(real, attached, terms: int) -> SimpleNamespace:
+def node_step(real, attached, terms: int, normal=None) -> SimpleNamespace:
     """The per-node step under an interface law: ``attached(film, state, j, i, f, h) -> free``
     is the law's move of an attached node (taichi_film.model.laws).  ``update(film, state,
     fc)`` is the second pass of one step in parallel over nodes (the first is
     ``film.kernels(real).bond_gradients``); ``serial(n, film, state, fc)`` runs ``n`` whole
     steps in one launch on one thread,
     for small lattices, where the launch costs more than the arithmetic.  ``film``: the
-    simulation's FieldSet, ``state`` the law's fields, ``fc`` film.constants_type."""
+    simulation's FieldSet, ``state`` the law's fields, ``fc`` film.constants_type.
+    ``normal``: the substrate's key (taichi_film.model.substrate): on a half-space the wall
+    under a detached node is the surface's height there (``state.sub_height``), else z = 0."""
     fk = film_kernels(real)
     fc_type = film_constants(real)
 
@@ -76,7 +78,10 @@ def node_step(real, attached, terms: int) -> SimpleNamespace:
             if free == 1:
                 un = film.u[j, i]
                 un += h * f
-                un.z = ti.max(un.z, ti.cast(0, real))
+                if ti.static(normal == "half_space"):
+                    un.z = ti.max(un.z, state.sub_height[j, i])
+                else:
+                    un.z = ti.max(un.z, ti.cast(0, real))
                 film.u[j, i] = un
 
     @ti.kernel
@@ -101,14 +106,17 @@ def node_step(real, attached, terms: int) -> SimpleNamespace:
 
 @functools.cache
 def fire_kernels(real) -> SimpleNamespace:
-    """FIRE's kernel ``fire_serial(n, film, fc, ftol, dt_max, terms)`` for the float type ``real``."""
+    """FIRE's kernel ``fire_serial(n, film, fc, ftol, dt_max, terms, winkler)`` for the float type
+    ``real`` (``winkler``: attached nodes' heights held by the spring ``film.k_z``, not at 0)."""
     fk = film_kernels(real)
     fc_type = film_constants(real)
 
     @ti.func
-    def constrained_force(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(), j, i):
+    def constrained_force(u: ti.template(), grad: ti.template(), status: ti.template(), k_h: ti.template(), k_z,
+                          j, i, winkler: ti.template()):
         """Film force plus substrate spring, with the constrained components removed:
-        none for clamped nodes, no z for attached ones, no downward z at the wall."""
+        none for clamped nodes, no z for attached ones (on a Winkler foundation: its spring),
+        no downward z at the wall."""
         f = ti.Vector.zero(real, 3)
         s = status[j, i]
         if s != CLAMPED:
@@ -116,14 +124,17 @@ def fire_kernels(real) -> SimpleNamespace:
             if s == ATTACHED:
                 f.x -= k_h[j, i] * u[j, i].x
                 f.y -= k_h[j, i] * u[j, i].y
-                f.z = ti.cast(0, real)
+                if ti.static(winkler):
+                    f.z -= k_z * u[j, i].z
+                else:
+                    f.z = ti.cast(0, real)
             elif u[j, i].z <= 0 and f.z < 0:
                 f.z = ti.cast(0, real)
         return f
 
     @ti.kernel
     def fire_serial(n: ti.i32, film: ti.template(), fc: fc_type, ftol: real, dt_max: real,
-                    terms: ti.template()) -> ti.i32:
+                    terms: ti.template(), winkler: ti.template()) -> ti.i32:
         """Up to ``n`` FIRE iterations (Bitzek et al., PRL 97, 170201, 2006; unit masses,
         semi-implicit Euler) in one launch, on one thread, so that the global sums are
         taken in a fixed order.  ``film.fire`` holds (dt, alpha, steps with P > 0, largest
@@ -133,6 +144,7 @@ def fire_kernels(real) -> SimpleNamespace:
                                                           film.vec_scratch, film.fire)
         ny, nx = u.shape[0], u.shape[1]
         zero = ti.cast(0, real)
+        k_z = film.k_z[None]
         done = 0
         ti.loop_config(serialize=True)
         for _ in range(n):
@@ -140,7 +152,7 @@ def fire_kernels(real) -> SimpleNamespace:
                 fk.store_bond_gradients(u, film.ref, grad, j, i, fc.k_s, fc.k_b, fc.k_nu, fc.l0, terms)
             P, F2, V2, fmax = zero, zero, zero, zero
             for j, i in ti.ndrange(ny, nx):
-                f = constrained_force(u, grad, status, k_h, j, i)
+                f = constrained_force(u, grad, status, k_h, k_z, j, i, winkler)
                 force[j, i] = f
                 P += f.dot(v[j, i])
                 F2 += f.dot(f)
@@ -175,8 +187,9 @@ def fire_kernels(real) -> SimpleNamespace:
                     un = u[j, i]
                     vel = ti.Vector.zero(real, 3)
                 elif s == ATTACHED:
-                    un.z = zero
-                    vel.z = zero
+                    if ti.static(not winkler):
+                        un.z = zero
+                        vel.z = zero
                 elif un.z < 0:
                     un.z = zero
                     vel.z = zero

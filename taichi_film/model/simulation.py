@@ -24,7 +24,7 @@ from .laws import law_of
 from .lattice import ATTACHED, CLAMPED, DETACHED, PeriodicBox, Stripe
 from .params import Params
 from .stepping import Engine, choose_layout
-from .substrate import RIGID
+from .substrate import substrate_of
 
 __all__ = ["Simulation", "SimulationDiverged"]
 
@@ -73,6 +73,13 @@ class Simulation:
         full-lattice step; in ``"tiles"`` the compiled full-lattice step differs from the
         tracking one by an ulp at some nodes).  ``None`` (default): every row, every step.
         :meth:`active_fraction` says how much of the lattice was updated.
+    cohesive : taichi_film.model.laws.CohesiveLaw, optional
+        The cohesive interface law instead of the paper's force threshold.
+    substrate : taichi_film.model.substrate substrate, optional
+        The paper's rigid substrate (default), a ``WinklerSubstrate(k_z)`` (a normal spring
+        under every attached node, whose height then moves) or a ``HalfSpaceSubstrate(e_s,
+        nu_s)`` (an elastic half-space whose surface is solved every ``every`` steps); the
+        threshold law only.
 
     Use it as a context manager, or call :meth:`close`, to free its fields at once.
     """
@@ -82,7 +89,7 @@ class Simulation:
 
     def __init__(self, params: Params, geometry: PeriodicBox | Stripe, *, precision: str | None = None,
                  scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
-                 layout: str = "auto", rest_delta: float | None = None, cohesive=None):
+                 layout: str = "auto", rest_delta: float | None = None, cohesive=None, substrate=None):
         strain, status = checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout,
                                            rest_delta)
         check_time_step(params, scheme)
@@ -95,8 +102,14 @@ class Simulation:
                 cohesive.check(params.f_max, params.k_h, params.l0)
         #: the cohesive law (taichi_film.model.laws.CohesiveLaw), or None: the paper's threshold
         self.cohesive = cohesive
-        #: the substrate (taichi_film.model.substrate): the paper's rigid one
-        self.substrate = RIGID
+        #: the substrate (taichi_film.model.substrate): the paper's rigid one by default
+        self.substrate = substrate_of(substrate)
+        if cohesive is not None and self.substrate.normal is not None:
+            raise ValueError(f"substrate={self.substrate.describe()}: the cohesive law holds to the rigid substrate "
+                             "only (its normal spring is the interface's); use the threshold law (cohesive=None)")
+        self.substrate.check(params, geometry.nx, geometry.ny)
+        #: the half-space's surface (taichi_film.model.substrate.SurfaceSolver), or None: a local substrate
+        self._surface = self.substrate.solver(geometry.nx, geometry.ny) if self.substrate.nonlocal_ else None
 
         cfg = backend.ensure_initialized()
         self.params = params
@@ -133,7 +146,8 @@ class Simulation:
         self._fields = f = fields.acquire(ny, nx, self.precision)
         self._release = weakref.finalize(self, fields.release, self._fields)
         self._engine = Engine(f, self.law, self.layout, self.precision, self._step_terms,
-                              self.scheme == "semi-implicit")
+                              self.scheme == "semi-implicit", self.substrate)
+        self.substrate.write(f)
         self.box, self._anchors = self.substrate.place(f, nx, ny, params.substrate_spacing, strain, self._np_real)
         f.u.fill(0)
         f.status.from_numpy(status.reshape(ny, nx))
@@ -223,8 +237,30 @@ class Simulation:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"n={n!r} is out of range: a non-negative integer")
         self._fields.detached[None] = 0
-        self._engine.step(n, self._film_constants(), self, self.RUNAWAY * max(self.box), self.rest_delta)
+        limit = self.RUNAWAY * max(self.box)
+        if self._surface is None:
+            self._engine.step(n, self._film_constants(), self, limit, self.rest_delta)
+        else:  # the half-space's surface is solved between launches of `every` steps
+            done, every = 0, self._surface.every(self.params.dtau / self.params.k_s, self.params.substrate_spacing)
+            while done < n:
+                chunk = min(every, n - done)
+                self._solve_surface()
+                self._engine.step(chunk, self._film_constants(), self, limit, self.rest_delta)
+                done += chunk
         return int(self._fields.detached[None])
+
+    def _surface_inputs(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(heights (ny, nx), status (ny, nx), the substrate's spacing) for the surface solver."""
+        z = self._fields.u.to_numpy()[..., 2].astype(np.float64)
+        return z, self._fields.status.to_numpy(), self.params.substrate_spacing
+
+    def _solve_surface(self) -> None:
+        """The half-space's surface under the film now, and the fields the next launch reads."""
+        force, height = self._surface.solve(*self._surface_inputs())
+        state = self._engine.state
+        state.sub_force.from_numpy(force.astype(self._np_real))
+        state.sub_height.from_numpy(height.astype(self._np_real))
+        self._fields.k_z[None] = self._surface.K0
 
     # ----------------------------------------------------------------- the cohesive law's state
     def damage(self) -> np.ndarray:
@@ -307,14 +343,18 @@ class Simulation:
         the largest force on a free degree of freedom is below ``ftol``.
 
         Nothing detaches and tau does not advance (FIRE's time is fictitious).
-        Constraints as in the dynamics: clamped nodes fixed, attached nodes at z = 0,
-        the wall z >= 0.  Returns (iterations, largest remaining force); FIRE runs on
+        Constraints as in the dynamics: clamped nodes fixed, attached nodes at z = 0 (on
+        their Winkler spring on such a substrate), the wall z >= 0.
+        Returns (iterations, largest remaining force); FIRE runs on
         one thread, with its sums in a fixed order, so it is deterministic.
         """
         self._alive()
         if self.cohesive is not None:
             raise ValueError("relax: FIRE holds attached nodes at z = 0, the threshold law's constraint; under the "
                              "cohesive law relax with step() (the overdamped dynamics)")
+        if self._surface is not None:
+            raise ValueError(f"relax: FIRE runs in one kernel launch, and the {self.substrate.describe()} is solved "
+                             "between launches; relax with step() (the overdamped dynamics)")
         for name, value in (("ftol", ftol), ("dt", dt), ("dt_max", dt_max)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}={value!r} is out of range: a positive number")
@@ -328,7 +368,7 @@ class Simulation:
         while steps < max_steps:
             n = min(check_every, max_steps - steps)
             done = fire_kernels(self._real).fire_serial(n, f, self._film_constants(), ftol, dt_max,
-                                                        self._step_terms)
+                                                        self._step_terms, self.substrate.normal == "winkler")
             steps += int(done)
             u = f.u.to_numpy()
             if not np.all(np.isfinite(u)):
@@ -402,9 +442,10 @@ class Simulation:
     def set_displacements(self, u, lift_attached: bool = False) -> None:
         """Set the displacements from the anchors, shape (nodes, 3).
 
-        Attached nodes sit on the substrate: a z other than 0 on one is refused, unless
+        Attached nodes sit on the rigid substrate: a z other than 0 on one is refused, unless
         ``lift_attached`` (to probe the energy and forces of such a state; a step puts
-        them back to z = 0).  Detached nodes may be anywhere (the hard wall z >= 0
+        them back to z = 0), or the substrate's surface moves with them (Winkler).
+        Detached nodes may be anywhere (the hard wall z >= 0
         acts in the step), so that the energy can be probed on both sides of it."""
         self._alive()
         u = np.asarray(u, dtype=np.float64)
@@ -412,7 +453,7 @@ class Simulation:
             raise ValueError(f"displacements of shape {u.shape} do not fit: expected ({self.nodes}, 3)")
         if not np.all(np.isfinite(u)):
             raise ValueError("displacements must be finite")
-        if not lift_attached and self.cohesive is None:
+        if not lift_attached and self.cohesive is None and self.substrate.normal is None:
             status = self.status()
             lifted = np.count_nonzero(u[status == ATTACHED, 2])
             if lifted:
@@ -581,6 +622,11 @@ class Simulation:
         forces = self._fields.vec_scratch.to_numpy().reshape(-1, 3).astype(np.float64)
         if self.cohesive is not None and mask & TERM_NAMES["substrate"]:
             forces[:, 2] += self._cohesive_opening()[0]  # the normal spring (k_h's in-plane part is the kernel's)
+        if self.substrate.normal is not None and mask & TERM_NAMES["substrate"]:
+            if self._surface is None:
+                forces[:, 2] += self.substrate.force(self._heights_flat(), self.attached())
+            else:
+                forces[:, 2] += self._surface.force(*self._surface_inputs()).ravel()
         return forces
 
     def node_energies(self, terms=None) -> np.ndarray:
@@ -591,7 +637,15 @@ class Simulation:
         energies = self._fields.scratch.to_numpy().reshape(-1).astype(np.float64)
         if self.cohesive is not None and mask & TERM_NAMES["substrate"]:
             energies += self._cohesive_opening()[1]  # the cohesive law's stored energy is the substrate term
+        if self.substrate.normal is not None and mask & TERM_NAMES["substrate"]:
+            if self._surface is None:
+                energies += self.substrate.energy(self._heights_flat(), self.attached())
+            else:
+                energies += self._surface.energy(*self._surface_inputs()).ravel()
         return energies
+
+    def _heights_flat(self) -> np.ndarray:
+        return self.displacements()[:, 2]
 
     def energy(self, terms=None) -> float:
         """The total energy H (eq. 1 summed over nodes, plus the substrate springs),

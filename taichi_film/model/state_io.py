@@ -20,11 +20,13 @@ __all__ = ["check_state_arrays", "state_arrays", "load_state_arrays", "LAW_ARRAY
 LAW_ARRAYS = {"damage": "damage", "k_h0": "k_h0", "dissipated": "dissipated", "scale": "gamma_scale"}
 
 
-def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive: bool = False) -> None:
+def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive: bool = False,
+                       compliant: bool = False) -> None:
     """Refuse state arrays (:meth:`Simulation.state_arrays`) that no run of an nx x ny
     lattice in ``precision`` could have written: a ValueError naming the array and what
     is wrong (shape, type, a non-finite value, a status that is none of DETACHED,
-    ATTACHED, CLAMPED, an attached node off z = 0, a detached one below the wall)."""
+    ATTACHED, CLAMPED, an attached node off z = 0 on a rigid substrate (``compliant``: its
+    surface moves with the node), a detached one below the wall)."""
     np_real = np.float32 if precision == "f32" else np.float64
     expected = {"u": (ny, nx, 3), "status": (ny, nx), "k_h": (ny, nx), "f_max": (ny, nx), "clock": (2,)}
     for name, shape in expected.items():
@@ -58,7 +60,7 @@ def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive:
                              f"{nx} x {ny} in {precision}")
         if (u[..., 2][status == ATTACHED] < 0).any():
             raise ValueError("state u puts attached nodes below the substrate (z < 0)")
-    elif (u[..., 2][status == ATTACHED] != 0).any():
+    elif not compliant and (u[..., 2][status == ATTACHED] != 0).any():
         raise ValueError("state u lifts attached nodes off the substrate (their z must be 0)")
     if (u[..., 2][status == DETACHED] < 0).any():
         raise ValueError("state u puts detached nodes below the substrate (z < 0)")
@@ -81,6 +83,8 @@ def state_arrays(sim) -> dict:
               "load": np.array([sim.params.eps, sim.load_work], dtype=np.float64)}
     for name in sim.law.node_fields:
         arrays[LAW_ARRAYS[name]] = getattr(sim._engine.state, name).to_numpy()
+    if sim._surface is not None:
+        arrays["surface"] = sim._surface.w.copy()
     arrays.update(sim._engine.rest_arrays())
     return arrays
 
@@ -88,7 +92,13 @@ def state_arrays(sim) -> dict:
 def load_state_arrays(sim, arrays: dict) -> None:
     """Restore :func:`state_arrays` into ``sim`` exactly (bitwise), after checking them."""
     f = sim._fields
-    check_state_arrays(arrays, sim.nx, sim.ny, sim.precision, cohesive=bool(sim.law.node_fields))
+    check_state_arrays(arrays, sim.nx, sim.ny, sim.precision, cohesive=bool(sim.law.node_fields),
+                       compliant=sim.substrate.normal is not None)
+    if sim._surface is not None:
+        surface = arrays.get("surface")
+        if surface is None or np.shape(surface) != (sim.ny, sim.nx) or not np.isfinite(surface).all():
+            raise ValueError(f"state surface (the half-space's surface height) is missing, not {sim.nx} x {sim.ny} "
+                             "or not finite: a run on a half-space keeps it")
     f.u.from_numpy(arrays["u"])
     for name in sim.law.node_fields:
         getattr(sim._engine.state, name).from_numpy(arrays[LAW_ARRAYS[name]])
@@ -102,3 +112,5 @@ def load_state_arrays(sim, arrays: dict) -> None:
     sim._last_good_step = sim._steps
     sim._movable = int(np.count_nonzero(sim.status() != CLAMPED))
     sim._engine.load_rest_arrays(arrays)
+    if sim._surface is not None:
+        sim._surface.w = np.asarray(arrays["surface"], dtype=np.float64).copy()

@@ -82,7 +82,8 @@ class Engine:
     """The step of one simulation in its layout (module docstring).
 
     ``fields`` the simulation's FieldSet, ``law`` its interface law, ``layout`` a :class:`Layout`, ``terms`` the energy's terms the step computes,
-    ``implicit`` whether the substrate spring is taken implicitly.  The rest flags
+    ``implicit`` whether the substrate spring is taken implicitly, ``substrate`` the
+    substrate (taichi_film.model.substrate; None: rigid).  The rest flags
     (``moving``) describe the state only while :attr:`rest_known`; whoever changes the state
     outside a step calls :meth:`forget_rest`."""
 
@@ -91,11 +92,14 @@ class Engine:
     #: wholly at rest; where the edges lie changes no result (bitwise the same in any bands).
     REBALANCE_LAUNCHES = 10
 
-    def __init__(self, fields, law, layout: Layout, precision: str, terms: int, implicit: bool):
+    def __init__(self, fields, law, layout: Layout, precision: str, terms: int, implicit: bool, substrate=None):
         self.fields, self.law, self.layout = fields, law, layout
         self.real = backend.real_type(precision)
         self.terms = terms
-        self.state = fields.law_fields(law.node_fields, law.constants) if law.node_fields else fields
+        normal = None if substrate is None else substrate.normal
+        #: the per-node fields of the law and the substrate, which the step reads as ``state``
+        self.extra = law.node_fields + (() if substrate is None else substrate.node_fields)
+        self.state = fields.law_fields(self.extra, law.constants) if self.extra else fields
         self.rest_known = False  # the lane fields' flags describe this state
         self._edges_for = None  # the band count the lane fields' edges were set for
         self._launches = 0
@@ -103,14 +107,14 @@ class Engine:
         self.row_updates = self.row_steps = 0
         self._runs = {}  # (delta, limit, steps, bands) -> the launch's struct
         if layout.lanes is None:
-            update = law.node_update(self.real, implicit)
-            self.nodes = node_step(self.real, update, terms)
+            update = law.node_update(self.real, implicit, normal)
+            self.nodes = node_step(self.real, update, terms, normal)
             self.film = film_kernels(self.real)
         else:
             L = layout.lanes
             self.lanes = fields.lanes(L)
-            self.lane_state = self.lanes.law_fields(self.state) if law.node_fields else self.lanes
-            update = law.lane_update(self.real, L, implicit)
+            self.lane_state = self.lanes.law_fields(self.state) if self.extra else self.lanes
+            update = law.lane_update(self.real, L, implicit, normal)
             self.transfer = lane_transfer(self.real, L, layout.tiled)
             self.steps = lane_step(self.real, L, layout.tiled, update, film_constants(self.real), terms,
                                    layout.skipping)
@@ -147,8 +151,8 @@ class Engine:
         """Pack, step, unpack (also when it diverges)."""
         f, lf, law = self.fields, self.lanes, self.law
         self.transfer.pack(f, lf)
-        if law.node_fields:
-            self.transfer.pack_law(self.state, self.lane_state, tuple(range(len(law.node_fields))))
+        if self.extra:
+            self.transfer.pack_law(self.state, self.lane_state, tuple(range(len(self.extra))))
         threads = backend.config().threads or backend.available_cores()
         ny, nodes = lf.ny, lf.ny * lf.nx
         most = max(1, LAUNCH_NODE_STEPS // nodes)

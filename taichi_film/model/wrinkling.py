@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 __all__ = ["winkler_modulus", "winkler_strain", "winkler_wavelength", "half_space_strain", "half_space_wavelength",
-           "half_space_foundation", "mode_energy", "lattice_threshold"]
+           "half_space_foundation", "mode_energy", "mode_strain", "step_factor", "lattice_threshold"]
 
 #: the lattice's three bond directions (angles), as in taichi_film.model.lattice
 _ANGLES = np.array([0.0, np.pi / 3, 2 * np.pi / 3])
@@ -104,6 +104,31 @@ def mode_energy(params, k_z, k, angle: float = 0.0, eps: float | None = None):
     s1, s2 = _sums(k * L, angle)
     return (params.k_b / L ** 2 * s2 - params.k_s * (params.l0 - L) / (2.0 * L) * s1
             + _foundation(k_z, k, L) / 4.0)
+
+
+def mode_strain(params, k_z: float, q, angle: float = 0.0):
+    """The eps at which the lattice's mode of phase ``q = k L`` per bond length along ``angle``
+    has zero energy on a Winkler foundation ``k_z`` (a box's own modes have fixed q: 2 pi m / nx
+    along x); inf where it never wrinkles (:func:`lattice_threshold`'s root)."""
+    _positive("k_z", k_z)
+    l0 = params.l0
+    s1, s2 = _sums(np.asarray(q, float), angle)
+    a = 2.0 * params.k_b * s2 / (params.k_s * l0 * s1)
+    c = k_z / (2.0 * params.k_s * l0 * s1) + 1.0 / l0
+    disc = 1.0 - 4.0 * a * c
+    L = (1.0 + np.sqrt(np.abs(disc))) / (2.0 * c)
+    return np.where(disc >= 0, 1.0 - L / l0, np.inf)
+
+
+def step_factor(params, k_z: float, k, angle: float = 0.0, eps: float | None = None):
+    """How much one step of the threshold law on a Winkler foundation multiplies the
+    amplitude of a small height mode of wavenumber ``k``: the film's part of the mode's
+    stiffness, ``4 e(k) - k_z`` per node (:func:`mode_energy`: H = e A^2 per node, and
+    sum cos^2 = nodes / 2), explicitly and the spring implicitly,
+    ``(1 - h (4 e - k_z)) / (1 + h k_z)`` with ``h = dtau / k_s``."""
+    h = params.dtau / params.k_s
+    film = 4.0 * mode_energy(params, k_z, k, angle, eps) - k_z
+    return (1.0 - h * film) / (1.0 + h * k_z)
 
 
 def lattice_threshold(params, k_z, angle: float = 0.0, points: int = 4001) -> tuple[float, float]:

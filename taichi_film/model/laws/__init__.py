@@ -8,11 +8,14 @@ compiles into the step, so that one serial step and one lane step serve every la
 ``constants``                 the names of its constants, which its kernels read by name from
                               0-D fields of its state (``state.constants``; the cohesive law's
                               ``constant_values(params)`` gives their values)
-``node_update(real, implicit)``       ti.func ``attached(film, state, j, i, f, h) -> free``
-``lane_update(real, L, implicit)``    ti.func ``update(lane, film, state, j, b, f, h, track) -> change``
+``node_update(real, implicit, normal)``     ti.func ``attached(film, state, j, i, f, h) -> free``
+``lane_update(real, L, implicit, normal)``  ti.func ``update(lane, film, state, j, b, f, h, track) -> change``
+
+(``normal``: the substrate's compile-time key, taichi_film.model.substrate: None for the
+paper's rigid substrate.)
 
 The two update factories are cached on what the compiled code depends on (the float type,
-the lanes, the implicit spring, the cohesive law's rule), never on a law's values, so two
+the lanes, the implicit spring, the substrate's key, the cohesive law's rule), never on a law's values, so two
 laws that differ only in Gamma share one compiled step.
 
 :mod:`.threshold` is the paper's force threshold, :mod:`.cohesive` the cohesive zone with

@@ -329,18 +329,20 @@ class CohesiveLaw:
                 "area": params.l0 ** 2 * math.sqrt(3.0) / 2.0, "onset": 1.0 / (2.0 * self.k_n * self.gamma),
                 "gamma_min": min(self.gamma, self.gamma_shear)}
 
-    def node_update(self, real, implicit: bool):
-        _implicit_only(implicit)
+    def node_update(self, real, implicit: bool, normal=None):
+        _implicit_only(implicit, normal)
         return node_update(real, self._rule_code)
 
-    def lane_update(self, real, lanes: int, implicit: bool):
-        _implicit_only(implicit)
+    def lane_update(self, real, lanes: int, implicit: bool, normal=None):
+        _implicit_only(implicit, normal)
         return lane_update(real, lanes, self._rule_code)
 
 
-def _implicit_only(implicit: bool) -> None:
+def _implicit_only(implicit: bool, normal=None) -> None:
     if not implicit:
         raise ValueError("the cohesive law's springs are taken implicitly: use scheme='semi-implicit'")
+    if normal is not None:
+        raise ValueError(f"the cohesive law's step holds to the rigid substrate only, not to a {normal!r} one")
 
 
 @ti.func

@@ -5,7 +5,8 @@ Per attached node and step (``h = dtau / k_s``, F the film's force on the node):
 ``F_z > f_max``: the node detaches now (status DETACHED, k_h = 0, counted atomically) and
 moves as a detached node in this step; otherwise ``u_xy <- (u_xy + h F_xy) / (1 + h k_h)``
 (implicit, the exact proximal step of the linear spring) or ``u_xy + h (F_xy - k_h u_xy)``
-(explicit), and z stays 0.  Detachment is decided from this step's forces for every node:
+(explicit), and z stays 0 on the rigid substrate (on a Winkler foundation,
+``z <- (z + h F_z) / (1 + h k_z)``: taichi_film.model.substrate).  Detachment is decided from this step's forces for every node:
 synchronous.
 """
 import functools
@@ -19,10 +20,14 @@ __all__ = ["ThresholdLaw", "THRESHOLD"]
 
 
 @functools.cache
-def node_update(real, implicit: bool):
+def node_update(real, implicit: bool, normal=None):
     """``attached(film, state, j, i, f, h) -> free``: the step of attached node (j, i)
     under the film's force ``f``; ``free`` = 1 where it detached now (the caller moves it as
-    a detached node), else it has moved and ``u[j, i]`` is written."""
+    a detached node), else it has moved and ``u[j, i]`` is written.  ``normal``: the
+    substrate's key (None: rigid, z = 0; "winkler": the spring ``film.k_z`` implicitly;
+    "half_space": its self-stiffness ``film.k_z`` implicitly and the rest of its force,
+    ``state.sub_force``, from the last solve of the surface)."""
+    _known(normal)
 
     @ti.func
     def attached(film: ti.template(), state: ti.template(), j, i, f, h):
@@ -42,7 +47,12 @@ def node_update(real, implicit: bool):
             else:
                 un.x += h * (f.x - kh * un.x)
                 un.y += h * (f.y - kh * un.y)
-            un.z = ti.cast(0, real)
+            if ti.static(normal == "winkler"):
+                un.z = (un.z + h * f.z) / (one + h * film.k_z[None])
+            elif ti.static(normal == "half_space"):
+                un.z = (un.z + h * (f.z + state.sub_force[j, i])) / (one + h * film.k_z[None])
+            else:
+                un.z = ti.cast(0, real)
             film.u[j, i] = un
         return free
 
@@ -50,14 +60,15 @@ def node_update(real, implicit: bool):
 
 
 @functools.cache
-def lane_update(real, lanes: int, implicit: bool):
+def lane_update(real, lanes: int, implicit: bool, normal=None):
     """``update(lane, film, state, j, b, f, h, track) -> change``: the step of the L nodes
     of cell (j, b) (:func:`taichi_film.model.lanes.lane_step`), lane by lane as
     :func:`node_update`, clamped and detached lanes included.  Returns the largest change
     of a displacement component per lane (HUGE where a node detached), zeros without
     ``track``: the caller takes the row's maximum, a vector max per cell, and tests it
     once per row (a test and a reduction across the lanes in every cell cost the step
-    25 % at 1024^2)."""
+    25 % at 1024^2).  ``normal``: as :func:`node_update`'s."""
+    _known(normal)
     A = lane_algebra(real, lanes)
     L, vl, ml, comp = A.L, A.vl, A.ml, A.comp
 
@@ -93,7 +104,15 @@ def lane_update(real, lanes: int, implicit: bool):
             for l in ti.static(range(L)):
                 un[d, l] = xn[l]
         z = comp(uc, 2)
-        zn = ti.select(clamped, z, ti.select(attached, zero, ti.max(z + h * fz, zero)))
+        zn = vl(0)
+        if ti.static(normal == "winkler"):
+            za = (z + h * fz) / (one + h * film.k_z[None])
+            zn = ti.select(clamped, z, ti.select(attached, za, ti.max(z + h * fz, zero)))
+        elif ti.static(normal == "half_space"):
+            za = (z + h * (fz + state.sub_force[j, b])) / (one + h * film.k_z[None])
+            zn = ti.select(clamped, z, ti.select(attached, za, ti.max(z + h * fz, state.sub_height[j, b])))
+        else:
+            zn = ti.select(clamped, z, ti.select(attached, zero, ti.max(z + h * fz, zero)))
         for l in ti.static(range(L)):
             un[2, l] = zn[l]
         lane.u[j, b] = un
@@ -102,6 +121,11 @@ def lane_update(real, lanes: int, implicit: bool):
         return change
 
     return update
+
+
+def _known(normal) -> None:
+    if normal not in (None, "winkler", "half_space"):
+        raise ValueError(f"the threshold law's step knows the rigid, Winkler and half-space substrates, not {normal!r}")
 
 
 @dataclass(frozen=True)
@@ -114,11 +138,11 @@ class ThresholdLaw:
     stepped = ()
     constants = ()
 
-    def node_update(self, real, implicit: bool):
-        return node_update(real, implicit)
+    def node_update(self, real, implicit: bool, normal=None):
+        return node_update(real, implicit, normal)
 
-    def lane_update(self, real, lanes: int, implicit: bool):
-        return lane_update(real, lanes, implicit)
+    def lane_update(self, real, lanes: int, implicit: bool, normal=None):
+        return lane_update(real, lanes, implicit, normal)
 
 
 #: the threshold law (it has no constants: one value serves every simulation)
