@@ -245,8 +245,9 @@ def test_the_half_space_surface_is_free_under_a_detached_node_and_kept_in_a_stat
     """Under a detached node the surface relaxes (towards the shape the attached film's
     heights give it, never above the film) and the state keeps it: a film pushed into the
     half-space around a detached node (z = -0.01 on the attached, 0.02 on the detached one)
-    bulges the free surface there down with its neighbours, and state_arrays() round-trips it;
-    a state without it is refused."""
+    bulges the free surface there down with its neighbours; state_arrays() keeps it and what
+    the step reads from its last solve, so that a run restored between two solves goes on
+    bitwise; a state without it is refused."""
     params = tf.Params(eps=0.0, f_max=math.inf)
     sim = make_sim(params, tf.PeriodicBox(24, 16), substrate=half_space(100), layout="nodes")
     free = np.zeros(sim.nodes, bool)
@@ -258,9 +259,14 @@ def test_the_half_space_surface_is_free_under_a_detached_node_and_kept_in_a_stat
     sim.step(1)
     w = sim._surface.w.ravel()
     assert -0.0101 < w[free][0] < 0 and np.all(w[free] <= sim.displacements()[free, 2])
+    sim.step(5)  # mid-way between two solves of the surface
     arrays = sim.state_arrays()
     other = make_sim(params, tf.PeriodicBox(24, 16), substrate=half_space(100), layout="nodes")
     other.load_state_arrays(arrays)
+    assert np.array_equal(other._surface.w, sim._surface.w)
+    sim.step(300)
+    other.step(300)
+    assert np.array_equal(other.displacements(), sim.displacements())  # a resumed run goes on bitwise
     assert np.array_equal(other._surface.w, sim._surface.w)
     del arrays["surface"]
     with pytest.raises(ValueError, match="state surface"):

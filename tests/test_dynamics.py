@@ -133,17 +133,20 @@ def test_runaway_stops_with_the_step_and_tau(make_sim):
 DETERMINISM_SCRIPT = Path(__file__).with_name("determinism_run.py")
 
 
-def run_hash(threads, precision, layout):
-    out = subprocess.run([sys.executable, str(DETERMINISM_SCRIPT), str(threads), precision, layout],
+def run_hash(threads, precision, layout, *substrate):
+    out = subprocess.run([sys.executable, str(DETERMINISM_SCRIPT), str(threads), precision, layout, *substrate],
                          capture_output=True, text=True, check=True, timeout=600)
     return out.stdout.strip().splitlines()[-1]
 
 
-@pytest.mark.parametrize("precision, layout", [pytest.param("f32", "auto", marks=pytest.mark.slow),
-                                               pytest.param("f64", "auto", marks=pytest.mark.slow),
-                                               pytest.param("f64", "nodes", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("precision, layout, substrate", [
+    pytest.param("f32", "auto", (), marks=pytest.mark.slow),
+    pytest.param("f64", "auto", (), marks=pytest.mark.slow),
+    pytest.param("f64", "nodes", (), marks=pytest.mark.slow),
+    pytest.param("f32", "auto", ("half_space",), marks=pytest.mark.slow, id="f32-auto-half_space")])
 @pytest.mark.cores
-def test_runs_are_bitwise_identical_for_any_thread_count(precision, layout):
-    """``auto`` is the lane step on this 96 x 96 lattice, ``nodes`` the per-node step."""
-    hashes = {run_hash(2, precision, layout), run_hash(2, precision, layout), run_hash(1, precision, layout)}
+def test_runs_are_bitwise_identical_for_any_thread_count(precision, layout, substrate):
+    """``auto`` is the lane step on this 96 x 96 lattice, ``nodes`` the per-node step; on a
+    half-space the FFTs run on as many threads as the step (scipy.fft's ``workers``)."""
+    hashes = {run_hash(t, precision, layout, *substrate) for t in (2, 2, 1)}
     assert len(hashes) == 1, hashes

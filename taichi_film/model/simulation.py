@@ -110,6 +110,7 @@ class Simulation:
         self.substrate.check(params, geometry.nx, geometry.ny)
         #: the half-space's surface (taichi_film.model.substrate.SurfaceSolver), or None: a local substrate
         self._surface = self.substrate.solver(geometry.nx, geometry.ny) if self.substrate.nonlocal_ else None
+        self._since_solve = None  # steps since the surface was last solved (None: solve before the next)
 
         cfg = backend.ensure_initialized()
         self.params = params
@@ -185,7 +186,7 @@ class Simulation:
         self.params = params
         self.box, self._anchors = self.substrate.place(self._fields, self.nx, self.ny, params.substrate_spacing,
                                                        self.box_strain, self._np_real)
-        self._engine.forget_rest()  # every row feels the new substrate
+        self._changed()  # every row feels the new substrate
         if not count_work:
             return 0.0
         work = self.energy() - before
@@ -240,14 +241,24 @@ class Simulation:
         limit = self.RUNAWAY * max(self.box)
         if self._surface is None:
             self._engine.step(n, self._film_constants(), self, limit, self.rest_delta)
-        else:  # the half-space's surface is solved between launches of `every` steps
+        else:  # the half-space's surface is solved at least every `every` steps, counted across calls,
+            # and early rather than in the middle of a launch (a launch costs ~3 ms at 256^2)
             done, every = 0, self._surface.every(self.params.dtau / self.params.k_s, self.params.substrate_spacing)
             while done < n:
                 chunk = min(every, n - done)
-                self._solve_surface()
+                if self._since_solve is None or self._since_solve + chunk > every:
+                    self._solve_surface()
+                    self._since_solve = 0
                 self._engine.step(chunk, self._film_constants(), self, limit, self.rest_delta)
+                self._since_solve += chunk
                 done += chunk
         return int(self._fields.detached[None])
+
+    def _changed(self) -> None:
+        """The state changed outside a step: the rest flags and the half-space's last solve
+        no longer describe it."""
+        self._engine.forget_rest()
+        self._since_solve = None
 
     def _surface_inputs(self) -> tuple[np.ndarray, np.ndarray, float]:
         """(heights (ny, nx), status (ny, nx), the substrate's spacing) for the surface solver."""
@@ -361,7 +372,7 @@ class Simulation:
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
             raise ValueError(f"max_steps={max_steps!r} is out of range: a positive integer")
         f = self._fields
-        self._engine.forget_rest()
+        self._changed()
         f.velocity.fill(0)
         f.fire.from_numpy(np.array([dt, 0.1, 0.0, np.inf], dtype=self._np_real))
         steps = 0
@@ -460,7 +471,7 @@ class Simulation:
                 raise ValueError(f"displacements lift {lifted} attached nodes off the substrate (z != 0); "
                                  "detach them first, or pass lift_attached=True to probe such a state")
         self._fields.u.from_numpy(u.reshape(self.ny, self.nx, 3).astype(self._np_real))
-        self._engine.forget_rest()
+        self._changed()
 
     def positions(self) -> np.ndarray:
         """Absolute positions in the periodic box, shape (nodes, 3), node j*nx + i.
@@ -530,7 +541,7 @@ class Simulation:
                 a = field.to_numpy().reshape(-1)
                 a[newly] = value
                 field.from_numpy(a.reshape(self.ny, self.nx))
-        self._engine.forget_rest()
+        self._changed()
         return int(np.count_nonzero(newly))
 
     def clamp(self, mask) -> int:
@@ -545,7 +556,7 @@ class Simulation:
         self._fields.status.from_numpy(status.reshape(self.ny, self.nx))
         self._fields.k_h.from_numpy(k_h.reshape(self.ny, self.nx).astype(self._np_real))
         self._movable = int(np.count_nonzero(status != CLAMPED))
-        self._engine.forget_rest()
+        self._changed()
         return int(np.count_nonzero(newly))
 
     def k_h(self) -> np.ndarray:
@@ -567,7 +578,7 @@ class Simulation:
             self._engine.state.k_h0.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
             values = self.cohesive.secant(values, self.damage())
         self._fields.k_h.from_numpy(values.reshape(self.ny, self.nx).astype(self._np_real))
-        self._engine.forget_rest()
+        self._changed()
 
     def f_max(self) -> np.ndarray:
         """Per-node detachment threshold f_max, shape (nodes,)."""
@@ -587,7 +598,7 @@ class Simulation:
                              self._engine.state.k_h0.to_numpy().reshape(-1).astype(np.float64))
         big = float(np.finfo(self._np_real).max)
         self._fields.f_max.from_numpy(np.minimum(values, big).reshape(self.ny, self.nx).astype(self._np_real))
-        self._engine.forget_rest()
+        self._changed()
 
     # ----------------------------------------------------------------- checkpoints
     def state_arrays(self) -> dict[str, np.ndarray]:

@@ -21,12 +21,13 @@ LAW_ARRAYS = {"damage": "damage", "k_h0": "k_h0", "dissipated": "dissipated", "s
 
 
 def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive: bool = False,
-                       compliant: bool = False) -> None:
+                       compliant: str | None = None) -> None:
     """Refuse state arrays (:meth:`Simulation.state_arrays`) that no run of an nx x ny
     lattice in ``precision`` could have written: a ValueError naming the array and what
     is wrong (shape, type, a non-finite value, a status that is none of DETACHED,
-    ATTACHED, CLAMPED, an attached node off z = 0 on a rigid substrate (``compliant``: its
-    surface moves with the node), a detached one below the wall)."""
+    ATTACHED, CLAMPED, an attached node off z = 0 on a rigid substrate (``compliant``, the
+    substrate's key: its surface moves with the node), a detached one below the wall (on a
+    half-space: below the surface's height in the state's ``surface_height``))."""
     np_real = np.float32 if precision == "f32" else np.float64
     expected = {"u": (ny, nx, 3), "status": (ny, nx), "k_h": (ny, nx), "f_max": (ny, nx), "clock": (2,)}
     for name, shape in expected.items():
@@ -62,8 +63,10 @@ def check_state_arrays(arrays: dict, nx: int, ny: int, precision: str, cohesive:
             raise ValueError("state u puts attached nodes below the substrate (z < 0)")
     elif not compliant and (u[..., 2][status == ATTACHED] != 0).any():
         raise ValueError("state u lifts attached nodes off the substrate (their z must be 0)")
-    if (u[..., 2][status == DETACHED] < 0).any():
-        raise ValueError("state u puts detached nodes below the substrate (z < 0)")
+    floor = arrays.get("surface_height") if compliant == "half_space" else None
+    floor = 0 if floor is None or np.shape(floor) != (ny, nx) else floor
+    if (u[..., 2][status == DETACHED] < (floor[status == DETACHED] if np.ndim(floor) else 0)).any():
+        raise ValueError("state u puts detached nodes below the substrate (z < 0, or under a half-space's surface)")
     if clock[0] < 0 or clock[0] != int(clock[0]):
         raise ValueError(f"state clock has {clock[0]!r} steps: a whole number >= 0")
     if "moving" in arrays and "moving_tiles" not in arrays:
@@ -83,8 +86,11 @@ def state_arrays(sim) -> dict:
               "load": np.array([sim.params.eps, sim.load_work], dtype=np.float64)}
     for name in sim.law.node_fields:
         arrays[LAW_ARRAYS[name]] = getattr(sim._engine.state, name).to_numpy()
-    if sim._surface is not None:
+    if sim._surface is not None:  # the surface, and what the launches read from its last solve
         arrays["surface"] = sim._surface.w.copy()
+        arrays["surface_force"] = sim._engine.state.sub_force.to_numpy()
+        arrays["surface_height"] = sim._engine.state.sub_height.to_numpy()
+        arrays["surface_since"] = np.array(-1 if sim._since_solve is None else sim._since_solve, dtype=np.int64)
     arrays.update(sim._engine.rest_arrays())
     return arrays
 
@@ -93,12 +99,19 @@ def load_state_arrays(sim, arrays: dict) -> None:
     """Restore :func:`state_arrays` into ``sim`` exactly (bitwise), after checking them."""
     f = sim._fields
     check_state_arrays(arrays, sim.nx, sim.ny, sim.precision, cohesive=bool(sim.law.node_fields),
-                       compliant=sim.substrate.normal is not None)
+                       compliant=sim.substrate.normal)
     if sim._surface is not None:
-        surface = arrays.get("surface")
-        if surface is None or np.shape(surface) != (sim.ny, sim.nx) or not np.isfinite(surface).all():
-            raise ValueError(f"state surface (the half-space's surface height) is missing, not {sim.nx} x {sim.ny} "
-                             "or not finite: a run on a half-space keeps it")
+        np_real = np.float32 if sim.precision == "f32" else np.float64
+        for name, dtype in (("surface", np.float64), ("surface_force", np_real), ("surface_height", np_real)):
+            a = arrays.get(name)
+            if a is None or np.shape(a) != (sim.ny, sim.nx) or a.dtype != dtype or not np.isfinite(a).all():
+                raise ValueError(f"state {name} (the half-space's surface and its last solve) is missing, not "
+                                 f"{sim.nx} x {sim.ny} in {np.dtype(dtype).name} or not finite: a run on a half-space "
+                                 "keeps it")
+        since = arrays.get("surface_since")
+        if since is None or np.shape(since) != () or not -1 <= int(since) <= 1000:
+            raise ValueError("state surface_since (steps since the half-space's last solve) is missing or not in "
+                             "-1 .. 1000")
     f.u.from_numpy(arrays["u"])
     for name in sim.law.node_fields:
         getattr(sim._engine.state, name).from_numpy(arrays[LAW_ARRAYS[name]])
@@ -114,3 +127,8 @@ def load_state_arrays(sim, arrays: dict) -> None:
     sim._engine.load_rest_arrays(arrays)
     if sim._surface is not None:
         sim._surface.w = np.asarray(arrays["surface"], dtype=np.float64).copy()
+        sim._engine.state.sub_force.from_numpy(arrays["surface_force"])
+        sim._engine.state.sub_height.from_numpy(arrays["surface_height"])
+        since = int(arrays["surface_since"])
+        sim._since_solve = None if since < 0 else since
+        sim._fields.k_z[None] = sim._surface.self_stiffness(sim.params.substrate_spacing)

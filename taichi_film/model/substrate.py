@@ -218,6 +218,11 @@ class SurfaceSolver:
         self._spacing = spacing
         self._spectrum = None
 
+    def self_stiffness(self, spacing: float) -> float:
+        """K_0, the diagonal of the real-space operator (the step takes it implicitly)."""
+        self._kernel(spacing)
+        return self.K0
+
     def every(self, h: float, spacing: float) -> int:
         """Steps between solves: the substrate's ``every``, or the most with
         ``every h max|R| <= LAG`` (h = dtau / k_s), 1 to 200."""
