@@ -1,6 +1,7 @@
 """Compliant substrates in the step (taichi_film/model/substrate.py): a Winkler foundation's
 spring in the energy, the forces and the step of both layouts, against the lattice's own
 linear stability (taichi_film/model/wrinkling.py) and the continuum's threshold."""
+import json
 import math
 
 import numpy as np
@@ -283,7 +284,90 @@ def test_bad_half_spaces_are_refused_naming_the_parameter(make_sim):
     with pytest.raises(ValueError, match=r"every=0 is out of range"):
         HalfSpaceSubstrate(0.01, every=0)
     # E_f'/E_s' = 10: lambda = 2 pi h (E_f' / 3 E_s')^(1/3) = 7.3 l0, under the 8 l0 the lattice resolves
+    # the scenes refuse it (substrate.check; a Simulation takes any, to probe)
     with pytest.raises(ValueError, match=r"e_s=.*: the film would wrinkle at 7.\d+ l0, shorter than the 8 l0"):
-        make_sim(tf.Params(), tf.PeriodicBox(8, 6), substrate=half_space(10))
+        half_space(10).check(tf.Params(), 8, 6)
     with pytest.raises(ValueError, match="relax: FIRE runs in one kernel launch"):
         make_sim(tf.Params(), tf.PeriodicBox(8, 6), substrate=half_space(100)).relax()
+
+
+@pytest.mark.slow
+def test_every_threshold_of_the_closed_form_table_holds():
+    """The thresholds of `python -m taichi_film.studies.wrinkles --quick`: Winkler k_z = 0.002
+    and 0.0005 equibiaxial and uniaxial within 2 %, the half-space at E_f'/E_s' = 30, 300,
+    3000 within 3 % (measured: at most 0.96 %, docs/physics.md), each from the growth rates
+    of the box mode at 0.97 and 1.03 of the continuum's eps_c, interpolated."""
+    from taichi_film.studies import wrinkles
+
+    rows = wrinkles.table(quick=True, progress=lambda _: None)
+    assert len(rows) == 7
+    bad = [(r.substrate, r.quantity, r.error) for r in rows if not r.holds]
+    assert not bad, bad
+    assert max(abs(r.error) for r in rows) < 0.012
+
+
+@pytest.mark.slow
+def test_the_wavelength_and_the_amplitude_on_a_half_space_are_chen_and_hutchinsons():
+    """E_f'/E_s' = 300: the fastest-growing wavelength extrapolated to threshold within 3 % of
+    2 pi h (E_f' / 3 E_s')^(1/3) (measured -0.19 %), the wrinkle at rest at 1.3 eps_c (k_h = 0)
+    within 5 % of h sqrt(eps / eps_c - 1) (measured +1.9 %)."""
+    from taichi_film.studies import wrinkles
+
+    params = tf.Params()
+    substrate = wrinkles.half_space_for(params, 300)
+    e_s = substrate.plane_strain_modulus
+    eps_c, lam = wrinkling.half_space_strain(params, e_s), wrinkling.half_space_wavelength(params, e_s)
+    assert wrinkles.wavelength_at_threshold(params, substrate, eps_c, lam) == pytest.approx(lam, rel=0.03)
+    a, _ = wrinkles.amplitude(params, substrate, eps_c, lam, 1.3)
+    assert a == pytest.approx(wrinkling.film_thickness(params) * math.sqrt(0.3), rel=0.05)
+
+
+# ----------------------------------------------------------------- in the scenes
+@pytest.mark.parametrize("extra, message", [
+    (["--substrate-model", "winkler"], "--substrate-model winkler needs --k-z"),
+    (["--k-z", "0.002"], "--k-z=0.002 is for another --substrate-model than 'rigid'"),
+    (["--substrate-model", "winkler", "--k-z", "0.002", "--modulus-ratio", "300"],
+     "--modulus-ratio=300.0 is for another --substrate-model than 'winkler' (this one takes --k-z, --roughness)"),
+    (["--substrate-model", "winkler", "--k-z", "0.05"], "--k-z: k_z=0.05: the film would wrinkle at 6.24 l0, "
+                                                          "shorter than the 8 l0"),
+    (["--substrate-model", "half-space", "--modulus-ratio", "10"], "--modulus-ratio: e_s="),
+    (["--substrate-model", "half-space", "--modulus-ratio", "3e4"],
+     "--modulus-ratio=30000.0: the film would wrinkle at 104.9 l0, longer than the box (19.43 l0 across)"),
+    (["--substrate-model", "half-space", "--nu-s", "0.6"], "--nu-s=0.6 is out of range"),
+    (["--substrate-model", "half-space", "--roughness", "0.5"], "--roughness=0.5 is out of range: at most 0.1"),
+    (["--substrate-model", "half-space", "--adhesion", "cohesive", "--gamma", "0.01"],
+     "the cohesive law holds to the rigid substrate only; add --adhesion threshold"),
+])
+def test_bad_compliant_substrates_are_refused_in_one_line_before_anything_is_written(tmp_path, capsys, extra,
+                                                                                     message):
+    from taichi_film.runs.scene import main
+    from helpers import FLAGS, load, tiny
+
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_info:
+        main(tiny(load("telephone_cord")), FLAGS + ["--out", str(out), *extra])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message in err[-1], err[-1]
+    assert not out.exists()
+
+
+def test_a_scene_on_a_half_space_records_it_and_reports_its_wrinkles(tmp_path, capsys):
+    """A 24 x 24 telephone-cord film on a half-space of E_f'/E_s' = 30 (its wrinkles of 10.5 l0
+    fit the box; --eps 0.06, 1.5 eps_c) for tau = 12: params.json records the substrate and the roughness,
+    the final state has attached nodes off z = 0 and the summary line reports the wrinkles;
+    the grey relief is in the title."""
+    from taichi_film.runs.scene import main
+    from helpers import FLAGS, load, tiny
+
+    out = main(tiny(load("telephone_cord")), FLAGS + ["--out", str(tmp_path / "run"), "--eps", "0.06",
+                                                      "--substrate-model", "half-space", "--modulus-ratio", "30",
+                                                      "--roughness", "0.01"])
+    record = json.loads((out / "params.json").read_text())["substrate_model"]
+    assert record["kind"] == "half_space" and record["nu_s"] == 0.5 and record["roughness"] == 0.01
+    assert record["e_s"] == pytest.approx(0.75 * E_F / 30)
+    state = np.load(out / "final_state.npz")
+    attached = state["attached"]
+    assert np.count_nonzero(state["heights"].ravel()[attached.ravel()]) > 0.9 * attached.sum()
+    line = capsys.readouterr().out
+    assert "wrinkles of wavelength" in line or "no wrinkles (rms height" in line, line

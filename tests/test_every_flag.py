@@ -72,11 +72,17 @@ NEEDS = {"map_f_max": ["--substrate-map", "{d}/grey.png"], "map_k_h": ["--substr
                                                                           "shear_ratio")},
          "lam": ["--adhesion", "cohesive", "--gamma", "1.0", "--rule", "hs"],
          "gamma_over_g0": ["--adhesion", "cohesive"], "eps_every": ["--eps-schedule", "0:0.05", "100:0.06"],
+         # (--adhesion threshold: the cohesive scenes' law holds to the rigid substrate only)
+         "k_z": ["--adhesion", "threshold", "--substrate-model", "winkler"],
+         "modulus_ratio": ["--adhesion", "threshold", "--substrate-model", "half-space"],
+         "nu_s": ["--adhesion", "threshold", "--substrate-model", "half-space"],
+         "roughness": ["--adhesion", "threshold", "--substrate-model", "winkler", "--k-z", "0.002"],
          # (command, dest): a command's own needs, before the flags' common ones
          **{("material", dest): ["paper_fig10", "--run", "threshold"] for dest in ("shear_ratio", "size", "tau", "out")},
          **{(f"run {name}", dest): ["--seeds", "2"] for name in ("brain_like", "halted_blister", "polygonal", "branching",
                                                                  "telephone_cord", "guided_cords", "cohesive_cord",
-                                                                 "deposition", "random_defects")
+                                                                 "deposition", "random_defects", "wrinkles",
+                                                                 "wrinkle_to_blister")
             for dest in ("workers", "scheduler")}}
 
 #: Flags put first, so that a value that slipped through would at most run a small case
@@ -99,6 +105,7 @@ LEGAL = {
     ("*", "seeds", HUGE_INT): "the seeds 1 and 10^30: NumPy's generators take integers of any size",
     ("*", "rest_delta", "0"): "0 skips only the rows that would not change at all (bitwise the full lattice)",
     ("*", "eps", "0"): "no mismatch: a flat film that stays flat, the control case",
+    ("*", "nu_s", "0"): "a half-space with no lateral contraction (cork): its normal response E_s k / 2",
     ("*", "k_h", "0"): "no in-plane substrate spring: the film slides freely (L2 infinite)",
     ("*", "f_max", "0"): "no adhesion: every node the film pulls up detaches",
     ("*", "f_max", "inf"): "f_max = inf never detaches (stage 1 runs with it)",

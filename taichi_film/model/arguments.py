@@ -13,8 +13,11 @@ from .stepping import LAYOUTS
 __all__ = ["checked_arguments", "terms_mask", "node_mask", "per_node", "first_bad"]
 
 
-def checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout, rest_delta):
-    """Refuse what Simulation cannot run, naming the argument; (box strain, initial status)."""
+def checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout, rest_delta,
+                      strained_substrate: bool = False):
+    """Refuse what Simulation cannot run, naming the argument; (box strain, initial status).
+    ``strained_substrate``: a box strain may strain the substrate under attached nodes (a
+    Winkler foundation: an anisotropic mismatch, eps plus the box strain)."""
     if not isinstance(params, Params):
         raise TypeError(f"params must be a taichi_film.Params, not {type(params).__name__}")
     if not isinstance(geometry, (PeriodicBox, Stripe)):
@@ -29,7 +32,7 @@ def checked_arguments(params, geometry, precision, scheme, box_strain, check_eve
     strain = np.zeros((2, 2)) if box_strain is None else np.asarray(box_strain, dtype=float)
     if strain.shape != (2, 2) or not np.all(np.isfinite(strain)):
         raise ValueError(f"box_strain={box_strain!r} must be a finite 2x2 matrix")
-    if np.any(strain) and np.any(status == ATTACHED):
+    if np.any(strain) and np.any(status == ATTACHED) and not strained_substrate:
         raise ValueError("box_strain is only allowed for geometries with no attached nodes "
                          "(the anchors would not follow the strained box)")
     if layout not in LAYOUTS:  # before Taichi starts (the engine's choose_layout decides the rest)

@@ -50,7 +50,8 @@ class Simulation:
     box_strain : 2x2 array, optional
         A homogeneous strain E of the periodic box applied to the film: the reference
         bond vectors become ``(1 + E) l0^s e_k``.  Only for geometries without
-        substrate springs (elastic-constant measurements).
+        substrate springs (elastic-constant measurements), or on a Winkler foundation, where
+        it strains the substrate's lattice too: an anisotropic mismatch (uniaxial wrinkling).
     check_every : int
         Steps between checks for non-finite or runaway displacements (default 100).
     layout : "auto" (default), "lanes", "tiles" or "nodes"
@@ -91,7 +92,7 @@ class Simulation:
                  scheme: str = "semi-implicit", box_strain=None, check_every: int = 100,
                  layout: str = "auto", rest_delta: float | None = None, cohesive=None, substrate=None):
         strain, status = checked_arguments(params, geometry, precision, scheme, box_strain, check_every, layout,
-                                           rest_delta)
+                                           rest_delta, substrate_of(substrate).normal == "winkler")
         check_time_step(params, scheme)
         #: the interface law (taichi_film.model.laws): the threshold's, or the cohesive law given
         self.law = law_of(cohesive)
@@ -107,7 +108,6 @@ class Simulation:
         if cohesive is not None and self.substrate.normal is not None:
             raise ValueError(f"substrate={self.substrate.describe()}: the cohesive law holds to the rigid substrate "
                              "only (its normal spring is the interface's); use the threshold law (cohesive=None)")
-        self.substrate.check(params, geometry.nx, geometry.ny)
         #: the half-space's surface (taichi_film.model.substrate.SurfaceSolver), or None: a local substrate
         self._surface = self.substrate.solver(geometry.nx, geometry.ny) if self.substrate.nonlocal_ else None
         self._since_solve = None  # steps since the surface was last solved (None: solve before the next)

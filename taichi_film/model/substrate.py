@@ -27,7 +27,21 @@ import numpy as np
 
 from .lattice import DETACHED, bond_directions, box_size, reference_positions
 
-__all__ = ["RigidSubstrate", "WinklerSubstrate", "HalfSpaceSubstrate", "SurfaceSolver", "RIGID", "substrate_of"]
+__all__ = ["RigidSubstrate", "WinklerSubstrate", "HalfSpaceSubstrate", "SurfaceSolver", "RIGID", "substrate_of",
+           "lattice_transform", "lattice_wavenumbers"]
+
+
+#: the shortest wavelength a compliant substrate's film may wrinkle at (l0): the lattice's
+#: threshold is within 0.6 % of the continuum's down to 9.3 l0 (docs/physics.md)
+MIN_WAVELENGTH = 8.0
+
+
+def _resolved(wavelength: float, what: str, softer: str) -> None:
+    """Refuse wrinkles shorter than MIN_WAVELENGTH (l0), naming the parameter."""
+    if wavelength < MIN_WAVELENGTH:
+        raise ValueError(f"{what}: the film would wrinkle at {wavelength:.3g} l0, shorter than the "
+                         f"{MIN_WAVELENGTH:g} l0 the lattice resolves (its threshold is off the continuum's by over "
+                         f"1 % there); give a softer {softer}")
 
 
 @dataclass(frozen=True)
@@ -95,6 +109,11 @@ class WinklerSubstrate(RigidSubstrate):
     def write(self, fields) -> None:
         fields.k_z[None] = self.k_z
 
+    def check(self, params, nx: int, ny: int) -> None:
+        from .wrinkling import winkler_wavelength
+
+        _resolved(winkler_wavelength(params, self.k_z) / params.l0, f"k_z={self.k_z:g}", "foundation")
+
     def force(self, z, attached):
         return np.where(attached, -self.k_z * z, 0.0)
 
@@ -131,9 +150,6 @@ class HalfSpaceSubstrate(RigidSubstrate):
     node_fields = ("sub_force", "sub_height")
     nonlocal_ = True
 
-    #: the shortest wavelength this substrate's film may wrinkle at, in l0 (half-space_check)
-    MIN_WAVELENGTH = 8.0
-
     def __post_init__(self):
         e_s, nu_s, every = self.e_s, self.nu_s, self.every
         if isinstance(e_s, bool) or not isinstance(e_s, (int, float)) or not math.isfinite(e_s) or e_s <= 0:
@@ -154,11 +170,8 @@ class HalfSpaceSubstrate(RigidSubstrate):
     def check(self, params, nx: int, ny: int) -> None:
         from .wrinkling import half_space_wavelength
 
-        lam = half_space_wavelength(params, self.plane_strain_modulus) / params.l0
-        if lam < self.MIN_WAVELENGTH:
-            raise ValueError(f"e_s={self.e_s:g}: the film would wrinkle at {lam:.3g} l0, shorter than the "
-                             f"{self.MIN_WAVELENGTH:g} l0 the lattice resolves (its threshold is off the "
-                             "continuum's by over 1 % there); give a softer half-space")
+        _resolved(half_space_wavelength(params, self.plane_strain_modulus) / params.l0, f"e_s={self.e_s:g}",
+                  "half-space")
 
     def write(self, fields) -> None:
         fields.k_z[None] = 0.0  # the solver writes K_0 (it depends on the lattice)
@@ -177,46 +190,32 @@ class SurfaceSolver:
     """The surface of a :class:`HalfSpaceSubstrate` under one film of nx x ny nodes.
 
     The normal displacement w of the surface at every node: the attached nodes' heights,
-    and under detached nodes a field of its own that relaxes (overdamped, the step
-    ``w -= (K w) / K_max`` per solve, stable for any modulus) and never rises above the film
-    over it.  ``K w`` is the half-space's force, a convolution on the lattice taken by FFT:
-    the triangular lattice's odd rows sit half a spacing to the right, so the row transforms
-    of odd rows are turned by exp(-i pi m / nx) before the column transform, which makes
-    (m, n) the wavevector (2 pi m / Lx, 2 pi n / Ly) of the box, its length taken as the
-    shortest of its images in the lattice's reciprocal lattice (docs/physics.md).
+    and under detached nodes a field of its own that relaxes (a few conjugate-gradient steps
+    on its energy per solve, each of which lowers it) and never rises above the film over
+    it.  ``K w`` is the half-space's force, a convolution on the lattice taken by FFT
+    (:func:`lattice_transform`, :func:`lattice_wavenumbers`; docs/physics.md).
     K(k) = (E_s' |k| / 2) A with A = sqrt3 L^2 / 2 the node's area, so that
     (1/2) sum_i w_i (K w)_i is the half-space's energy."""
 
     #: the lag of the explicit part: ``every h max|R|`` at most this (see ``every``)
     LAG = 0.2
+    #: conjugate-gradient steps of the free surface per solve
+    CG_STEPS = 3
 
     def __init__(self, substrate: HalfSpaceSubstrate, nx: int, ny: int):
         self.substrate, self.nx, self.ny = substrate, nx, ny
         self.w = np.zeros((ny, nx))
         self._spacing = None
-        m = np.fft.fftfreq(nx, 1.0 / nx)
-        self._turn = np.exp(-1j * np.pi * m / nx)  # the odd rows' half-spacing shift, per row frequency
 
     def _kernel(self, spacing: float) -> None:
         if self._spacing == spacing:
             return
-        nx, ny, L = self.nx, self.ny, spacing
-        m = np.fft.fftfreq(nx, 1.0 / nx)[None, :]  # signed, as the odd rows were turned
-        n = np.fft.fftfreq(ny, 1.0 / ny)[:, None]
-        kx, ky = 2 * np.pi * m / (nx * L), 2 * np.pi * n / (ny * L * math.sqrt(3.0) / 2)
-        b1 = 2 * np.pi / L * np.array([1.0, -1.0 / math.sqrt(3.0)])
-        b2 = 2 * np.pi / L * np.array([0.0, 2.0 / math.sqrt(3.0)])
-        best = np.full((ny, nx), np.inf)
-        for a in range(-2, 3):
-            for b in range(-2, 3):
-                g = a * b1 + b * b2
-                best = np.minimum(best, np.hypot(kx - g[0], ky - g[1]))
-        self.K = self.substrate.plane_strain_modulus * best / 2 * (math.sqrt(3.0) * L * L / 2)
+        k = lattice_wavenumbers(self.nx, self.ny, spacing)
+        self.K = self.substrate.plane_strain_modulus * k / 2 * (math.sqrt(3.0) * spacing * spacing / 2)
         self.K0 = float(self.K.mean())
         self.K_max = float(self.K.max())
         self.R_max = float(np.abs(self.K - self.K0).max())
         self._spacing = spacing
-        self._spectrum = None
 
     def self_stiffness(self, spacing: float) -> float:
         """K_0, the diagonal of the real-space operator (the step takes it implicitly)."""
@@ -233,19 +232,10 @@ class SurfaceSolver:
 
     def apply(self, w: np.ndarray, spacing: float) -> np.ndarray:
         """K w: the half-space's restoring force per node (minus the force on the film)."""
-        from scipy import fft
-
-        from . import backend
-
         self._kernel(spacing)
-        workers = backend.config().threads or backend.available_cores()
-        rows = fft.fft(w, axis=1, workers=workers)
-        rows[1::2] *= self._turn
-        spectrum = fft.fft(rows, axis=0, workers=workers, overwrite_x=True)
+        spectrum = lattice_transform(w)
         spectrum *= self.K
-        rows = fft.ifft(spectrum, axis=0, workers=workers, overwrite_x=True)
-        rows[1::2] *= self._turn.conj()
-        return fft.ifft(rows, axis=1, workers=workers, overwrite_x=True).real
+        return lattice_transform(spectrum, inverse=True)
 
     def surface(self, z: np.ndarray, status: np.ndarray) -> np.ndarray:
         """w with the attached (and clamped) nodes' heights ``z`` (ny, nx) in place."""
@@ -255,18 +245,39 @@ class SurfaceSolver:
         return w
 
     def solve(self, z: np.ndarray, status: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
-        """Relax the free surface one step and return the step's fields: (the explicit part
-        of the half-space's force on attached nodes, ``-(K w) + K_0 w``; the surface's height
-        under detached nodes, their floor)."""
+        """Relax the free surface and return the step's fields: (the explicit part of the
+        half-space's force on attached nodes, ``-(K w) + K_0 w``; the surface's height under
+        detached nodes, their floor).  The free surface takes ``CG_STEPS`` conjugate-gradient
+        steps on its energy at the attached film's heights, from where it was, and is then
+        put back under the film where it rose above it."""
         w = self.surface(z, status)
         free = status == DETACHED
         if free.any():
-            Kw = self.apply(w, spacing)
-            w[free] = np.minimum(w[free] - Kw[free] / self.K_max, z[free])
+            self._relax_free(w, free, spacing)
+            w[free] = np.minimum(w[free], z[free])
         self.w = w
         Kw = self.apply(w, spacing)
         force = np.where(free, 0.0, self.K0 * w - Kw)
         return force, np.where(free, w, 0.0)
+
+    def _relax_free(self, w: np.ndarray, free: np.ndarray, spacing: float) -> None:
+        """CG_STEPS steps of conjugate gradients on (1/2) w K w over the free nodes' w, in place
+        (the energy's Hessian there is K restricted to them: positive, so each step lowers it)."""
+        r = -self.apply(w, spacing)[free]
+        p = r.copy()
+        rr = float(r @ r)
+        scale = self.K_max * max(float(np.abs(w).max()), 1e-30)
+        for _ in range(self.CG_STEPS):
+            if rr <= (1e-12 * scale) ** 2:
+                break
+            full = np.zeros_like(w)
+            full[free] = p
+            Ap = self.apply(full, spacing)[free]
+            alpha = rr / float(p @ Ap)
+            w[free] += alpha * p
+            r -= alpha * Ap
+            rr, previous = float(r @ r), rr
+            p = r + (rr / previous) * p
 
     def force(self, z, status, spacing) -> np.ndarray:
         """The half-space's force on the film's nodes (0 on detached nodes: the surface under
@@ -277,6 +288,48 @@ class SurfaceSolver:
         """(1/2) w_i (K w)_i per node: the half-space's stored energy, node by node."""
         w = self.surface(z, status)
         return 0.5 * w * self.apply(w, spacing)
+
+
+def lattice_transform(a: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """The discrete Fourier transform of node values ``a`` (ny, nx) of the triangular
+    lattice (odd rows half a spacing to the right): the row transforms of odd rows are
+    turned by exp(-i pi m / nx) (m the signed row frequency) before the column transform,
+    so that entry (n, m) is the amplitude of the box's wavevector (2 pi m / Lx, 2 pi n / Ly)
+    (:func:`lattice_wavenumbers`).  ``inverse``: back to real node values.  On the
+    threads the step uses (scipy.fft's ``workers``): each 1D transform is one thread's,
+    so the result is the same for any thread count."""
+    from scipy import fft
+
+    from . import backend
+
+    workers = backend.config().threads or backend.available_cores()
+    nx = a.shape[1]
+    turn = np.exp(-1j * np.pi * np.fft.fftfreq(nx, 1.0 / nx) / nx)
+    if not inverse:
+        rows = fft.fft(a, axis=1, workers=workers)
+        rows[1::2] *= turn
+        return fft.fft(rows, axis=0, workers=workers, overwrite_x=True)
+    rows = fft.ifft(a, axis=0, workers=workers)
+    rows[1::2] *= turn.conj()
+    return fft.ifft(rows, axis=1, workers=workers, overwrite_x=True).real
+
+
+def lattice_wavenumbers(nx: int, ny: int, spacing: float) -> np.ndarray:
+    """|k| (ny, nx) of each entry of :func:`lattice_transform`: the box's wavevector
+    (2 pi m / Lx, 2 pi n / Ly), m and n signed, at its shortest image in the lattice's
+    reciprocal lattice (b1 = (2 pi / L)(1, -1/sqrt3), b2 = (2 pi / L)(0, 2/sqrt3))."""
+    L = spacing
+    m = np.fft.fftfreq(nx, 1.0 / nx)[None, :]
+    n = np.fft.fftfreq(ny, 1.0 / ny)[:, None]
+    kx, ky = 2 * np.pi * m / (nx * L), 2 * np.pi * n / (ny * L * math.sqrt(3.0) / 2)
+    b1 = 2 * np.pi / L * np.array([1.0, -1.0 / math.sqrt(3.0)])
+    b2 = 2 * np.pi / L * np.array([0.0, 2.0 / math.sqrt(3.0)])
+    best = np.full((ny, nx), np.inf)
+    for a in range(-2, 3):
+        for b in range(-2, 3):
+            g = a * b1 + b * b2
+            best = np.minimum(best, np.hypot(kx - g[0], ky - g[1]))
+    return best
 
 
 #: the rigid substrate (it has no constants: one value serves every simulation)

@@ -25,11 +25,23 @@ import math
 
 import numpy as np
 
-__all__ = ["winkler_modulus", "winkler_strain", "winkler_wavelength", "half_space_strain", "half_space_wavelength",
+__all__ = ["film_thickness", "film_modulus", "winkler_modulus", "winkler_strain", "winkler_wavelength", "half_space_strain", "half_space_wavelength",
            "half_space_foundation", "mode_energy", "mode_strain", "step_factor", "lattice_threshold"]
 
 #: the lattice's three bond directions (angles), as in taichi_film.model.lattice
 _ANGLES = np.array([0.0, np.pi / 3, 2 * np.pi / 3])
+
+
+def film_thickness(params) -> float:
+    """h = 3 sqrt((1 + nu) k_b / k_s), the film's thickness of eq. 2 (D = E_f h^3 / (12 (1 - nu^2))
+    with E_f h = sqrt3 k_s (1 - nu))."""
+    return 3.0 * math.sqrt((1.0 + params.poisson_ratio) * params.k_b / params.k_s)
+
+
+def film_modulus(params) -> float:
+    """E_f' = E_f / (1 - nu^2), the film's plane-strain modulus of eq. 2 (units k_s / l0)."""
+    nu = params.poisson_ratio
+    return math.sqrt(3.0) * params.k_s * (1.0 - nu) / film_thickness(params) / (1.0 - nu * nu)
 
 
 def winkler_modulus(params, k_z: float, eps: float | None = None) -> float:

@@ -10,10 +10,10 @@ from pathlib import Path
 
 from ..model.params import CALIBRATED_F_MAX, Params
 from ..runs.scene_def import DelaminationScene
-from ..studies.protocol import Seed
+from ..studies.protocol import Seed, Stage1
 
 __all__ = ["BRAIN_LIKE", "HALTED_BLISTER", "POLYGONAL", "BRANCHING", "TELEPHONE_CORD", "GUIDED_CORDS", "COHESIVE_CORD",
-           "SCENES"]
+           "WRINKLES", "WRINKLE_TO_BLISTER", "SCENES"]
 
 BRAIN_LIKE = DelaminationScene(
     name="brain_like",
@@ -146,6 +146,54 @@ RANDOM_DEFECTS = DelaminationScene(
     disorder={"defects": 1.0e-3, "defect_size": (6.0, 14.0)},
 )
 
+#: Beyond the paper: a film on a soft elastic half-space (E_f'/E_s' = 300, incompressible;
+#: Chen and Hutchinson's lambda = 22.6 l0 and eps_c = 0.0086 in the model's constants, docs/
+#: physics.md) at three times its wrinkling strain, with no weak spot and a detachment
+#: force it never reaches (f_max = 1: the crests pull with some 1e-3): a labyrinth of
+#: wrinkles grows from the film's roughness.
+#: k_h = sqrt3 E_s l0^2 / 2 (eq. 3 with the half-space's E_s: the film slides in plane as
+#: freely as the half-space would let it).
+WRINKLES = DelaminationScene(
+    name="wrinkles",
+    figure="beyond",
+    description="a labyrinth of wrinkles on a soft half-space (equibiaxial, three times the wrinkling strain)",
+    params=Params(eps=0.026, k_h=0.0036, k_b=0.05, k_nu=0.0, f_max=1.0, dtau=0.3),
+    snapshots=(2e3, 5e3, 1e4, 3e4),
+    z_max=3.0,
+    size=256,
+    quick_size=128,
+    quick_tau=12000.0,
+    skip_rest=False,  # the wrinkles move everywhere
+    detach_seed=False,
+    substrate_model={"model": "half-space", "modulus_ratio": 300.0},
+    relief=1.5,
+)
+
+#: Beyond the paper: the strain ramps up on the same half-space (E_f'/E_s' = 300), from 0.008
+#: (just below the wrinkling strain: at 0.005 the f32 energy's rounding under the ramp tripped
+#: the energy check) to 0.06: the film wrinkles
+#: at eps_c = 0.0086, the weak spot (the seed) buckles once eps passes its Euler
+#: strain, and the blister that grows from it relaxes the wrinkles around it.
+WRINKLE_TO_BLISTER = DelaminationScene(
+    name="wrinkle_to_blister",
+    figure="beyond",
+    description="the strain ramps up on a soft half-space: wrinkles first, then a blister grows from a weak spot",
+    params=Params(eps=0.008, k_h=0.0036, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
+    snapshots=(1e4, 2e4, 3e4, 4e4),
+    z_max=8.0,
+    size=256,
+    quick_size=128,
+    quick_tau=40000.0,
+    skip_rest=False,
+    loading={"points": ((0.0, 0.008), (40000.0, 0.06)), "every": 10.0},
+    # a weak spot barely lifted: near the wrinkling strain the film's slowest modes relax for
+    # hundreds of thousands of steps, and stage 1 need not wait for them
+    seed=Seed(height=0.05, noise=0.01),
+    stage1=Stage1(max_steps=50_000),
+    substrate_model={"model": "half-space", "modulus_ratio": 300.0},
+    relief=1.5,
+)
+
 #: by name, in the paper's order
 SCENES = {s.name: s for s in (BRAIN_LIKE, HALTED_BLISTER, POLYGONAL, BRANCHING, TELEPHONE_CORD, GUIDED_CORDS,
-                              COHESIVE_CORD, DEPOSITION, RANDOM_DEFECTS)}
+                              COHESIVE_CORD, DEPOSITION, RANDOM_DEFECTS, WRINKLES, WRINKLE_TO_BLISTER)}

@@ -24,6 +24,8 @@ __all__ = ["LatticeRaster", "colourise", "WHITE"]
 WHITE = np.array([255, 255, 255], dtype=np.uint8)
 #: the grey of an attached node where a backdrop (a substrate map) is 0
 BACKDROP_GREY = 205
+#: the grey of the lowest point of the attached film's relief (colourise's ``relief``)
+RELIEF_GREY = 70
 SQRT3_2 = math.sqrt(3.0) / 2.0
 
 
@@ -100,13 +102,15 @@ def _lut(cmap) -> np.ndarray:
 
 def colourise(raster: LatticeRaster, heights: np.ndarray, attached: np.ndarray | None,
               z_range: tuple[float, float], cmap="viridis", shade: float = 0.0,
-              backdrop: np.ndarray | None = None) -> np.ndarray:
+              backdrop: np.ndarray | None = None, relief: tuple[float, float] | None = None) -> np.ndarray:
     """RGB image (height, width, 3) uint8 of node heights, white where attached.
 
     ``z_range`` fixes the colour scale (heights in l0; outside it the end colours);
     ``shade`` in [0, 1] mixes in a hill-shading from the north-west; ``backdrop`` (per
     node, in [0, 1], e.g. a substrate map) draws the attached film in faint greys
-    instead of white: 1 is white, 0 is ``BACKDROP_GREY``.
+    instead of white: 1 is white, 0 is ``BACKDROP_GREY``; ``relief`` (lo, hi), on a
+    compliant substrate, draws the attached film in greys of its own height instead (its
+    wrinkles: lo is ``RELIEF_GREY``, hi white), shaded as the rest.
     """
     lo, hi = map(float, z_range)
     if not hi > lo:
@@ -125,7 +129,15 @@ def colourise(raster: LatticeRaster, heights: np.ndarray, attached: np.ndarray |
     if attached is not None:
         # each pixel shows the state of its nearest node
         white = np.asarray(attached, dtype=bool).ravel()[raster.nearest].reshape(raster.shape)
-        if backdrop is None:
+        if relief is not None:
+            r_lo, r_hi = map(float, relief)
+            if not r_hi > r_lo:
+                raise ValueError(f"relief={relief!r} is out of range: needs low < high")
+            level = RELIEF_GREY + (255 - RELIEF_GREY) * np.clip((z[white] - r_lo) / (r_hi - r_lo), 0, 1)
+            if shade > 0:
+                level = level * factor[white]
+            rgb[white] = np.minimum(np.rint(level), 255).astype(np.uint8)[:, None]
+        elif backdrop is None:
             np.copyto(rgb, WHITE, where=white[..., None])  # 3.7 ms at 520 x 600; rgb[white] = WHITE took 6.3
         else:
             b = np.clip(np.asarray(backdrop, dtype=np.float32).ravel()[raster.nearest].reshape(raster.shape), 0, 1)

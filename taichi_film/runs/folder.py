@@ -76,6 +76,8 @@ def make_record(settings: Settings) -> dict:
         # None: a uniform interface (as every run before the disorder recorded it, by omission)
         "disorder": None if s.disorder is None else {**s.disorder.record(), "defects_drawn": len(s.defects)},
         "loading": None if s.loading is None else s.loading.record(),
+        # None: the paper's rigid substrate (as every run before compliant ones recorded it, by omission)
+        "substrate_model": None if s.compliance is None else {**s.compliance.record(), "roughness": s.roughness},
         "writes": list(RUN_FILES),
     }
 
@@ -174,7 +176,8 @@ def _usable(settings: Settings, path: Path, header: dict, arrays: dict) -> None:
 
     try:
         check_state_arrays(arrays, header["nx"], header["ny"], header["precision"],
-                           cohesive=settings.cohesive is not None)
+                           cohesive=settings.cohesive is not None,
+                           compliant=None if settings.compliance is None else settings.compliance.normal)
     except ValueError as exc:
         raise CheckpointError(f"checkpoint {path.name}: {exc}") from None
     found = files_on_disk(settings.out)

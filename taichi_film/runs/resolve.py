@@ -176,6 +176,58 @@ def interface(args, scene, params: Params, lattice: tuple, cohesive_table: dict,
     return cohesive, disorder, defects, substrate_arrays
 
 
+def compliance(args, scene, params: Params, cohesive, box: tuple) -> tuple:
+    """(the model's substrate of --substrate-model and its flags, or None: rigid; the film's
+    starting roughness): the scene's own under the flags; UsageError naming the flag (also
+    where the wrinkles would be shorter than the lattice resolves, or longer than ``box``)."""
+    from ..model.substrate import WinklerSubstrate
+    from ..studies.wrinkles import closed_form_wavelength, half_space_for
+
+    own = dict(scene.substrate_model or {})
+    model = args.substrate_model or own.get("model", "rigid")
+    given = {flag: value for flag, value in (("--k-z", args.k_z), ("--modulus-ratio", args.modulus_ratio),
+                                             ("--nu-s", args.nu_s), ("--roughness", args.roughness))
+             if value is not None}
+    allowed = {"rigid": (), "winkler": ("--k-z", "--roughness"),
+               "half-space": ("--modulus-ratio", "--nu-s", "--roughness")}[model]
+    for flag, value in given.items():
+        if flag not in allowed:
+            raise UsageError(f"{flag}={value!r} is for another --substrate-model than {model!r}"
+                             + (f" (this one takes {', '.join(allowed)})" if allowed else ""))
+    if model == "rigid":
+        return None, 0.0
+    if cohesive is not None:
+        raise UsageError(f"--substrate-model {model}: the cohesive law holds to the rigid substrate only; add "
+                         "--adhesion threshold")
+    roughness = args.roughness if args.roughness is not None else own.get("roughness", 1e-3)
+    checks.positive("--roughness", roughness)
+    checks.at_most("--roughness", roughness, 0.1, "a roughness for the wrinkles to grow from, not a shape")
+    try:
+        if model == "winkler":
+            k_z = args.k_z if args.k_z is not None else own.get("k_z")
+            if k_z is None:
+                raise UsageError("--substrate-model winkler needs --k-z (the normal spring per node)")
+            substrate = WinklerSubstrate(k_z)
+        else:
+            ratio = args.modulus_ratio if args.modulus_ratio is not None else own.get("modulus_ratio", 300.0)
+            nu_s = args.nu_s if args.nu_s is not None else own.get("nu_s", 0.5)
+            checks.positive("--modulus-ratio", ratio)
+            if not (isinstance(nu_s, (int, float)) and 0 <= nu_s <= 0.5):
+                raise UsageError(f"--nu-s={nu_s!r} is out of range: the half-space's Poisson ratio in [0, 0.5]")
+            substrate = half_space_for(params, ratio, nu_s)
+        substrate.check(params, 0, 0)
+    except ValueError as exc:
+        flag = "--k-z" if model == "winkler" else "--modulus-ratio"
+        raise UsageError(f"{flag}: {exc}") from None
+    lam = closed_form_wavelength(params, substrate)
+    if lam > min(box):
+        flag, value = ("--k-z", args.k_z) if model == "winkler" else ("--modulus-ratio", args.modulus_ratio)
+        raise UsageError(f"{flag}={value if value is not None else 'the scene default'}: the film would wrinkle at "
+                         f"{lam:.4g} l0, longer than the box ({min(box):.4g} l0 across): give a larger --size or a "
+                         "stiffer substrate")
+    return substrate, float(roughness)
+
+
 def loading(args, table: dict, file_changes: dict):
     """The Schedule of --eps-schedule and --eps-every (or [loading]; flags win), or None."""
     from ..studies.loading import parse_points

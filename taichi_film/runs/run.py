@@ -92,6 +92,7 @@ class Outcome:
     rows: list
     wall: float
     pattern: tuple | None = None     # (share of the detached area on the weak pattern, the pattern's share)
+    wrinkles: tuple | None = None    # on a compliant substrate: (their wavelength, the closed form's, rms height)
 
 
 def _progress(total: float, disable: bool):
@@ -122,7 +123,8 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
     events are done, the writers' counters)."""
     if checkpoint is None:
         rng = np.random.default_rng(settings.options.seed)
-        seed_film(sim, settings.scene.seed, rng)
+        if settings.scene.detach_seed:
+            seed_film(sim, settings.scene.seed, rng)
         if settings.defects:  # the disorder's defects: detached and lifted as the seed is
             seed_defects(sim, settings.defects, rng)
         patterned = settings.substrate_arrays or {}
@@ -130,9 +132,14 @@ def start_film(sim, settings: Settings, checkpoint, stop: StopOnSignals) -> tupl
             sim.set_k_h(patterned["k_h"])  # on the attached nodes: the seed's stay at 0
         if "gamma" in patterned:
             sim.set_gamma(patterned["gamma"])  # the cohesive law's toughness per node
-        steps, settled = _stage1(sim, settings, stop)
+        steps, settled = _stage1(sim, settings, stop) if settings.scene.detach_seed else (0, True)  # no seed to relax
         if not settled:
             print(f"warning: stage 1 did not become stationary in {steps} steps", file=sys.stderr)
+        if settings.compliance is not None:  # the roughness the wrinkles grow from, once the seed has relaxed
+            u = sim.displacements()
+            attached = sim.attached()
+            u[attached, 2] += settings.roughness * rng.standard_normal(int(attached.sum()))
+            sim.set_displacements(u)
         start_stage2(sim, settings.params.f_max)
         if "f_max" in patterned:
             sim.set_f_max(patterned["f_max"])
@@ -204,7 +211,7 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
     guard = contextlib.nullcontext(stop) if stop is not None else StopOnSignals()
     with guard as stop, Simulation(settings.params, settings.geometry, precision=settings.precision,
                                    rest_delta=settings.rest["rest_delta"], cohesive=settings.cohesive,
-                                   layout=settings.layout) as sim:
+                                   layout=settings.layout, substrate=settings.compliance) as sim:
         stage1_steps, after, counters = start_film(sim, settings, checkpoint, stop)
         writers = make_writers(settings, sim.nx, sim.ny)
         cores = available_cores()
@@ -236,7 +243,21 @@ def execute(settings: Settings, checkpoint=None, make_writers=default_writers,
         rows = next((w.rows for w in writers if w.name == "rows"), [])
         frames = next((w.count for w in writers if w.name == "frames"), 0)
         return Outcome(sim.delaminated_fraction(), stage1_steps, frames, rows, wall,
-                       on_pattern(settings, sim.detached()))
+                       on_pattern(settings, sim.detached()), wrinkles_of(settings, sim))
+
+
+def wrinkles_of(settings: Settings, sim) -> tuple | None:
+    """On a compliant substrate: the attached film's wrinkle wavelength (studies.wrinkles), the
+    closed form's at the run's final eps, and the attached film's rms height."""
+    if settings.compliance is None:
+        return None
+    from ..studies.wrinkles import closed_form_wavelength, dominant_wavelength
+
+    attached = sim.attached()
+    z = sim.heights()
+    rms = float(np.sqrt(np.mean(z.ravel()[attached] ** 2))) if attached.any() else float("nan")
+    return (dominant_wavelength(z, sim.params.substrate_spacing, attached),
+            closed_form_wavelength(sim.params, settings.compliance), rms)
 
 
 def on_pattern(settings: Settings, detached: np.ndarray) -> tuple | None:
@@ -279,8 +300,18 @@ def finish(settings: Settings, outcome: Outcome) -> str:
                f"; {outcome.pattern[0]:.1%} of the detached area on the weak pattern ({outcome.pattern[1]:.1%} of the film)")
     return (f"{settings.scene.figure}: delaminated fraction {outcome.fraction:.3f} at tau = {settings.end_tau:g}, "
             f"class {morphology} (stage 1: {outcome.stage1_steps} steps){pattern}{_physical(settings)}"
-            f"{_growth(settings, outcome.rows)}; "
+            f"{_growth(settings, outcome.rows)}{_wrinkles(outcome)}; "
             f"{outcome.frames} frames; {time.perf_counter() - outcome.wall:.0f} s; wrote {out}/")
+
+
+def _wrinkles(outcome: Outcome) -> str:
+    if outcome.wrinkles is None:
+        return ""
+    lam, closed, rms = outcome.wrinkles
+    if not np.isfinite(lam) or rms < 1e-2:
+        return f"; no wrinkles (rms height of the attached film {rms:.2g} l0)"
+    return (f"; wrinkles of wavelength {lam:.3g} l0 (closed form {closed:.3g}, {100 * (lam / closed - 1):+.1f} %), "
+            f"rms height {rms:.3g} l0")
 
 
 def start_mask(settings: Settings) -> np.ndarray:
@@ -289,7 +320,7 @@ def start_mask(settings: Settings) -> np.ndarray:
 
     n, spacing = settings.geometry.nx, settings.params.substrate_spacing
     anchors, box = reference_positions(n, n, spacing), box_size(n, n, spacing)
-    mask = settings.scene.seed.mask(anchors, box)
+    mask = settings.scene.seed.mask(anchors, box) if settings.scene.detach_seed else np.zeros(n * n, bool)
     for d in settings.defects:
         mask |= d.mask(anchors, box)
     return mask

@@ -47,6 +47,13 @@ class DelaminationScene:
     disorder: dict | None = None
     #: eps(tau) by default (a [loading] table: --params and flags win)
     loading: dict | None = None
+    #: a compliant substrate by default ({"model": "half-space", "modulus_ratio": 300} or
+    #: {"model": "winkler", "k_z": ...}; flags win); None: the paper's rigid substrate
+    substrate_model: dict | None = None
+    #: the attached film's grey relief on a compliant substrate spans -relief .. relief (l0)
+    relief: float = 1.0
+    #: detach the seed (False: a film with no weak spot, which only wrinkles)
+    detach_seed: bool = True
 
     @property
     def end_tau(self) -> float:

@@ -136,6 +136,34 @@ def _add_rest_flags(parser, scene: DelaminationScene) -> None:
     _add_ensemble_flags(parser, scene)
     _add_disorder_flags(parser, scene)
     _add_loading_flags(parser, scene)
+    _add_compliance_flags(parser, scene)
+
+
+def _add_compliance_flags(parser, scene) -> None:
+    own = scene.substrate_model or {}
+    group = parser.add_argument_group(
+        "compliant substrate", "a substrate that deforms under the film (taichi_film.model.substrate): the attached "
+        "film's height is no longer held at 0, so the film wrinkles before it delaminates where the substrate is "
+        "soft enough; the in-plane spring k_h stays the paper's. Once stage 1 has relaxed the seed, the attached "
+        "film is given random heights of --roughness l0 for the wrinkles to grow from. The threshold law only (--adhesion threshold)."
+        + (f" This scene's own: {', '.join(f'{k} {v}' for k, v in own.items())}." if own else ""))
+    group.add_argument("--substrate-model", choices=("rigid", "winkler", "half-space"), default=None,
+                       help="'rigid' (the paper's, default), 'winkler' (a normal spring --k-z under every attached "
+                            "node) or 'half-space' (an elastic half-space of E_f'/E_s' = --modulus-ratio, its "
+                            "surface solved by FFT between launches of the step)")
+    group.add_argument("--k-z", type=float, default=None, metavar="K",
+                       help="winkler: the normal spring per node (units of k_s / l0^2 x l0^2: energy / length^2); "
+                            "the film wrinkles at eps_c = sqrt(2 k_b k_z) / (k_s l0) with the wavelength "
+                            "2 pi (D / K)^(1/4), which must be at least 8 l0 (k_z <= ~0.018)")
+    group.add_argument("--modulus-ratio", type=float, default=None, metavar="R",
+                       help="half-space: E_f'/E_s', the film's plane-strain modulus (eq. 2's) over the substrate's "
+                            "(default 300: PDMS under a polystyrene film is ~1e3); the film wrinkles at "
+                            "lambda = 2 pi h (R / 3)^(1/3), which must be at least 8 l0 (R >= ~15)")
+    group.add_argument("--nu-s", type=float, default=None, metavar="NU",
+                       help="half-space: its Poisson ratio in [0, 0.5] (default 0.5, a rubber)")
+    group.add_argument("--roughness", type=float, default=None, metavar="Z",
+                       help="on a compliant substrate: the rms of the random heights the film starts with, l0 "
+                            "(default 1e-3)")
 
 
 def _add_loading_flags(parser, scene) -> None:

@@ -96,6 +96,17 @@ class Settings:
     rest: dict = field(default_factory=lambda: {"skipping": False, "rest_delta": None})
     #: the Simulation layout the stepping engine chose for the run (taichi_film.model.stepping.run_layout)
     layout: str = "auto"
+    #: the substrate of the model (taichi_film.model.substrate) of --substrate-model: None, the rigid one
+    compliance: object = None
+    #: the rms of the random heights a compliant substrate's film starts with (l0)
+    roughness: float = 0.0
+
+    @property
+    def relief(self) -> tuple | None:
+        """On a compliant substrate, the heights the attached film's grey relief spans (l0)."""
+        if self.compliance is None:
+            return None
+        return (-self.scene.relief, self.scene.relief)
 
     @property
     def scale(self):
@@ -150,11 +161,24 @@ class Settings:
             return (f"{self.scene.figure}: {m.name}, {m.thickness * 1e9:.3g} nm, "
                     f"{m.biaxial_stress / 1e9:.3g} GPa, {m.adhesion_energy:.3g} J/m2{grey}")
         law = "" if self.cohesive is None else f", cohesive Gamma={self.cohesive.gamma:g}"
+        if self.compliance is not None:
+            law += f", {self._compliance_words()}"
         eps = (f"eps={self.params.eps:g}" if self.loading is None else
                "eps(tau): " + " -> ".join(f"{e:g}" for _, e in self.loading.points) + f" by tau={self.loading.points[-1][0]:g}")
         rough = "" if self.disorder is None or not self.disorder.active else (
             f", disorder {self.disorder.spread:g}" + (f" + {len(self.defects)} defects" if self.defects else ""))
         return f"{self.scene.figure}: {eps}, k_h={self.params.k_h:g}{law}{rough}{grey}"
+
+
+    def _compliance_words(self) -> str:
+        """The compliant substrate in the title: the half-space by its modulus ratio; the greys."""
+        from ..model import wrinkling
+        from ..model.substrate import HalfSpaceSubstrate
+
+        c = self.compliance
+        what = (f"half-space E_f'/E_s'={wrinkling.film_modulus(self.params) / c.plane_strain_modulus:.3g}"
+                if isinstance(c, HalfSpaceSubstrate) else f"Winkler k_z={c.k_z:g}")
+        return f"{what}; greys: attached, z = +-{self.relief[1]:g}"
 
 
 def _check_flags(args) -> None:
@@ -258,6 +282,7 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
     cohesive, disorder, defects, substrate_arrays = resolve.interface(args, scene, params, lattice, cohesive_table,
                                                                       disorder_table, substrate_arrays, material,
                                                                       units)
+    compliance, roughness = resolve.compliance(args, scene, params, cohesive, lattice[1])
     # "is None", not "or": --frame-every 0 is refused below rather than read as the default
     frame_every = args.frame_every if args.frame_every is not None else end_tau / 150
     metrics_every = args.metrics_every if args.metrics_every is not None else end_tau / 300
@@ -274,4 +299,4 @@ def settings_from_args(scene: DelaminationScene, args, argv=(), prog: str | None
                     out=args.out if args.out is not None else Path("renders") / scene.name,
                     material=material, units=units, substrate=substrate, substrate_arrays=substrate_arrays,
                     cohesive=cohesive, disorder=disorder, defects=defects, loading=loading, rest=rest,
-                    layout=layout)
+                    layout=layout, compliance=compliance, roughness=roughness)

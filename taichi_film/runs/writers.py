@@ -46,19 +46,20 @@ def check_energy(previous: float, now: float, sim) -> None:
 
 class Picture:
     """The coloured height map of a state (frames and snapshots share it); a substrate
-    map, as ``backdrop``, shows in faint greys on the attached film."""
+    map, as ``backdrop``, shows in faint greys on the attached film; on a compliant
+    substrate the attached film's wrinkles show as a grey relief (heights in ``relief``)."""
 
-    def __init__(self, nx: int, ny: int, z_range, cmap: str, backdrop=None):
+    def __init__(self, nx: int, ny: int, z_range, cmap: str, backdrop=None, relief=None):
         from ..render import LatticeRaster
 
         self.raster = LatticeRaster(nx, ny, pixels_per_node=2)
-        self.z_range, self.cmap, self.backdrop = z_range, cmap, backdrop
+        self.z_range, self.cmap, self.backdrop, self.relief = z_range, cmap, backdrop, relief
 
     def __call__(self, sim):
         from ..render import colourise
 
         return colourise(self.raster, sim.heights(), sim.attached(), self.z_range, self.cmap, shade=0.3,
-                         backdrop=self.backdrop)
+                         backdrop=self.backdrop, relief=self.relief)
 
 
 class FramesAndMovie:
@@ -231,7 +232,8 @@ class VtkFrames:
 def default_writers(settings, nx: int, ny: int) -> list:
     """Frames and movie, metrics rows, snapshots: the outputs of every delamination scene."""
     out, end = settings.out, settings.end_tau
-    picture = Picture(nx, ny, settings.z_range, settings.scene.cmap, (settings.substrate_arrays or {}).get("map"))
+    picture = Picture(nx, ny, settings.z_range, settings.scene.cmap, (settings.substrate_arrays or {}).get("map"),
+                      settings.relief)
     writers = [FramesAndMovie(out, picture, settings.title, settings.options.fps, every(settings.frame_every, end),
                               scale=settings.scale),
                MetricsCsv(out, every(settings.metrics_every, end), loading=settings.loading is not None),

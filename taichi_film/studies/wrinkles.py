@@ -1,0 +1,297 @@
+r"""Wrinkles of the film on a compliant substrate, measured against the closed forms.
+
+    python -m taichi_film.studies.wrinkles                   # the table of docs/physics.md (~3 min)
+    python -m taichi_film.studies.wrinkles --ratios 300 --quick
+
+The closed forms (taichi_film.model.wrinkling, docs/physics.md): on a Winkler foundation
+k_z, ``N_c = 2 sqrt(K D)`` and ``lambda = 2 pi (D / K)^(1/4)``; on an incompressible
+half-space of plane-strain modulus E_s' = E_f' / ratio, ``sigma_c = (E_f'/4)(3 E_s' /
+E_f')^(2/3)``, ``lambda = 2 pi h (E_f' / (3 E_s'))^(1/3)`` and, for straight wrinkles just
+above threshold, the amplitude ``h sqrt(eps / eps_c - 1)``, with E_f' and h of eq. 2.
+
+What the model is asked, each on a small periodic film with every node attached:
+
+* **the threshold**: a small height mode of the box (the one nearest the continuum's
+  wavelength) grows or decays at a rate linear in the strain near threshold; its rates at
+  0.97 and 1.03 of the continuum's eps_c, interpolated to zero, give the model's threshold
+  (equibiaxial: the mismatch eps; uniaxial, Winkler only: eps = 0 and a box strain -e along
+  x, the substrate strained with it);
+* **the wavelength**: in a box of some 20 wavelengths every mode is seeded at 1e-5 l0 and
+  the film stepped at 1.02 and at 1.04 eps_c; each mode's growth rate is read off its
+  amplitude, a parabola through the fastest three gives the fastest-growing wavenumber, and
+  the two, extrapolated to eps_c, the wavelength at threshold (above it the fastest-growing
+  wavelength is shorter by the excess membrane force: 2 % at 1.02);
+* **the amplitude** (half-space): the one-wavelength box at 1.1 and 1.3 eps_c relaxed to rest
+  with k_h = 0 (no shear at the interface, as the closed form assumes; the paper's k_h = 1
+  pins the film in plane and lowers the amplitude by about 13 %, measured).
+"""
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import wrinkling
+from ..model.lattice import PeriodicBox
+from ..model.params import Params
+from ..model.simulation import Simulation
+from ..model.substrate import (MIN_WAVELENGTH, HalfSpaceSubstrate, WinklerSubstrate, lattice_transform,
+                               lattice_wavenumbers)
+
+__all__ = ["half_space_for", "dominant_wavelength", "closed_form_wavelength", "Row", "threshold", "fastest_wavelength", "amplitude", "table", "main"]
+
+#: the strains (over the continuum's eps_c) at which the threshold's rates are measured
+BRACKET = (0.97, 1.03)
+
+
+def half_space_for(params: Params, ratio: float, nu_s: float = 0.5, every: int | None = None) -> HalfSpaceSubstrate:
+    """The half-space of plane-strain modulus E_f' / ``ratio`` (E_f' of eq. 2's film)."""
+    if not (isinstance(ratio, (int, float)) and math.isfinite(ratio) and ratio > 0):
+        raise ValueError(f"ratio={ratio!r} is out of range: E_f'/E_s', a positive number")
+    return HalfSpaceSubstrate(wrinkling.film_modulus(params) / ratio * (1.0 - nu_s ** 2), nu_s=nu_s, every=every)
+
+
+def dominant_wavelength(heights: np.ndarray, spacing: float, attached: np.ndarray | None = None) -> float:
+    """The wrinkles' wavelength in a height map (ny, nx) of the lattice: 2 pi over the
+    power-weighted mean |k| of the spectrum between half and 1.5 times its power-weighted
+    median |k| (which leaves out the harmonics of wrinkles of finite amplitude; no bins, so
+    that it moves smoothly as the pattern coarsens); the mean removed, detached nodes set
+    to the attached film's mean (a blister is not a wrinkle).  nan on a flat film."""
+    z = np.array(heights, dtype=np.float64)
+    if attached is not None:
+        attached = np.asarray(attached, bool).reshape(z.shape)
+        if not attached.any():
+            return math.nan
+        z = np.where(attached, z, z[attached].mean())
+    z -= z.mean()
+    if not np.any(z):
+        return math.nan
+    power = (np.abs(lattice_transform(z)) ** 2).ravel()
+    k = lattice_wavenumbers(z.shape[1], z.shape[0], spacing).ravel()
+    order = np.argsort(k)
+    cumulative = np.cumsum(power[order])
+    median = k[order][np.searchsorted(cumulative, 0.5 * cumulative[-1])]
+    near = (k >= 0.5 * median) & (k <= 1.5 * median)
+    return float(2 * np.pi * power[near].sum() / (power[near] * k[near]).sum())
+
+
+def closed_form_wavelength(params: Params, substrate) -> float:
+    """The continuum's wrinkle wavelength on ``substrate`` (Winkler or half-space)."""
+    if isinstance(substrate, HalfSpaceSubstrate):
+        return wrinkling.half_space_wavelength(params, substrate.plane_strain_modulus)
+    return wrinkling.winkler_wavelength(params, substrate.k_z)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One check: what, the closed form's value, the model's, and the tolerance (relative)."""
+
+    substrate: str
+    quantity: str
+    closed_form: float
+    measured: float
+    tolerance: float
+    note: str = ""
+
+    @property
+    def error(self) -> float:
+        return self.measured / self.closed_form - 1.0
+
+    @property
+    def holds(self) -> bool:
+        return bool(abs(self.error) <= self.tolerance)
+
+
+def _film(params, nx, ny, substrate, box_strain=None, precision="f64") -> Simulation:
+    return Simulation(params, PeriodicBox(nx, ny), precision=precision, substrate=substrate, layout="nodes",
+                      box_strain=box_strain)
+
+
+def _mode_amplitude(sim, m: int) -> float:
+    x = sim.anchors()[:, 0]
+    return 2 * abs(np.dot(sim.heights().ravel(), np.exp(-2j * np.pi * m * x / sim.box[0]))) / sim.nodes
+
+
+def threshold(params: Params, substrate, eps_c: float, wavelength: float, uniaxial: bool = False,
+              steps: int = 3000) -> tuple[float, float]:
+    """The model's threshold strain (module docstring) and the wavelength of the box mode it
+    was measured on; ``eps_c`` and ``wavelength`` are the continuum's (the bracket and the
+    box)."""
+    m = 2
+    nx = max(8, round(m * wavelength / params.l0))
+    rates = []
+    for r in BRACKET:
+        eps = r * eps_c
+        p = params.replace(eps=0.0 if uniaxial else eps, f_max=math.inf)
+        strain = np.diag([-eps, 0.0]) if uniaxial else None
+        with _film(p, nx, 4, substrate, strain) as sim:
+            u = np.zeros((sim.nodes, 3))
+            u[:, 2] = 1e-4 * np.cos(2 * np.pi * m * sim.anchors()[:, 0] / sim.box[0])
+            sim.set_displacements(u)
+            sim.step(steps)
+            rates.append(math.log(_mode_amplitude(sim, m) / 1e-4) / steps)
+            box = sim.box[0]
+    (r0, r1), (e0, e1) = rates, BRACKET
+    return eps_c * (e0 - r0 * (e1 - e0) / (r1 - r0)), box / m / (1 - (0 if uniaxial else eps_c))
+
+
+def fastest_wavelength(params: Params, substrate, eps_c: float, wavelength: float, waves: int = 20,
+                       over: float = 1.02, steps: int = 20000, seed: int = 1) -> float:
+    """The fastest-growing wavelength at ``over`` eps_c in a box of ``waves`` continuum
+    wavelengths (module docstring), in l0.  Above threshold it is shorter than lambda_c:
+    to first order by the excess membrane force over N_c on either foundation
+    (d ln k / d N = 1 / N_c at k_c, from the rate N k^2 - D k^4 - K(k)), so
+    :func:`wavelength_at_threshold` extrapolates two of them."""
+    nx = round(waves * wavelength / params.l0)
+    p = params.replace(eps=over * eps_c, f_max=math.inf)
+    with _film(p, nx, 4, substrate) as sim:
+        u = np.zeros((sim.nodes, 3))
+        u[:, 2] = 1e-5 * np.random.default_rng(seed).standard_normal(sim.nodes)
+        sim.set_displacements(u)
+        before = np.abs(lattice_transform(sim.heights()))[0]
+        sim.step(steps)
+        after = np.abs(lattice_transform(sim.heights()))[0]
+        k = lattice_wavenumbers(sim.nx, sim.ny, p.substrate_spacing)[0]
+    half = slice(1, nx // 2)
+    with np.errstate(divide="ignore"):  # the stiffest modes decay below the smallest float: rate -inf
+        rate = np.log(after[half] / before[half]) / steps
+    i = int(np.argmax(rate))
+    i = min(max(i, 1), rate.size - 2)
+    y0, y1, y2 = rate[i - 1:i + 2]
+    k0, dk = k[half][i], k[half][i + 1] - k[half][i]
+    peak = k0 + dk * 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2)
+    return 2 * math.pi / peak
+
+
+def wavelength_at_threshold(params: Params, substrate, eps_c: float, wavelength: float,
+                            overs=(1.02, 1.04)) -> float:
+    """The fastest-growing wavelength extrapolated linearly to eps_c from ``overs``."""
+    (a, la), (b, lb) = ((o, fastest_wavelength(params, substrate, eps_c, wavelength, over=o)) for o in overs)
+    return la + (la - lb) * (a - 1.0) / (b - a)
+
+
+def amplitude(params: Params, substrate, eps_c: float, wavelength: float, over: float,
+              steps: int = 4_000_000, check: int = 20_000, rtol: float = 2e-5) -> tuple[float, float]:
+    """(the amplitude of the one-wavelength box's wrinkle at rest, at ``over`` times the box
+    mode's threshold, k_h = 0; that box mode's threshold) (module docstring).  Started at
+    0.9 of the closed form's amplitude (the approach to rest is slow near threshold: its
+    rate is twice the linear growth rate, some 1e-6 per step at E_f'/E_s' = 3000), and
+    stepped until the amplitude changes by less than ``rtol`` in ``check`` steps."""
+    nx = round(wavelength / params.l0)
+    p = params.replace(k_h=0.0, f_max=math.inf)
+    eps_box, _ = threshold(p, substrate, eps_c, nx * params.l0)  # its mode m = 2 of 2 nx: this box's mode
+    start = 0.9 * wrinkling.film_thickness(params) * math.sqrt(over - 1.0)
+    with _film(p.replace(eps=over * eps_box), nx, 4, substrate) as sim:
+        u = np.zeros((sim.nodes, 3))
+        u[:, 2] = start * np.cos(2 * np.pi * sim.anchors()[:, 0] / sim.box[0])
+        sim.set_displacements(u)
+        done, last = 0, start
+        while done < steps:
+            sim.step(check)
+            done += check
+            now = _mode_amplitude(sim, 1)
+            if abs(now - last) < rtol * now:
+                break
+            last = now
+        return now, eps_box
+
+
+def labyrinth(params: Params, substrate, size: int = 256, tau: float = 3e4, every: float = 2e3,
+              roughness: float = 1e-3, seed: int = 1, precision: str = "f32") -> list[tuple[float, float, float]]:
+    """The wrinkles' wavelength and rms height as they grow and coarsen: a ``size``^2 film,
+    every node attached, from random heights of ``roughness``; (tau, wavelength, rms) every
+    ``every``."""
+    p = params.replace(f_max=math.inf)
+    out = []
+    with Simulation(p, PeriodicBox(size, size), precision=precision, substrate=substrate) as sim:
+        u = np.zeros((sim.nodes, 3))
+        u[:, 2] = roughness * np.random.default_rng(seed).standard_normal(sim.nodes)
+        sim.set_displacements(u)
+        while sim.tau < tau - 1e-9:
+            sim.step(int(round(every / p.dtau)))
+            z = sim.heights()
+            out.append((sim.tau, dominant_wavelength(z, p.substrate_spacing), float(np.sqrt(np.mean(z * z)))))
+    return out
+
+
+def table(ratios=(30.0, 300.0, 3000.0), k_zs=(0.002, 0.0005), quick: bool = False, progress=print) -> list[Row]:
+    """The checks of the module docstring, as rows."""
+    params = Params()
+    rows = []
+    for k_z in k_zs:
+        sub = WinklerSubstrate(k_z)
+        name = f"Winkler k_z = {k_z:g}"
+        eps_c = wrinkling.winkler_strain(params, k_z)
+        lam = wrinkling.winkler_wavelength(params, k_z)
+        eps, _ = threshold(params, sub, eps_c, lam)
+        rows.append(Row(name, "eps_c, equibiaxial", eps_c, eps, 0.02))
+        # uniaxial (plane strain along x): N_xx = (lambda + 2 mu) e, lambda = mu = sqrt3 k_s / 4
+        e_uni = 2 * math.sqrt(wrinkling.winkler_modulus(params, k_z, 0.0) * params.bending_rigidity) / (
+            3 * math.sqrt(3) / 4 * params.k_s)
+        eps, _ = threshold(params, sub, e_uni, lam, uniaxial=True)
+        rows.append(Row(name, "e_c, uniaxial", e_uni, eps, 0.02))
+        if not quick:
+            rows.append(Row(name, "wavelength", lam, wavelength_at_threshold(params, sub, eps_c, lam), 0.02,
+                            "the fastest-growing at 1.02 and 1.04 eps_c, extrapolated to eps_c"))
+        progress(f"{name}: done")
+    for ratio in ratios:
+        sub = half_space_for(params, ratio)
+        name = f"half-space E_f'/E_s' = {ratio:g}"
+        e_s = sub.plane_strain_modulus
+        eps_c, lam = wrinkling.half_space_strain(params, e_s), wrinkling.half_space_wavelength(params, e_s)
+        eps, _ = threshold(params, sub, eps_c, lam)
+        rows.append(Row(name, "eps_c", eps_c, eps, 0.03))
+        if not quick:
+            rows.append(Row(name, "wavelength", lam, wavelength_at_threshold(params, sub, eps_c, lam), 0.03,
+                            "the fastest-growing at 1.02 and 1.04 eps_c, extrapolated to eps_c"))
+            h = wrinkling.film_thickness(params)
+            for over in (1.1, 1.3):
+                a, eps_box = amplitude(params, sub, eps_c, lam, over)
+                rows.append(Row(name, f"amplitude at {over:g} eps_c", h * math.sqrt(over - 1), a, 0.05,
+                                "k_h = 0, the one-wavelength box"))
+        progress(f"{name}: done")
+    return rows
+
+
+def markdown(rows: list[Row]) -> str:
+    lines = ["| substrate | quantity | closed form | model | error | tolerance | |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r.substrate} | {r.quantity} | {r.closed_form:.5g} | {r.measured:.5g} | "
+                     f"{100 * r.error:+.2f} % | {100 * r.tolerance:g} % | {'holds' if r.holds else '**differs**'}"
+                     f"{' (' + r.note + ')' if r.note else ''} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m taichi_film.studies.wrinkles", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--ratios", type=float, nargs="+", default=[30.0, 300.0, 3000.0], metavar="R",
+                        help="E_f'/E_s' of the half-spaces (default 30 300 3000)")
+    parser.add_argument("--k-z", type=float, nargs="+", default=[0.002, 0.0005], metavar="K",
+                        help="the Winkler foundations' k_z (default 0.002 0.0005: wavelengths of 14 and 20 l0)")
+    parser.add_argument("--quick", action="store_true", help="thresholds only (about 20 s)")
+    parser.add_argument("--threads", type=int, default=None)
+    args = parser.parse_args(argv)
+    for r in args.ratios:
+        if not (math.isfinite(r) and 20 <= r <= 1e5):
+            parser.error(f"--ratios {r:g} is out of range: 20 to 1e5 (below 20 the wrinkles are shorter than the "
+                         f"{MIN_WAVELENGTH:g} l0 the lattice resolves)")
+    for k in args.k_z:
+        if not (math.isfinite(k) and 1e-6 <= k <= 0.05):
+            parser.error(f"--k-z {k:g} is out of range: 1e-6 to 0.05 (wavelengths of 9 to 900 l0)")
+    import taichi_film as tf
+
+    tf.init(precision="f64", threads=args.threads)
+    start = time.perf_counter()
+    rows = table(args.ratios, args.k_z, args.quick, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    print(markdown(rows))
+    print(f"\n{sum(r.holds for r in rows)} of {len(rows)} rows within their tolerance "
+          f"({time.perf_counter() - start:.0f} s)")
+    return 0 if all(r.holds for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
