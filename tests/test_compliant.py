@@ -371,3 +371,16 @@ def test_a_scene_on_a_half_space_records_it_and_reports_its_wrinkles(tmp_path, c
     assert np.count_nonzero(state["heights"].ravel()[attached.ravel()]) > 0.9 * attached.sum()
     line = capsys.readouterr().out
     assert "wrinkles of wavelength" in line or "no wrinkles (rms height" in line, line
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("width, first", [(4, "wrinkles"), (16, "blister")])
+def test_a_narrow_debond_is_overtaken_by_wrinkles_and_a_wide_one_buckles_first(width, first):
+    """Mei et al.'s choice on E_f'/E_s' = 100 (2b = lambda / sqrt3 = 9.1 l0): as eps ramps up,
+    a debond 4 l0 wide is overtaken by the wrinkles, one 16 l0 wide buckles first
+    (studies.wrinkles.first_mode; the map of docs/physics.md)."""
+    from taichi_film.studies import wrinkles
+
+    params = tf.Params(k_h=0.0036)
+    row = wrinkles.first_mode(params, wrinkles.half_space_for(params, 100), width)
+    assert row["first"] == first, row

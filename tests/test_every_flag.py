@@ -489,9 +489,10 @@ TABLE_CASES = table_cases()
 
 #: Delamination scenes whose flags the fast tier leaves to the slow one: they share
 #: telephone_cord's parser and checks (runs/settings.py) and differ only in their defaults
-#: (guided_cords, with its default substrate map, stays in the fast tier).
+#: (guided_cords, with its default substrate map, and wrinkles, with its default half-space,
+#: stay in the fast tier; wrinkle_to_blister has both a half-space and a schedule by default).
 SHARED_PARSER = ("run brain_like", "run halted_blister", "run polygonal", "run branching", "run random_defects",
-                 "run deposition", "run reproduce")
+                 "run deposition", "run reproduce", "run wrinkle_to_blister")
 
 
 @pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.slow) if c in SHARED_PARSER else c

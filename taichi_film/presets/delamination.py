@@ -169,16 +169,19 @@ WRINKLES = DelaminationScene(
     relief=1.5,
 )
 
-#: Beyond the paper: the strain ramps up on the same half-space (E_f'/E_s' = 300), from 0.008
-#: (just below the wrinkling strain: at 0.005 the f32 energy's rounding under the ramp tripped
-#: the energy check) to 0.06: the film wrinkles
-#: at eps_c = 0.0086, the weak spot (the seed) buckles once eps passes its Euler
-#: strain, and the blister that grows from it relaxes the wrinkles around it.
+#: Beyond the paper: the strain ramps up on a soft half-space (E_f'/E_s' = 100: lambda = 15.7
+#: l0, eps_c = 0.0186) from 0.008 (just below it: at 0.005 the f32 energy's rounding under the
+#: ramp tripped the energy check) to 0.06 over tau = 4e4, with a weak spot (the seed, 8 l0
+#: wide, under Mei et al.'s lambda / sqrt3 = 9.1 l0, so the film wrinkles first) and a weak
+#: interface, f_max = 0.008: on a soft substrate the film pulls a blister's edge up far less
+#: than on a rigid one (measured at eps = 0.04, 128^2: 0.0038 at E_f'/E_s' = 300, 0.024 at 30,
+#: 0.049 rigid, the wrinkles' crests 0.0015 to 0.003), so the calibrated f_max grows nothing.
+#: Measured at 128^2: wrinkles from eps ~ 0.02, the blister growing from eps = 0.038.
 WRINKLE_TO_BLISTER = DelaminationScene(
     name="wrinkle_to_blister",
     figure="beyond",
     description="the strain ramps up on a soft half-space: wrinkles first, then a blister grows from a weak spot",
-    params=Params(eps=0.008, k_h=0.0036, k_b=0.05, k_nu=0.0, f_max=CALIBRATED_F_MAX, dtau=0.3),
+    params=Params(eps=0.008, k_h=0.0036, k_b=0.05, k_nu=0.0, f_max=0.008, dtau=0.3),
     snapshots=(1e4, 2e4, 3e4, 4e4),
     z_max=8.0,
     size=256,
@@ -190,7 +193,7 @@ WRINKLE_TO_BLISTER = DelaminationScene(
     # hundreds of thousands of steps, and stage 1 need not wait for them
     seed=Seed(height=0.05, noise=0.01),
     stage1=Stage1(max_steps=50_000),
-    substrate_model={"model": "half-space", "modulus_ratio": 300.0},
+    substrate_model={"model": "half-space", "modulus_ratio": 100.0},
     relief=1.5,
 )
 

@@ -30,6 +30,7 @@ import math
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from ..model.simulation import Simulation
 from ..model.substrate import (MIN_WAVELENGTH, HalfSpaceSubstrate, WinklerSubstrate, lattice_transform,
                                lattice_wavenumbers)
 
-__all__ = ["half_space_for", "dominant_wavelength", "closed_form_wavelength", "Row", "threshold", "fastest_wavelength", "amplitude", "table", "main"]
+__all__ = ["half_space_for", "dominant_wavelength", "closed_form_wavelength", "first_mode", "Row", "threshold", "fastest_wavelength", "amplitude", "table", "main"]
 
 #: the strains (over the continuum's eps_c) at which the threshold's rates are measured
 BRACKET = (0.97, 1.03)
@@ -216,6 +217,116 @@ def labyrinth(params: Params, substrate, size: int = 256, tau: float = 3e4, ever
     return out
 
 
+#: what counts as having appeared (l0): wrinkles, an rms height of the attached film away
+#: from the seed; the seed's blister, its highest node above the attached film's highest
+WRINKLED_RMS = 0.05
+BUCKLED_HEIGHT = 1.0
+
+
+def first_mode(params: Params, substrate, width: float, size: int | None = None, over: float = 3.0,
+               tau: float = 2e4, every: float = 50.0, seed: int = 1, precision: str = "f32") -> dict:
+    """Which buckling mode a film with a debond of ``width`` (a detached rectangle, 3 widths
+    long along x, barely lifted) takes first as eps ramps from 0.3 times the lower of the
+    wrinkling strain (``eps_c``) and the debond's Euler strain on a rigid substrate
+    (``eps_E = 4 pi^2 D / (a^2 sqrt3 k_s)``, clamped edges) to ``over`` times the higher (at
+    most 0.12), over ``tau``, with no
+    detachment (f_max = inf), on a ``size``^2 film (default: 3 (width + lambda), at least 96):
+    the strains at which the attached film farther than width + lambda / 2 from the debond
+    wrinkles (rms height WRINKLED_RMS) and at which the debond has buckled (its highest node
+    BUCKLED_HEIGHT above the attached film's), checked every ``every``; ``first`` is
+    "blister", "wrinkles" or "neither"."""
+    from .protocol import Seed, seed_film
+
+    D = params.bending_rigidity
+    eps_c = (wrinkling.half_space_strain(params, substrate.plane_strain_modulus)
+             if isinstance(substrate, HalfSpaceSubstrate) else wrinkling.winkler_strain(params, substrate.k_z))
+    eps_e = 4 * math.pi ** 2 * D / (width ** 2 * math.sqrt(3) * params.k_s)
+    top = min(max(over * min(eps_c, eps_e), over * max(eps_c, eps_e)), 0.12)  # well past both onsets
+    start = 0.3 * min(eps_c, eps_e)
+    lam = closed_form_wavelength(params, substrate)
+    size = size or max(96, 2 * int(math.ceil(1.5 * (width + lam) / params.l0)))
+    p = params.replace(eps=start, f_max=math.inf)
+    rng = np.random.default_rng(seed)
+    found = {"wrinkles": None, "blister": None}
+    with Simulation(p, PeriodicBox(size, size), precision=precision, substrate=substrate) as sim:
+        mask = seed_film(sim, Seed(length=min(3 * width, size / 2), width=width, angle=0.0, height=0.01, noise=0.0),
+                         rng)
+        x, y = sim.anchors().T
+        cx, cy = sim.box[0] / 2, sim.box[1] / 2
+        far = (np.hypot(np.minimum(abs(x - cx), sim.box[0] - abs(x - cx)),
+                        np.minimum(abs(y - cy), sim.box[1] - abs(y - cy)))
+               > width + lam / 2)
+        u = sim.displacements()
+        u[~mask, 2] += 1e-3 * rng.standard_normal(int((~mask).sum()))
+        sim.set_displacements(u)
+        steps = int(round(every / p.dtau))
+        checks = int(math.ceil(tau / every))
+        for i in range(1, checks + 1):
+            eps = start + (top - start) * i / checks
+            sim.set_eps(eps)
+            sim.step(steps)
+            z = sim.heights().ravel()
+            attached = sim.attached()
+            if found["wrinkles"] is None and far.any() and np.sqrt(np.mean(z[far & attached] ** 2)) > WRINKLED_RMS:
+                found["wrinkles"] = eps
+            if found["blister"] is None and z[mask].max() - z[attached].max() > BUCKLED_HEIGHT:
+                found["blister"] = eps
+            if all(v is not None for v in found.values()):
+                break
+    onsets = {k: v for k, v in found.items() if v is not None}
+    first = min(onsets, key=onsets.get) if onsets else "neither"
+    if len(onsets) == 2 and onsets["wrinkles"] == onsets["blister"]:
+        first = "both"
+    return {"width": width, "eps_c": eps_c, "eps_E": eps_e, "wrinkles_at": found["wrinkles"],
+            "blister_at": found["blister"], "first": first,
+            "mei_width": lam / math.sqrt(3), "size": size}
+
+
+def mode_map(params: Params, ratios=(30.0, 100.0, 300.0, 1000.0), widths=(4, 6, 8, 12, 16, 24), progress=print,
+             **kwargs) -> list[dict]:
+    """:func:`first_mode` over modulus ratios (half-spaces) and debond widths."""
+    rows = []
+    for ratio in ratios:
+        substrate = half_space_for(params, ratio)
+        for width in widths:
+            row = {"ratio": ratio, **first_mode(params, substrate, width, **kwargs)}
+            rows.append(row)
+            progress(f"E_f'/E_s' = {ratio:g}, width {width:g} l0: {row['first']} first")
+    return rows
+
+
+def mode_map_figure(rows: list[dict], path) -> None:
+    """Which mode came first, over E_f'/E_s' and the debond's width, with Mei et al.'s line
+    2b = lambda / sqrt3 (the debond buckles as a clamped plate before the film wrinkles
+    where it is wider)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    style = {"blister": ("o", "tab:red", "blister first"), "wrinkles": ("s", "tab:blue", "wrinkles first"),
+             "both": ("D", "tab:purple", "at the same check"), "neither": ("x", "grey", "neither")}
+    fig, ax = plt.subplots(figsize=(5.2, 3.8), dpi=110)
+    for kind, (marker, colour, label) in style.items():
+        chosen = [r for r in rows if r["first"] == kind]
+        if chosen:
+            ax.scatter([r["ratio"] for r in chosen], [r["width"] for r in chosen], marker=marker, color=colour,
+                       label=label, zorder=3)
+    ratios = np.geomspace(min(r["ratio"] for r in rows) / 1.3, max(r["ratio"] for r in rows) * 1.3, 100)
+    params = Params()
+    mei = [wrinkling.half_space_wavelength(params, half_space_for(params, q).plane_strain_modulus) / math.sqrt(3)
+           for q in ratios]
+    ax.plot(ratios, mei, "k--", label="Mei et al.: 2b = lambda / sqrt3")
+    ax.set_xscale("log")
+    ax.set_xlabel("E_f' / E_s'")
+    ax.set_ylabel("debond width 2b (l$_0$)")
+    ax.set_title("which mode appears first as eps ramps up", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def table(ratios=(30.0, 300.0, 3000.0), k_zs=(0.002, 0.0005), quick: bool = False, progress=print) -> list[Row]:
     """The checks of the module docstring, as rows."""
     params = Params()
@@ -272,7 +383,10 @@ def main(argv=None) -> int:
                         help="E_f'/E_s' of the half-spaces (default 30 300 3000)")
     parser.add_argument("--k-z", type=float, nargs="+", default=[0.002, 0.0005], metavar="K",
                         help="the Winkler foundations' k_z (default 0.002 0.0005: wavelengths of 14 and 20 l0)")
-    parser.add_argument("--quick", action="store_true", help="thresholds only (about 20 s)")
+    parser.add_argument("--quick", action="store_true", help="thresholds only (about 10 s)")
+    parser.add_argument("--mode-map", type=Path, default=None, metavar="PNG",
+                        help="instead: which mode a film with a debond takes first as eps ramps up, over --ratios and "
+                             "debond widths 4-24 l0, against Mei et al.'s criterion; its figure to PNG (some 10 min)")
     parser.add_argument("--threads", type=int, default=None)
     args = parser.parse_args(argv)
     for r in args.ratios:
@@ -284,6 +398,18 @@ def main(argv=None) -> int:
             parser.error(f"--k-z {k:g} is out of range: 1e-6 to 0.05 (wavelengths of 9 to 900 l0)")
     import taichi_film as tf
 
+    if args.mode_map is not None:
+        tf.init(precision="f32", threads=args.threads)
+        rows = mode_map(Params(k_h=0.0036), args.ratios, progress=lambda s: print(s, file=sys.stderr, flush=True))
+        print("| E_f'/E_s' | width | eps_c | eps_E (rigid edges) | wrinkles at | blister at | first | Mei's width |")
+        print("|---|---|---|---|---|---|---|---|")
+        for r in rows:
+            fmt = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
+            print(f"| {r['ratio']:g} | {r['width']:g} | {r['eps_c']:.4g} | {r['eps_E']:.4g} | {fmt(r['wrinkles_at'])} | "
+                  f"{fmt(r['blister_at'])} | {r['first']} | {r['mei_width']:.3g} |")
+        mode_map_figure(rows, args.mode_map)
+        print(f"wrote {args.mode_map}")
+        return 0
     tf.init(precision="f64", threads=args.threads)
     start = time.perf_counter()
     rows = table(args.ratios, args.k_z, args.quick, progress=lambda s: print(s, file=sys.stderr, flush=True))
