@@ -88,22 +88,25 @@ def test_a_height_mode_grows_or_decays_as_the_lattice_stability_says(make_sim, r
     assert (mode_amplitude(sim, m) > 1e-4) == (ratio > 1)
 
 
-def test_fire_holds_attached_nodes_on_their_spring(make_sim):
+@pytest.mark.parametrize("ratio, wrinkled", [(0.9, False), pytest.param(1.3, True, marks=pytest.mark.slow)])
+def test_fire_holds_attached_nodes_on_their_spring(make_sim, ratio, wrinkled):
     """Defect caught: FIRE pinning attached heights at 0 (or dropping the spring) on a Winkler
     foundation.  The seeded mode of the test above relaxes back to flat below its threshold
-    (largest |z| < 1e-7 l0) and, above it, to a wrinkle whose remaining force is below ftol."""
+    (largest |z| under 1e-3 l0) and, above it (slow tier: 2 s), to a wrinkle whose remaining force
+    is below ftol."""
     nx = 28
     eps_mode = float(wrinkling.mode_strain(tf.Params(), K_Z, 4 * np.pi / nx))
-    for ratio, wrinkled in ((0.9, False), (1.3, True)):
-        sim = make_sim(tf.Params(eps=ratio * eps_mode, f_max=math.inf), tf.PeriodicBox(nx, 4),
-                       substrate=WinklerSubstrate(K_Z), layout="nodes")
-        u = np.zeros((sim.nodes, 3))
-        u[:, 2] = 1e-2 * np.cos(4 * np.pi * sim.anchors()[:, 0] / sim.box[0])
-        sim.set_displacements(u)
-        steps, left = sim.relax(ftol=1e-9, max_steps=200_000)
-        assert left < 1e-9, steps
-        assert (np.abs(sim.heights()).max() > 1e-3) == wrinkled, np.abs(sim.heights()).max()
-        assert np.abs(sim.forces()).max() < 1e-8
+    sim = make_sim(tf.Params(eps=ratio * eps_mode, f_max=math.inf), tf.PeriodicBox(nx, 4),
+                   substrate=WinklerSubstrate(K_Z), layout="nodes")
+    u = np.zeros((sim.nodes, 3))
+    u[:, 2] = 1e-2 * np.cos(4 * np.pi * sim.anchors()[:, 0] / sim.box[0])
+    sim.set_displacements(u)
+    steps, left = sim.relax(ftol=1e-9, max_steps=200_000)
+    assert left < 1e-9, steps
+    assert (np.abs(sim.heights()).max() > 1e-3) == wrinkled, np.abs(sim.heights()).max()
+    assert np.abs(sim.forces()).max() < 1e-8
+
+
 
 
 def test_a_winkler_state_is_kept_and_restored(make_sim, rng):
