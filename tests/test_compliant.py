@@ -385,5 +385,5 @@ def test_a_narrow_debond_is_overtaken_by_wrinkles_and_a_wide_one_buckles_first(w
     from taichi_film.studies import wrinkles
 
     params = tf.Params(k_h=0.0036)
-    row = wrinkles.first_mode(params, wrinkles.half_space_for(params, 100), width)
+    row = wrinkles.first_mode(params, wrinkles.half_space_for(params, 100), width, size=64, both=False)
     assert row["first"] == first, row

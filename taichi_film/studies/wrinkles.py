@@ -224,7 +224,8 @@ BUCKLED_HEIGHT = 1.0
 
 
 def first_mode(params: Params, substrate, width: float, size: int | None = None, over: float = 3.0,
-               tau: float = 2e4, every: float = 50.0, seed: int = 1, precision: str = "f32") -> dict:
+               tau: float = 2e4, every: float = 50.0, seed: int = 1, precision: str = "f32",
+               both: bool = True) -> dict:
     """Which buckling mode a film with a debond of ``width`` (a detached rectangle, 3 widths
     long along x, barely lifted) takes first as eps ramps from 0.3 times the lower of the
     wrinkling strain (``eps_c``) and the debond's Euler strain on a rigid substrate
@@ -233,8 +234,9 @@ def first_mode(params: Params, substrate, width: float, size: int | None = None,
     detachment (f_max = inf), on a ``size``^2 film (default: 3 (width + lambda), at least 96):
     the strains at which the attached film farther than width + lambda / 2 from the debond
     wrinkles (rms height WRINKLED_RMS) and at which the debond has buckled (its highest node
-    BUCKLED_HEIGHT above the attached film's), checked every ``every``; ``first`` is
-    "blister", "wrinkles" or "neither"."""
+    BUCKLED_HEIGHT above the attached film's), checked every ``every`` (without ``both``, only
+    until the first appears); ``first`` is "blister", "wrinkles", "both" (at one check) or
+    "neither"."""
     from .protocol import Seed, seed_film
 
     D = params.bending_rigidity
@@ -271,7 +273,7 @@ def first_mode(params: Params, substrate, width: float, size: int | None = None,
                 found["wrinkles"] = eps
             if found["blister"] is None and z[mask].max() - z[attached].max() > BUCKLED_HEIGHT:
                 found["blister"] = eps
-            if all(v is not None for v in found.values()):
+            if all(v is not None for v in found.values()) or (not both and any(v is not None for v in found.values())):
                 break
     onsets = {k: v for k, v in found.items() if v is not None}
     first = min(onsets, key=onsets.get) if onsets else "neither"
