@@ -1,5 +1,5 @@
 """The wrinkling closed forms of a film on a Winkler foundation (taichi_film/model/wrinkling.py),
-which a compliant substrate's step will be held to: the lattice's mode energy against the
+which the compliant substrates' step is held to (tests/test_compliant.py): the lattice's mode energy against the
 model's own energy(), and the lattice's threshold against the continuum's."""
 import math
 

@@ -152,13 +152,13 @@ def _add_compliance_flags(parser, scene) -> None:
                             "node) or 'half-space' (an elastic half-space of E_f'/E_s' = --modulus-ratio, its "
                             "surface solved by FFT between launches of the step)")
     group.add_argument("--k-z", type=float, default=None, metavar="K",
-                       help="winkler: the normal spring per node (units of k_s / l0^2 x l0^2: energy / length^2); "
-                            "the film wrinkles at eps_c = sqrt(2 k_b k_z) / (k_s l0) with the wavelength "
-                            "2 pi (D / K)^(1/4), which must be at least 8 l0 (k_z <= ~0.018)")
+                       help="winkler: the normal spring per node (units of k_s, as k_h); the film wrinkles at "
+                            "eps_c = sqrt(2 k_b k_z) / (k_s l0) with the wavelength 2 pi (D / K)^(1/4), "
+                            "K = 2 k_z / (sqrt3 l0^2), which must be at least 8 l0 (k_z <= ~0.02)")
     group.add_argument("--modulus-ratio", type=float, default=None, metavar="R",
                        help="half-space: E_f'/E_s', the film's plane-strain modulus (eq. 2's) over the substrate's "
-                            "(default 300: PDMS under a polystyrene film is ~1e3); the film wrinkles at "
-                            "lambda = 2 pi h (R / 3)^(1/3), which must be at least 8 l0 (R >= ~15)")
+                            "(default: the scene's, else 300; a polystyrene film on PDMS is ~2e3); the film wrinkles "
+                            "at lambda = 2 pi h (R / 3)^(1/3), which must be at least 8 l0 (R >= ~14)")
     group.add_argument("--nu-s", type=float, default=None, metavar="NU",
                        help="half-space: its Poisson ratio in [0, 0.5] (default 0.5, a rubber)")
     group.add_argument("--roughness", type=float, default=None, metavar="Z",
