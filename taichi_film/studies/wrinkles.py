@@ -308,7 +308,7 @@ def mode_map_figure(rows: list[dict], path) -> None:
 
     style = {"blister": ("o", "tab:red", "blister first"), "wrinkles": ("s", "tab:blue", "wrinkles first"),
              "both": ("D", "tab:purple", "at the same check"), "neither": ("x", "grey", "neither")}
-    fig, ax = plt.subplots(figsize=(5.2, 3.8), dpi=110)
+    fig, ax = plt.subplots(figsize=(6.4, 3.8), dpi=110)
     for kind, (marker, colour, label) in style.items():
         chosen = [r for r in rows if r["first"] == kind]
         if chosen:
@@ -323,7 +323,7 @@ def mode_map_figure(rows: list[dict], path) -> None:
     ax.set_xlabel("E_f' / E_s'")
     ax.set_ylabel("debond width 2b (l$_0$)")
     ax.set_title("which mode appears first as eps ramps up", fontsize=10)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -388,7 +388,8 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="thresholds only (about 10 s)")
     parser.add_argument("--mode-map", type=Path, default=None, metavar="PNG",
                         help="instead: which mode a film with a debond takes first as eps ramps up, over --ratios and "
-                             "debond widths 4-24 l0, against Mei et al.'s criterion; its figure to PNG (some 10 min)")
+                             "debond widths 4-24 l0, against Mei et al.'s criterion; its figure to PNG and its rows "
+                             "beside it as .json (some 20 min)")
     parser.add_argument("--threads", type=int, default=None)
     args = parser.parse_args(argv)
     for r in args.ratios:
@@ -410,7 +411,10 @@ def main(argv=None) -> int:
             print(f"| {r['ratio']:g} | {r['width']:g} | {r['eps_c']:.4g} | {r['eps_E']:.4g} | {fmt(r['wrinkles_at'])} | "
                   f"{fmt(r['blister_at'])} | {r['first']} | {r['mei_width']:.3g} |")
         mode_map_figure(rows, args.mode_map)
-        print(f"wrote {args.mode_map}")
+        import json
+
+        args.mode_map.with_suffix(".json").write_text(json.dumps(rows, indent=1))
+        print(f"wrote {args.mode_map} and {args.mode_map.with_suffix('.json')}")
         return 0
     tf.init(precision="f64", threads=args.threads)
     start = time.perf_counter()
