@@ -1,4 +1,5 @@
 """Long runs that survive: checkpoints, resume after SIGKILL, SIGINT, bad checkpoints."""
+import math
 import signal
 import time
 from pathlib import Path
@@ -175,6 +176,51 @@ def test_an_energy_rise_stops_the_run_with_step_and_tau(make_sim):
         check_energy(10.0, 10.1, sim)
     with pytest.raises(tf.SimulationDiverged):
         check_energy(10.0, float("nan"), sim)
+
+
+def test_the_energy_check_allows_its_precisions_rounding_floor_and_no_more():
+    """f32's floor (writers.energy_floor: 16 k_b epsilon per node, 3.9e-4 at 64^2) lets a rise of
+    0.9 of it through at an energy of 0.15 (6e-3 of it: the relative bound alone would stop the
+    run), and stops one of twice it; in f64 the floor is 1.9e-9 of that."""
+    from types import SimpleNamespace
+
+    from taichi_film.runs.writers import check_energy, energy_floor
+
+    sim = SimpleNamespace(nx=64, ny=64, params=SimpleNamespace(k_b=0.05, dtau=0.3), precision="f32", steps=3, tau=0.9)
+    floor = energy_floor(sim)
+    assert floor == pytest.approx(16 * 4096 * 0.05 * 2.0 ** -23)
+    check_energy(0.15, 0.15 + 0.9 * floor, sim)
+    with pytest.raises(tf.SimulationDiverged):
+        check_energy(0.15, 0.15 + 2 * floor + 1e-4 * 0.15, sim)
+    sim.precision = "f64"
+    assert energy_floor(sim) < 2e-9 * floor
+    with pytest.raises(tf.SimulationDiverged):
+        check_energy(0.15, 0.15 + 0.9 * floor, sim)
+
+
+@pytest.mark.slow
+def test_an_f32_film_under_a_ramp_at_small_strain_stays_within_the_floor(make_sim):
+    """The case that led to the floor: a 64 x 64 film in f32 at eps = 0.005 with the seed relaxed
+    (20000 steps), eps raised by 1.375e-5 every 33 steps (wrinkle_to_blister's ramp, first
+    version): H minus the load's work rose by up to 3.6e-4 of itself (5e-5) over motions of 3e-7
+    l0; every rise is within the floor, and none in f64."""
+    from taichi_film.runs.writers import energy_floor
+    from taichi_film.studies.protocol import Seed, seed_film
+
+    for precision in ("f32", "f64"):
+        sim = make_sim(tf.Params(eps=0.005, k_h=0.0036, f_max=math.inf), tf.PeriodicBox(64, 64),
+                       precision=precision)
+        seed_film(sim, Seed(), np.random.default_rng(1))
+        sim.step(20000)
+        energies = [sim.energy() - sim.load_work]
+        for _ in range(20):
+            sim.set_eps(sim.params.eps + 1.375e-5)
+            sim.step(33)
+            energies.append(sim.energy() - sim.load_work)
+        rises = np.diff(energies)
+        assert rises.max() < energy_floor(sim), (precision, rises.max(), energy_floor(sim))
+        if precision == "f64":
+            assert rises.max() < 1e-12
 
 
 def _tiny_scene():

@@ -170,8 +170,7 @@ WRINKLES = DelaminationScene(
 )
 
 #: Beyond the paper: the strain ramps up on a soft half-space (E_f'/E_s' = 100: lambda = 15.7
-#: l0, eps_c = 0.0186) from 0.008 (just below it: at 0.005 the f32 energy's rounding under the
-#: ramp tripped the energy check) to 0.06 over tau = 4e4, with a weak spot (the seed, 8 l0
+#: l0, eps_c = 0.0186) from 0.008 to 0.06 over tau = 4e4, with a weak spot (the seed, 8 l0
 #: wide, under Mei et al.'s lambda / sqrt3 = 9.1 l0, so the film wrinkles first) and a weak
 #: interface, f_max = 0.008: on a soft substrate the film pulls a blister's edge up far less
 #: than on a rigid one (measured at eps = 0.04, 128^2: 0.0038 at E_f'/E_s' = 300, 0.024 at 30,

@@ -65,7 +65,8 @@ class StateCopy:
         self._status, self._heights = sim.status(), sim.heights()
         self._energy = sim.energy() if row else None
         self._active = sim.active_fraction() if row else None
-        self.params = SimpleNamespace(eps=sim.params.eps, dtau=sim.params.dtau)
+        self.params = SimpleNamespace(eps=sim.params.eps, dtau=sim.params.dtau, k_b=sim.params.k_b)
+        self.precision = sim.precision
         self.load_work = sim.load_work
 
     def heights(self):

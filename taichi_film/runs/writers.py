@@ -23,7 +23,7 @@ __all__ = ["Picture", "FramesAndMovie", "Loading", "MetricsCsv", "Snapshots", "V
            "every"]
 
 #: relative energy rise between metrics rows that counts as a runaway (the overdamped
-#: energy never rises; f32 rounding stays far below this)
+#: energy never rises; f32 rounding stays far below this, but for the floor of energy_floor)
 ENERGY_RISE = 1e-4
 
 INT_COLUMNS = ("detached_clusters", "attached_islands")
@@ -34,11 +34,24 @@ def every(interval: float, end_tau: float) -> list[float]:
     return [k * interval for k in range(int(math.floor(end_tau / interval + 1e-9)) + 1)]
 
 
+def energy_floor(sim) -> float:
+    """The rounding floor of the energy of ``sim``'s lattice in its precision: each of a node's
+    three opposite pairs of bonds costs ``k_b (cos + 1)``, and on a flat film cos + 1 cancels to
+    a few float epsilons, whatever the strain (measured in f32 at 64^2, eps = 0.005, a relaxed
+    seed: rises of 5e-5 over 33 steps of motions of 3e-7 l0, 3.6e-4 of the energy; none in
+    f64).  16 k_b epsilon per node: 3.9e-4 at 64^2 in f32."""
+    import numpy as np
+
+    return 16.0 * sim.nx * sim.ny * sim.params.k_b * float(np.finfo(np.float32 if sim.precision == "f32"
+                                                                     else np.float64).eps)
+
+
 def check_energy(previous: float, now: float, sim) -> None:
-    """Stop a run whose energy rose: the step is unstable or the state is corrupt."""
+    """Stop a run whose energy rose, by more than ENERGY_RISE of it and its rounding floor
+    (:func:`energy_floor`): the step is unstable or the state is corrupt."""
     from ..model.simulation import SimulationDiverged
 
-    if not now <= previous + ENERGY_RISE * abs(previous):
+    if not now <= previous + ENERGY_RISE * abs(previous) + energy_floor(sim):
         raise SimulationDiverged(
             f"the energy rose from {previous:.8g} to {now:.8g} by step {sim.steps} (tau = {sim.tau:g}): "
             f"the overdamped energy cannot rise; reduce dtau (now {sim.params.dtau:g})")
