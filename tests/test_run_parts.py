@@ -28,6 +28,7 @@ class FakeSim:
 
     nx = ny = 4
     params = Params(dtau=0.3)
+    precision = "f64"
 
     def __init__(self, energy=10.0, tau=0.0):
         self._energy, self.tau, self.steps = energy, tau, int(round(tau / 0.3))
