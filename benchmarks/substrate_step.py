@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from suite_times import cpu_name  # noqa: E402
 from throughput import time_steps  # noqa: E402
 
 import taichi_film as tf  # noqa: E402
@@ -32,16 +33,6 @@ from taichi_film.model.substrate import HalfSpaceSubstrate, WinklerSubstrate  # 
 
 #: E_f' of eq. 2's film at k_s = 1, k_b = 0.05 (units k_s / l0)
 E_F = 3 * math.sqrt(3) / 4 / math.sqrt(12 * tf.Params().bending_rigidity / (3 * math.sqrt(3) / 4))
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def per_call(f, repeats: int = 20) -> float:
