@@ -219,7 +219,7 @@ def test_the_half_space_energy_is_what_its_forces_are_the_gradient_of(make_sim, 
     assert_forces_are_minus_the_gradient(sim, u, (3, 10, 50, 100))
 
 
-@pytest.mark.parametrize("ratio", [0.97, 1.03])
+@pytest.mark.parametrize("ratio", [pytest.param(0.97, marks=pytest.mark.slow), 1.03])
 def test_on_a_half_space_a_mode_grows_only_above_its_threshold_and_the_energy_never_rises(make_sim, ratio):
     """Defect caught: the half-space's force lagged unstably, of the wrong sign, or the
     self-stiffness counted twice.  E_f'/E_s' = 300 (lambda_c = 22.6 l0), a 23 x 4 film with
@@ -328,16 +328,16 @@ def test_the_wavelength_and_the_amplitude_on_a_half_space_are_chen_and_hutchinso
 # ----------------------------------------------------------------- in the scenes
 @pytest.mark.parametrize("extra, message", [
     (["--substrate-model", "winkler"], "--substrate-model winkler needs --k-z"),
-    (["--k-z", "0.002"], "--k-z=0.002 is for another --substrate-model than 'rigid'"),
-    (["--substrate-model", "winkler", "--k-z", "0.002", "--modulus-ratio", "300"],
-     "--modulus-ratio=300.0 is for another --substrate-model than 'winkler' (this one takes --k-z, --roughness)"),
+    pytest.param(["--k-z", "0.002"], "--k-z=0.002 is for another --substrate-model than 'rigid'", marks=pytest.mark.slow),
+    pytest.param(["--substrate-model", "winkler", "--k-z", "0.002", "--modulus-ratio", "300"],
+     "--modulus-ratio=300.0 is for another --substrate-model than 'winkler' (this one takes --k-z, --roughness)", marks=pytest.mark.slow),
     (["--substrate-model", "winkler", "--k-z", "0.05"], "--k-z: k_z=0.05: the film would wrinkle at 6.24 l0, "
                                                           "shorter than the 8 l0"),
-    (["--substrate-model", "half-space", "--modulus-ratio", "10"], "--modulus-ratio: e_s="),
-    (["--substrate-model", "half-space", "--modulus-ratio", "3e4"],
-     "--modulus-ratio=30000.0: the film would wrinkle at 104.9 l0, longer than the box (19.43 l0 across)"),
-    (["--substrate-model", "half-space", "--nu-s", "0.6"], "--nu-s=0.6 is out of range"),
-    (["--substrate-model", "half-space", "--roughness", "0.5"], "--roughness=0.5 is out of range: at most 0.1"),
+    pytest.param(["--substrate-model", "half-space", "--modulus-ratio", "10"], "--modulus-ratio: e_s=", marks=pytest.mark.slow),
+    pytest.param(["--substrate-model", "half-space", "--modulus-ratio", "3e4"],
+     "--modulus-ratio=30000.0: the film would wrinkle at 104.9 l0, longer than the box (19.43 l0 across)", marks=pytest.mark.slow),
+    pytest.param(["--substrate-model", "half-space", "--nu-s", "0.6"], "--nu-s=0.6 is out of range", marks=pytest.mark.slow),
+    pytest.param(["--substrate-model", "half-space", "--roughness", "0.5"], "--roughness=0.5 is out of range: at most 0.1", marks=pytest.mark.slow),
     (["--substrate-model", "half-space", "--adhesion", "cohesive", "--gamma", "0.01"],
      "the cohesive law holds to the rigid substrate only; add --adhesion threshold"),
 ])

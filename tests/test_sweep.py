@@ -35,6 +35,7 @@ def test_local_pool_and_dask_agree_and_reruns_skip(tmp_path):
     assert again == local
 
 
+@pytest.mark.slow
 def test_a_failing_point_is_reported_and_the_others_finish(tmp_path):
     points = POINTS[:2] + [dict(nu=5.0, ratio=1.0, eps1=0.0195, rows=8, length=16)]  # nu out of range
     results = run_sweep(TASK, points, tmp_path, workers=2, progress=False)
